@@ -1,0 +1,120 @@
+"""The default estimator: MAP under a Gaussian prior, uncertainty from curvature.
+
+Maximises  L(theta) - |theta - mu0|^2 / (2 nu0^2)  by Newton's method with
+Levenberg damping (which copes with the indefinite Hessians of the ``exact``
+likelihood) on the analytic gradient and Hessian, then takes
+nu = sqrt(diag(H^-1)), H the Hessian of the negative log posterior at the MAP
+(the Laplace approximation), so nu is a real posterior width that Omega
+(Eq. 4.1) can use.
+
+The ``exact`` likelihood is a log of a mixture and has local optima, so for it we
+start from every candidate in ``starts`` and from the concave ``outcome`` fit, and
+keep the highest posterior.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+
+from inference.data import Transitions
+from inference.likelihood import derivatives
+from inference.result import FitError, FitResult
+
+
+def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
+    """Levenberg-damped Newton minimisation of f with gradient and Hessian from ``fgh``.
+
+    The damping lam is raised until H + lam I is positive definite and the step
+    decreases f, and lowered after every accepted step, so near a maximum of the
+    posterior it is plain Newton.  Returns (x, f, iterations, converged, path).
+    """
+    f, g, H = fgh(x)
+    eye = np.eye(len(x))
+    lam, path = 0.0, [x.copy()]
+    for it in range(1, max_iterations + 1):
+        if np.max(np.abs(g)) <= gtol:
+            return x, f, it - 1, True, path
+        for _ in range(60):
+            try:
+                c = cho_factor(H + lam * eye)
+            except np.linalg.LinAlgError:
+                lam = max(10.0 * lam, 1e-6 * (1.0 + np.abs(np.diag(H)).max()))
+                continue
+            step = -cho_solve(c, g)
+            f_new, g_new, H_new = fgh(x + step)
+            if np.isfinite(f_new) and f_new <= f + 1e-4 * (g @ step):
+                break
+            lam = max(10.0 * lam, 1e-6 * (1.0 + np.abs(np.diag(H)).max()))
+        else:
+            return x, f, it, False, path
+        x, f, g, H = x + step, f_new, g_new, H_new
+        lam /= 10.0
+        path.append(x.copy())
+        if np.max(np.abs(step)) < 1e-12:
+            break
+    return x, f, max_iterations, bool(np.max(np.abs(g)) <= gtol), path
+
+
+def _map(data: Transitions, start: np.ndarray, kappa: float, kind: str, mu0: np.ndarray,
+         nu0: float, max_iterations: int, tol: float):
+    """MAP from ``start``: minimises the negative log posterior."""
+    prec = 1.0 / nu0**2
+    eye = np.eye(len(start))
+
+    def fgh(th):
+        L, g, H = derivatives(data, th, kappa, kind)
+        d = th - mu0
+        return -L + 0.5 * prec * d @ d, -g + prec * d, -H + prec * eye
+
+    return _newton(fgh, np.array(start, dtype=float), max_iterations, tol)
+
+
+def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, nu0: float,
+                starts: list[np.ndarray] | None = None, max_iterations: int = 500,
+                tol: float = 1e-6, progress=None) -> FitResult:
+    """MAP + Laplace fit; ``starts`` are initial points (default: mu0)."""
+    t0 = time.perf_counter()
+    W = data.F.shape[2] * data.F.shape[1]
+    mu0 = np.broadcast_to(np.asarray(mu0, dtype=float), (W,)).copy()
+    starts = [np.array(s, dtype=float) for s in (starts or [mu0])]
+    if kind == "exact":
+        starts.append(_map(data, starts[0], kappa, "outcome", mu0, nu0, max_iterations, tol)[0])
+    best = None
+    for s in starts:
+        x, f, nit, ok, path = _map(data, s, kappa, kind, mu0, nu0, max_iterations, tol)
+        if progress is not None:
+            progress.update(1)
+        if np.isfinite(f) and (best is None or f < best[1] - 1e-9):
+            best = (x, f, nit, ok, path)
+    if best is None:
+        raise FitError(f"laplace: the {kind} posterior is not finite from any start")
+    x, f, nit, ok, path = best
+    prec = 1.0 / nu0**2
+
+    def nu_at(th):
+        H = -derivatives(data, th, kappa, kind)[2] + prec * np.eye(W)
+        try:
+            Hinv = np.linalg.inv(np.linalg.cholesky(H))
+        except np.linalg.LinAlgError:
+            return np.full(W, np.nan)
+        return np.sqrt((Hinv**2).sum(axis=0))
+
+    nu = nu_at(x)
+    if not np.isfinite(nu).all():
+        raise FitError("laplace: the Hessian at the MAP is not positive definite; "
+                       "the fit did not reach a maximum")
+    thetas = np.array(path)
+    hist = {
+        "mu": thetas,
+        "nu": np.array([nu_at(th) for th in thetas[:-1]] + [nu]),
+        "loglik": np.array([derivatives(data, th, kappa, kind, hessian=False)[0]
+                            for th in thetas]),
+    }
+    L = float(hist["loglik"][-1])
+    out = FitResult(mu=x, nu=nu, loglik=L, iterations=nit, converged=ok, estimator="laplace",
+                    likelihood=kind, seconds=time.perf_counter() - t0, history=hist,
+                    info={"log_posterior": float(-f), "starts": len(starts)})
+    return out.check_finite()

@@ -1,0 +1,92 @@
+"""The loops around inference.  Here: ``batch`` (one data set, Ch. 2), used by
+``proactive run`` and ``proactive infer``; the active loops (Alg. 1, 3, 4) build on
+the same pieces.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from inference.data import single_transitions
+from inference.fit import fit
+from inference.metrics import error_fraction, l1
+from inference.policy import softmax_policy
+from inference.result import FitResult
+from planner.world import SingleWorld, single_world, start_weights
+from sim.rollout import rollout, sample_starts
+
+
+@dataclass
+class RunOutput:
+    """What a loop produced, ready for the run folder.
+
+    states: (D, T+1) robot2 cells; hidden_actions: (D, T) robot2's actions (never
+    shown to the estimator; kept for analysis) or None for given data; batches: one
+    dict per batch; fit: the last FitResult; pi_hat: (n, 5); l1_path: (N,) L1 of the
+    last fit's iterates; timings in seconds.
+    """
+
+    world: SingleWorld
+    states: np.ndarray
+    hidden_actions: np.ndarray | None
+    batches: list[dict]
+    fit: FitResult
+    pi_hat: np.ndarray
+    l1_path: np.ndarray
+    timings: dict = field(default_factory=dict)
+
+
+def streams(seed: int, count: int) -> list[np.random.Generator]:
+    """Independent generators derived from one seed (SeedSequence.spawn)."""
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(count)]
+
+
+def _l1_path(world: SingleWorld, fit_result: FitResult, kappa: float) -> np.ndarray:
+    return np.array([l1(world.pi2, softmax_policy(world.F, th, kappa), world.scored)
+                     for th in fit_result.history["mu"]])
+
+
+def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,
+              timings: dict) -> RunOutput:
+    data = single_transitions(world.floor, world.F, states)
+    t0 = time.perf_counter()
+    res = fit(data, sc.inference, rng, progress=progress)
+    timings["inference"] = timings.get("inference", 0.0) + time.perf_counter() - t0
+    kappa = sc.inference.temperature
+    pi_hat = softmax_policy(world.F, res.mu, kappa)
+    batch = {
+        "batch": 1,
+        "l1": l1(world.pi2, pi_hat, world.scored),
+        "error_fraction": error_fraction(world.pi2, pi_hat, world.scored),
+        "goal_reached": None,
+        "collisions": None,
+        "trajectories": int(states.shape[0]),
+        "steps": data.n_steps,
+        "iterations": res.iterations,
+        "converged": res.converged,
+        "loglik": res.loglik,
+        "inference_seconds": res.seconds,
+    }
+    return RunOutput(world, states, hidden, [batch], res, pi_hat, _l1_path(world, res, kappa),
+                     timings)
+
+
+def run_batch(sc, progress=None) -> RunOutput:
+    """Roll out one data set of robot2 on the discrete backend, infer, evaluate."""
+    t0 = time.perf_counter()
+    world = single_world(sc)
+    r_roll, r_fit = streams(sc.seed, 2)
+    starts = sample_starts(start_weights(world, sc.robot2.start), sc.loop.trajectories, r_roll)
+    states, hidden = rollout(world.floor, world.pi2, starts, sc.loop.length, r_roll)
+    timings = {"rollout": time.perf_counter() - t0}
+    return _evaluate(world, states, hidden, sc, r_fit, progress, timings)
+
+
+def infer_batch(sc, states: np.ndarray, progress=None) -> RunOutput:
+    """Fit robot2's policy to given trajectories (D, T+1) and evaluate against the truth."""
+    world = single_world(sc)
+    (r_fit,) = streams(sc.seed, 1)
+    return _evaluate(world, states, None, sc, r_fit, progress, {})

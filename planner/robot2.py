@@ -1,0 +1,59 @@
+"""Robot2's built-in hidden policies (DESIGN.md §4): the ground truth robot1 must infer."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from inference.features import fixed_features, kernel_centres
+from inference.policy import greedy_policy, log_softmax_policy, softmax_policy
+from planner.vi import value_iteration
+from sim.grid import STAY
+from sim.motion import Floor
+
+
+def goal_q(floor: Floor, goal: int, gamma: float) -> np.ndarray:
+    """Q (n, 5) of robot2's own MDP: reward 1 for Stay on ``goal``, sinks absorbing."""
+    R = np.zeros((floor.n, 5))
+    R[goal, STAY] = 1.0
+    _, Q, _ = value_iteration(floor.dense(), R, gamma, tol=1e-12)
+    return Q
+
+
+def from_q(Q: np.ndarray, temperature: float) -> np.ndarray:
+    """Argmax (temperature 0, ties to the earlier action) or softmax(Q / temperature)."""
+    if temperature == 0:
+        return greedy_policy(Q)
+    return np.exp(log_softmax_policy(Q, temperature))
+
+
+def goal_policy(floor: Floor, goal: int, gamma: float, temperature: float) -> np.ndarray:
+    """``goal``: robot2 heads for its goal and stays there, avoiding hazards."""
+    return from_q(goal_q(floor, goal, gamma), temperature)
+
+
+def stuck_policy(floor: Floor, goal: int, gamma: float, temperature: float,
+                 stuck_cells) -> np.ndarray:
+    """``stuck``: the goal policy, except Stay with probability 1 in ``stuck_cells``."""
+    pi = goal_policy(floor, goal, gamma, temperature)
+    pi[list(stuck_cells)] = np.eye(5)[STAY]
+    return pi
+
+
+def theta_policy(floor: Floor, kernels, sigma: float, theta, temperature: float) -> np.ndarray:
+    """``theta``: softmax policy of an explicit theta (K*5,) on fixed kernels."""
+    F = fixed_features(floor, kernel_centres(floor, kernels), sigma)
+    theta = np.asarray(theta, dtype=float)
+    if temperature == 0:
+        return greedy_policy(np.einsum("sal,la->sa", F, theta.reshape(-1, 5)))
+    return softmax_policy(F, theta, temperature)
+
+
+def single_robot_policy(floor: Floor, r2) -> np.ndarray:
+    """The (n, 5) hidden policy for a single-robot scenario section ``r2`` (config.Robot2)."""
+    if r2.policy == "goal":
+        return goal_policy(floor, r2.goal, r2.gamma, r2.temperature)
+    if r2.policy == "stuck":
+        return stuck_policy(floor, r2.goal, r2.gamma, r2.temperature, r2.stuck_cells)
+    if r2.policy == "theta":
+        return theta_policy(floor, r2.kernels, r2.sigma, r2.theta, r2.temperature)
+    raise ValueError(f"robot2.policy {r2.policy!r} depends on robot1 and needs a two-robot loop")

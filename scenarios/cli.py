@@ -1,0 +1,125 @@
+"""The ``proactive`` command line.
+
+Every subcommand that reads a scenario takes ``--seed N`` and repeated
+``--set section.key=value``.  Bad input exits with status 2 and one line naming
+the file, the key and the problem; no run folder is left behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from inference.result import FitError
+from scenarios.config import Scenario, ScenarioError, load_scenario
+
+USAGE_ERROR = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2
+        self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def _scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario TOML file")
+    p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="SECTION.KEY=VALUE",
+                   help="override a scenario key (repeatable), e.g. --set inference.estimator=pgpe")
+    p.add_argument("--force", action="store_true", help="replace an existing output folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary table")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="proactive", description=(
+        "Active policy inference on a factory floor: robot1 watches robot2's cells, infers "
+        "robot2's hidden policy with uncertainty, and plans against it."))
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = sub.add_parser("run", help="run a scenario's loop end to end and write a run folder")
+    _scenario_args(run)
+    run.add_argument("--out", default=None, help="run folder (default runs/<name>-<time>)")
+    inf = sub.add_parser("infer", help="fit robot2's policy to given trajectories")
+    _scenario_args(inf)
+    inf.add_argument("--data", required=True, help="trajectory file (.npz with 'states')")
+    inf.add_argument("--out", required=True, help="run folder to write")
+    return ap
+
+
+def _progress(sc: Scenario, quiet: bool):
+    from tqdm import tqdm
+
+    total = sc.inference.max_iterations if sc.inference.estimator == "pgpe" else None
+    return tqdm(total=total, desc=f"fit {sc.inference.estimator}+{sc.inference.likelihood}",
+                unit="it", disable=quiet, file=sys.stderr, leave=False)
+
+
+def _print_table(summary: dict, folder: Path) -> None:
+    rows = [("scenario", summary["scenario"]), ("seed", summary["seed"]),
+            ("estimator", f"{summary['estimator']} + {summary['likelihood']}"),
+            ("final L1", f"{summary['final_l1']:.4f}"),
+            ("error fraction", f"{summary['final_error_fraction']:.4f}"),
+            ("iterations", summary["iterations"]),
+            ("inference time", f"{summary['timings']['inference']:.3f} s"),
+            ("total time", f"{summary['timings']['total']:.3f} s")]
+    for k, v in rows:
+        print(f"  {k:<16} {v}")
+    print(f"summary: {folder / 'summary.json'}")
+    print(f"plots:   {folder / 'plots'}/")
+
+
+def _run(args, sc: Scenario) -> Path:
+    from planner.loops import infer_batch, run_batch
+    from planner.world import make_floor
+    from scenarios.data import load_trajectories
+    from scenarios.report import write_run
+    from scenarios.runfolder import atomic_folder
+
+    if sc.loop.algorithm != "batch":
+        raise ScenarioError(sc.source, "loop.algorithm", f"{sc.loop.algorithm!r} is not available "
+                            "yet in this version (only \"batch\")")
+    if sc.loop.backend != "discrete":
+        raise ScenarioError(sc.source, "loop.backend", f"{sc.loop.backend!r} is not available yet "
+                            "in this version (only \"discrete\")")
+    if sc.robot2.policy in ("repulsive", "attracted"):
+        raise ScenarioError(sc.source, "robot2.policy", f"{sc.robot2.policy!r} depends on robot1; "
+                            "single-robot runs take goal, stuck or theta")
+    t0 = time.perf_counter()
+    if args.command == "infer":
+        states = load_trajectories(args.data, make_floor(sc.floor))
+        out_dir = Path(args.out)
+    else:
+        states = None
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        out_dir = Path(args.out) if args.out else Path("runs") / f"{sc.name}-{stamp}"
+    with atomic_folder(out_dir, force=args.force) as tmp:
+        with _progress(sc, args.quiet) as bar:
+            try:
+                out = run_batch(sc, bar) if states is None else infer_batch(sc, states, bar)
+            except ValueError as err:  # data that no action can produce
+                raise ScenarioError(args.data, "states", str(err)) from None
+        out.timings["total"] = time.perf_counter() - t0
+        summary = write_run(tmp, sc, out)
+    if not args.quiet:
+        _print_table(summary, out_dir)
+    return out_dir
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        sc = load_scenario(args.scenario, args.overrides, args.seed)
+        _run(args, sc)
+    except ScenarioError as err:
+        print(f"proactive: error: {err}", file=sys.stderr)
+        return USAGE_ERROR
+    except FitError as err:
+        print(f"proactive: error: {args.scenario}: inference: {err}", file=sys.stderr)
+        return USAGE_ERROR
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,732 @@
+"""Scenario files: TOML text -> validated, frozen dataclasses (DESIGN.md §6).
+
+This module is the only place that validates a scenario; code downstream trusts a
+:class:`Scenario`.  Every field is checked by one row of a small table (``_SPECS``):
+a parser that takes the raw TOML value and returns the stored value or raises.  Defaults
+come from the dataclasses themselves, except the two that depend on the floor
+(``robot2.goal`` = ``cols - 1``, the north-east corner, and ``robot1.start`` = ``n - 1``).
+Cross-field rules run after every field has passed, in a fixed order.
+
+Bad input raises :class:`ScenarioError`, whose text is one line
+``"<file>: <section.key>: <problem>"``.
+
+Cells are row-major with cell 0 the north-west corner; actions are ordered
+``Stay, North, South, East, West`` everywhere.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import re
+import tomllib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import MISSING, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+N_ACTIONS = 5
+"""Actions per cell: Stay, North, South, East, West."""
+
+POLICIES = ("goal", "repulsive", "attracted", "stuck", "theta")
+PLANNERS = ("em", "vi")
+LIKELIHOODS = ("exact", "outcome")
+ESTIMATORS = ("laplace", "pgpe")
+ALGORITHMS = ("single", "update", "multi", "batch")
+BACKENDS = ("discrete", "physics")
+SECTIONS = ("floor", "robot2", "robot1", "inference", "loop")
+"""The scenario's tables, in file (and validation) order; only ``floor`` is required."""
+
+
+class ScenarioError(Exception):
+    """Bad user input.  ``str(err)`` is one line: ``"<file>: <key>: <problem>"``.
+
+    ``key`` is the dotted key (``"inference.temperature"``), a section name, or ``"-"``
+    when no key applies (unreadable file).  ``file`` is ``"--set"`` for a malformed
+    command-line override.
+    """
+
+    def __init__(self, file: str, key: str, problem: str):
+        self.file = _one_line(str(file))
+        self.key = _one_line(str(key))
+        self.problem = _one_line(str(problem))
+        super().__init__(f"{self.file}: {self.key}: {self.problem}")
+
+    def __reduce__(self):  # keeps the exception picklable (sweep executors)
+        return type(self), (self.file, self.key, self.problem)
+
+
+# ----------------------------------------------------------------------------- dataclasses
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The factory floor: a rows x cols grid of cells, cell 0 north-west, row-major."""
+
+    rows: int
+    """Number of rows, north to south (>= 1; rows * cols >= 2). Required."""
+    cols: int
+    """Number of columns, west to east (>= 1). Required."""
+    obstacles: tuple[int, ...] = ()
+    """Hazard cells; they are sinks: a robot that enters one stays there forever."""
+    shelves: tuple[int, ...] = ()
+    """Blocking cells: a move into one is a Stay; never occupied."""
+    slip: float = 0.2
+    """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2)."""
+    cell_size: float = 0.5
+    """Side of one cell in metres (physics backend), > 0."""
+
+    @property
+    def n(self) -> int:
+        """Number of cells, rows * cols."""
+        return self.rows * self.cols
+
+
+@dataclass(frozen=True, kw_only=True)
+class Robot2:
+    """The uncontrollable robot: its hidden policy is the ground truth for evaluation."""
+
+    policy: str = "goal"
+    """Hidden policy: goal | repulsive | attracted | stuck | theta (DESIGN.md §4)."""
+    goal: int
+    """robot2's goal cell; when loaded and absent, cols - 1 (the north-east corner)."""
+    temperature: float = 0.0
+    """Softmax temperature of the hidden policy, >= 0; 0 takes the argmax."""
+    gamma: float = 0.9
+    """Discount of robot2's own value iteration, in (0, 1)."""
+    start: int | str = "uniform"
+    """Start cell of every trajectory, or "uniform" over the free cells."""
+    stuck_cells: tuple[int, ...] = ()
+    """Cells where robot2 Stays with probability 1 (policy "stuck", which needs them)."""
+    kernels: str | tuple[int, ...] = "all"
+    """Centres of the fixed kernels of the theta/repulsive/attracted policies: "all" or cells."""
+    sigma: float = 2.0
+    """Width of those kernels, > 0 (Table 3.1: 2.0)."""
+    mobile_sigma: float = 1.0
+    """Width of the mobile kernel centred on robot1, > 0 (Table 3.1: 1.0)."""
+    mobile_theta: tuple[float, ...] = (0.0, -0.9, -0.9, -0.9, -0.9)
+    """Mobile-kernel weights for Stay, North, South, East, West (Table 3.1); 5 numbers."""
+    theta: tuple[float, ...] | None = None
+    """Policy "theta": K*5 weights, kernel-major (index l*5 + a), K = number of kernels."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Robot1:
+    """The controllable robot (two-robot scenarios only)."""
+
+    start: int
+    """Start cell; when loaded and absent, n - 1 (the south-east corner)."""
+    goal: int = 0
+    """Goal cell: reward 1 for Stay on it."""
+    planner: str = "em"
+    """Planner: em (Toussaint & Storkey) | vi (value iteration)."""
+    gamma: float = 0.9
+    """Discount, in (0, 1) (Table 3.2: 0.9)."""
+    em_iterations: int = 100
+    """EM iterations Z, >= 1 (Table 3.2: 100)."""
+    horizon: int = 15
+    """EM planning horizon H, >= 1 (Table 3.2: 15)."""
+
+
+@dataclass(frozen=True)
+class Inference:
+    """How robot1 infers robot2's policy (Ch. 2 and 4)."""
+
+    kernels: str | tuple[int, ...] = "all"
+    """Centres of the fixed Gaussian kernels: "all" (every cell) or a list of cells."""
+    sigma: float = 1.1
+    """Kernel width sigma_l, > 0 (Table 2.2: 1.1)."""
+    mobile_kernel: bool = False
+    """Add the mobile kernel centred on robot1's cell (§3.2.1); needs [robot1]."""
+    mobile_sigma: float = 2.0
+    """Width of the mobile kernel, > 0."""
+    temperature: float = 0.1
+    """Temperature kappa of the inferred policy (Eq. 2.4), > 0."""
+    likelihood: str = "exact"
+    """exact (hidden action summed out) | outcome (the thesis's Eq. 2.10)."""
+    estimator: str = "laplace"
+    """laplace (MAP + curvature) | pgpe (the thesis's Sect. 2.3.1)."""
+    samples: int = 5000
+    """PGPE samples m per iteration, >= 1."""
+    step: float | str = 1e-5
+    """PGPE step lambda, > 0, or "auto" (Eq. 4.4)."""
+    step_scale: float = 10.0
+    """Gamma of Eq. 4.4 (used when step = "auto"), > 0."""
+    momentum: float = 0.0
+    """PGPE momentum eta, in [0, 1)."""
+    mu0: float = 0.0
+    """Prior / initial parameter mean."""
+    nu0: float = 1.0
+    """Prior / initial parameter standard deviation, > 0."""
+    nu_min: float = 0.2
+    """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
+    history: int = 60
+    """Moving-average buffer Lambda of HIST(L), >= 1."""
+    tolerance: float = 0.001
+    """Termination when the change of HIST(L) is below zeta, >= 0."""
+    min_iterations: int = 120
+    """Iterations before termination may trigger, >= 1."""
+    max_iterations: int = 5000
+    """Hard cap on iterations, >= min_iterations."""
+    known_threshold: float = 0.4
+    """vartheta of Eq. 4.2: a parameter is unknown when nu_w > vartheta, >= 0."""
+
+
+@dataclass(frozen=True)
+class Loop:
+    """The closed loop around inference (Alg. 1, 3, 4, or one batch of data)."""
+
+    algorithm: str = "batch"
+    """single (Alg. 1) | update (Alg. 3) | multi (Alg. 4, needs [robot1]) | batch (one data set)."""
+    batches: int = 1
+    """Number of batches B, >= 1."""
+    trajectories: int = 5000
+    """Trajectories per batch, >= 1."""
+    length: int = 10
+    """Steps per trajectory tau, >= 1."""
+    active: bool = True
+    """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
+    bonus_weight: float = 1.0
+    """epsilon of Eq. 4.5, >= 0."""
+    backend: str = "discrete"
+    """discrete (sampled T) | physics (MuJoCo)."""
+    trials: int = 1
+    """Independent trials (sweeps), >= 1."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """One fully resolved scenario."""
+
+    name: str = "scenario"
+    """Run-folder prefix; when loaded and absent, the file's stem."""
+    seed: int = 0
+    """Root seed of every random stream, >= 0."""
+    floor: Floor
+    """The floor."""
+    robot2: Robot2
+    """The uncontrollable robot."""
+    robot1: Robot1 | None = None
+    """The controllable robot; None in single-robot scenarios."""
+    inference: Inference = Inference()
+    """Inference settings."""
+    loop: Loop = Loop()
+    """Loop settings."""
+    source: str = field(default="", compare=False)
+    """The path the scenario was read from ("" for a dict); not part of equality."""
+
+
+def resolve_kernels(kernels: str | Sequence[int], n: int) -> tuple[int, ...]:
+    """Kernel centre cells: every cell for "all", else the given cells."""
+    return tuple(range(n)) if kernels == "all" else tuple(kernels)
+
+
+# ----------------------------------------------------------------------------- parsers
+# A parser takes (raw value, env) and returns the value to store or raises _Bad(problem).
+# env maps dotted keys already parsed ("floor.rows", ...) to their values.
+
+
+class _Bad(Exception):
+    """One value's problem; the caller adds file and key."""
+
+
+Parser = Callable[[Any, Mapping[str, Any]], Any]
+
+
+def _one_line(text: str) -> str:
+    """text with any line breaks (\\n, \\r, U+2028, ...) turned into spaces."""
+    lines = text.splitlines()
+    return text if lines == [text] else " ".join(line.strip() for line in lines)
+
+
+def _show(v: Any) -> str:
+    """A short, one-line description of a raw value for messages."""
+    kind = {bool: "boolean", int: "integer", float: "float", str: "string",
+            list: "array", dict: "table"}.get(type(v), type(v).__name__)
+    if isinstance(v, bool):
+        text = "true" if v else "false"
+    elif isinstance(v, dict):
+        return "a table"
+    else:
+        text = repr(v)
+    if len(text) > 60:
+        text = text[:57] + "..."
+    return f"{kind} {text}"
+
+
+def _is_int(v: Any) -> bool:
+    return type(v) is int
+
+
+def _is_num(v: Any) -> bool:
+    return type(v) in (int, float)
+
+
+def _bounds(gt=None, ge=None, lt=None, le=None) -> str:
+    lo = f"({gt}" if gt is not None else f"[{ge}" if ge is not None else None
+    hi = f"{lt})" if lt is not None else f"{le}]" if le is not None else None
+    if lo and hi:
+        return f"in {lo}, {hi}"
+    if lo:
+        return f"> {gt}" if gt is not None else f">= {ge}"
+    if hi:
+        return f"< {lt}" if lt is not None else f"<= {le}"
+    return ""
+
+
+def _in_bounds(x, gt=None, ge=None, lt=None, le=None) -> bool:
+    return ((gt is None or x > gt) and (ge is None or x >= ge)
+            and (lt is None or x < lt) and (le is None or x <= le))
+
+
+def _integer(ge: int | None = None) -> Parser:
+    rng = _bounds(ge=ge)
+
+    def parse(v, env):
+        if not _is_int(v):
+            raise _Bad(f"must be an integer{' ' * bool(rng)}{rng}, got {_show(v)}")
+        if not _in_bounds(v, ge=ge):
+            raise _Bad(f"must be {rng}, got {v}")
+        return v
+    return parse
+
+
+def _number(gt=None, ge=None, lt=None, le=None) -> Parser:
+    rng = _bounds(gt, ge, lt, le)
+
+    def parse(v, env):
+        if not _is_num(v) or not math.isfinite(v):
+            raise _Bad(f"must be a finite number{' ' * bool(rng)}{rng}, got {_show(v)}")
+        if not _in_bounds(v, gt, ge, lt, le):
+            raise _Bad(f"must be {rng}, got {float(v)!r}")
+        return float(v)
+    return parse
+
+
+def _boolean(v, env):
+    if type(v) is not bool:
+        raise _Bad(f"must be true or false, got {_show(v)}")
+    return v
+
+
+def _choice(*options: str) -> Parser:
+    def parse(v, env):
+        if not isinstance(v, str) or v not in options:
+            raise _Bad(f"must be one of {' | '.join(options)}, got {_show(v)}")
+        return v
+    return parse
+
+
+def _name(v, env):
+    if not isinstance(v, str) or not v.strip():
+        raise _Bad(f"must be a non-empty string, got {_show(v)}")
+    if v in (".", "..") or any(c in v for c in "/\\") or not v.isprintable():
+        raise _Bad(f"must be usable as a folder name (no '/', '\\' or control characters), "
+                   f"got {_show(v)}")
+    return v
+
+
+def _n(env: Mapping[str, Any]) -> int:
+    return env["floor.rows"] * env["floor.cols"]
+
+
+def _on_floor(c: int, env) -> int:
+    n = _n(env)
+    if not 0 <= c < n:
+        raise _Bad(f"cell {c} is off the floor (cells are 0..{n - 1})")
+    return c
+
+
+def _cell(v, env):
+    if not _is_int(v):
+        raise _Bad(f"must be a cell (an integer), got {_show(v)}")
+    return _on_floor(v, env)
+
+
+def _cells(nonempty: bool = False) -> Parser:
+    def parse(v, env):
+        if not isinstance(v, list) or not all(_is_int(c) for c in v):
+            raise _Bad(f"must be an array of cells (integers), got {_show(v)}")
+        if nonempty and not v:
+            raise _Bad("must not be empty")
+        seen: set[int] = set()
+        for c in v:
+            _on_floor(c, env)
+            if c in seen:
+                raise _Bad(f"cell {c} is listed twice")
+            seen.add(c)
+        return tuple(v)
+    return parse
+
+
+def _cell_or(word: str) -> Parser:
+    def parse(v, env):
+        if v == word:
+            return word
+        if not _is_int(v):
+            raise _Bad(f'must be a cell (an integer) or "{word}", got {_show(v)}')
+        return _on_floor(v, env)
+    return parse
+
+
+def _cells_or(word: str) -> Parser:
+    cells = _cells(nonempty=True)
+
+    def parse(v, env):
+        if v == word:
+            return word
+        if not isinstance(v, list):
+            raise _Bad(f'must be an array of cells or "{word}", got {_show(v)}')
+        return cells(v, env)
+    return parse
+
+
+def _number_or(word: str, gt: float) -> Parser:
+    num = _number(gt=gt)
+
+    def parse(v, env):
+        if v == word:
+            return word
+        if not _is_num(v):
+            raise _Bad(f'must be a number > {gt} or "{word}", got {_show(v)}')
+        return num(v, env)
+    return parse
+
+
+def _finite_list(v: Any) -> bool:
+    return isinstance(v, list) and all(_is_num(x) and math.isfinite(x) for x in v)
+
+
+def _floats(length: int) -> Parser:
+    def parse(v, env):
+        if not _finite_list(v) or len(v) != length:
+            raise _Bad(f"must be an array of {length} finite numbers, got {_show(v)}")
+        return tuple(float(x) for x in v)
+    return parse
+
+
+def _theta(v, env):
+    """A flat array of numbers, or an array of arrays of 5 numbers (one per kernel)."""
+    if _finite_list(v):
+        return tuple(float(x) for x in v)
+    if isinstance(v, list) and all(_finite_list(r) and len(r) == N_ACTIONS for r in v):
+        return tuple(float(x) for r in v for x in r)
+    raise _Bad(f"must be an array of finite numbers or an array of arrays of {N_ACTIONS} "
+               f"numbers, got {_show(v)}")
+
+
+_UNIT_OPEN = _number(gt=0, lt=1)
+_POSITIVE = _number(gt=0)
+_NONNEG = _number(ge=0)
+_COUNT = _integer(ge=1)
+
+_SPECS: dict[type, dict[str, Parser]] = {
+    Scenario: {"name": _name, "seed": _integer(ge=0)},
+    Floor: {
+        "rows": _COUNT, "cols": _COUNT, "obstacles": _cells(), "shelves": _cells(),
+        "slip": _number(ge=0, le=1), "cell_size": _POSITIVE,
+    },
+    Robot2: {
+        "policy": _choice(*POLICIES), "goal": _cell, "temperature": _NONNEG,
+        "gamma": _UNIT_OPEN, "start": _cell_or("uniform"), "stuck_cells": _cells(),
+        "kernels": _cells_or("all"), "sigma": _POSITIVE, "mobile_sigma": _POSITIVE,
+        "mobile_theta": _floats(N_ACTIONS), "theta": _theta,
+    },
+    Robot1: {
+        "start": _cell, "goal": _cell, "planner": _choice(*PLANNERS), "gamma": _UNIT_OPEN,
+        "em_iterations": _COUNT, "horizon": _COUNT,
+    },
+    Inference: {
+        "kernels": _cells_or("all"), "sigma": _POSITIVE, "mobile_kernel": _boolean,
+        "mobile_sigma": _POSITIVE, "temperature": _POSITIVE,
+        "likelihood": _choice(*LIKELIHOODS), "estimator": _choice(*ESTIMATORS),
+        "samples": _COUNT, "step": _number_or("auto", gt=0), "step_scale": _POSITIVE,
+        "momentum": _number(ge=0, lt=1), "mu0": _number(), "nu0": _POSITIVE,
+        "nu_min": _NONNEG, "history": _COUNT, "tolerance": _NONNEG,
+        "min_iterations": _COUNT, "max_iterations": _COUNT, "known_threshold": _NONNEG,
+    },
+    Loop: {
+        "algorithm": _choice(*ALGORITHMS), "batches": _COUNT, "trajectories": _COUNT,
+        "length": _COUNT, "active": _boolean, "bonus_weight": _NONNEG,
+        "backend": _choice(*BACKENDS), "trials": _COUNT,
+    },
+}
+"""Per dataclass: its file keys, in validation order, and their parsers."""
+
+_SECTION_TYPES: dict[str, type] = {
+    "floor": Floor, "robot2": Robot2, "robot1": Robot1, "inference": Inference, "loop": Loop,
+}
+
+_FLOOR_DEFAULTS: dict[str, Callable[[Mapping[str, Any]], Any]] = {
+    "robot2.goal": lambda env: env["floor.cols"] - 1,
+    "robot1.start": lambda env: _n(env) - 1,
+}
+"""Defaults that depend on the floor (dotted key -> env -> value)."""
+
+
+# ----------------------------------------------------------------------------- validation
+
+
+def _dotted(section: str, key: str) -> str:
+    return f"{section}.{key}" if section else key
+
+
+def _unknown(file: str, section: str, key: Any, known: Sequence[str]) -> ScenarioError:
+    close = difflib.get_close_matches(str(key), known, n=1)
+    hint = f" (did you mean {_dotted(section, close[0])}?)" if close else ""
+    return ScenarioError(file, _dotted(section, str(key)), f"unknown key{hint}")
+
+
+def _table(file: str, key: str, v: Any) -> Mapping[str, Any]:
+    if not isinstance(v, Mapping):
+        what = "a scenario must be a table" if key == "-" else f"must be a table [{key}]"
+        raise ScenarioError(file, key, f"{what}, got {_show(v)}")
+    return v
+
+
+def _parse_fields(cls: type, section: str, raw: Mapping[str, Any], file: str,
+                 env: dict[str, Any], filled: set[str],
+                 defaults: Mapping[str, Any] | None = None) -> dict:
+    """Check keys, then parse each field of cls in table order.
+
+    Each value is also recorded in env under its dotted key; keys that took their
+    default are added to filled.
+    """
+    spec = _SPECS[cls]
+    for key in raw:
+        if key not in spec:
+            raise _unknown(file, section, key, list(spec))
+    defaults = {**{f.name: f.default for f in fields(cls) if f.default is not MISSING},
+                **(defaults or {})}
+    values = {}
+    for key, parse in spec.items():
+        dotted = _dotted(section, key)
+        if key in raw:
+            try:
+                value = parse(raw[key], env)
+            except _Bad as err:
+                raise ScenarioError(file, dotted, str(err)) from None
+        elif dotted in _FLOOR_DEFAULTS:
+            value = _FLOOR_DEFAULTS[dotted](env)
+        elif key in defaults:
+            value = defaults[key]
+        else:
+            raise ScenarioError(file, dotted, "missing (required)")
+        if key not in raw:
+            filled.add(dotted)
+        values[key] = env[dotted] = value
+    return values
+
+
+def _free(file: str, key: str, cell: int, floor: Floor, filled: set[str]) -> None:
+    what = ("an obstacle (a sink)" if cell in floor.obstacles
+            else "a shelf" if cell in floor.shelves else None)
+    if what:
+        default = f" ({key} is not set; {cell} is its default)" if key in filled else ""
+        raise ScenarioError(file, key, f"cell {cell} is {what}; pick a free cell{default}")
+
+
+def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
+    """Rules across fields, in a fixed order (after every field passed on its own)."""
+    f, r2, r1, inf, loop = s.floor, s.robot2, s.robot1, s.inference, s.loop
+    if f.n < 2:
+        raise ScenarioError(file, "floor.cols", f"the floor needs at least 2 cells, "
+                            f"got {f.rows}x{f.cols}")
+    both = sorted(set(f.obstacles) & set(f.shelves))
+    if both:
+        raise ScenarioError(file, "floor.shelves", f"cell {both[0]} is also an obstacle")
+    if len(f.obstacles) + len(f.shelves) >= f.n:
+        raise ScenarioError(file, "floor.obstacles", "every cell is an obstacle or a shelf; "
+                            "at least one must be free")
+    _free(file, "robot2.goal", r2.goal, f, filled)
+    if isinstance(r2.start, int):
+        _free(file, "robot2.start", r2.start, f, filled)
+    for c in r2.stuck_cells:
+        if c in f.shelves:
+            raise ScenarioError(file, "robot2.stuck_cells", f"cell {c} is a shelf")
+    if r2.policy == "stuck" and not r2.stuck_cells:
+        raise ScenarioError(file, "robot2.stuck_cells", 'must not be empty for policy "stuck"')
+    k2 = len(resolve_kernels(r2.kernels, f.n))
+    if r2.policy == "theta" and r2.theta is None:
+        raise ScenarioError(file, "robot2.theta", f'missing: policy "theta" needs {k2}*5 = '
+                            f"{k2 * N_ACTIONS} weights ({k2} robot2 kernels x 5 actions)")
+    if r2.theta is not None and len(r2.theta) != k2 * N_ACTIONS:
+        raise ScenarioError(file, "robot2.theta", f"must have {k2}*5 = {k2 * N_ACTIONS} weights "
+                            f"({k2} robot2 kernels x 5 actions), got {len(r2.theta)}")
+    if r2.policy in ("repulsive", "attracted") and r1 is None:
+        raise ScenarioError(file, "robot2.policy", f'policy "{r2.policy}" reacts to robot1 and '
+                            "needs a [robot1] section")
+    if r1 is not None:
+        _free(file, "robot1.start", r1.start, f, filled)
+        _free(file, "robot1.goal", r1.goal, f, filled)
+        if r1.start == r2.start:
+            raise ScenarioError(file, "robot1.start", f"cell {r1.start} is robot2's start "
+                                "(robot1 starts on robot2's cell)")
+    if inf.mobile_kernel and r1 is None:
+        raise ScenarioError(file, "inference.mobile_kernel", "true needs a [robot1] section "
+                            "(the mobile kernel is centred on robot1)")
+    if inf.max_iterations < inf.min_iterations:
+        raise ScenarioError(file, "inference.max_iterations", f"must be >= min_iterations "
+                            f"({inf.min_iterations}), got {inf.max_iterations}")
+    if loop.algorithm == "multi" and r1 is None:
+        raise ScenarioError(file, "loop.algorithm", '"multi" needs a [robot1] section')
+
+
+def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario:
+    """Validate a parsed scenario (as tomllib returns it) and fill in the defaults.
+
+    ``file`` names the source in messages; unless it looks like ``"<...>"`` it is also
+    the scenario's ``source`` and its stem the default ``name``.
+    """
+    file = str(file)
+    is_path = not (file.startswith("<") and file.endswith(">"))
+    raw = _table(file, "-", raw)
+    for key in raw:
+        if key not in _SPECS[Scenario] and key not in _SECTION_TYPES:
+            raise _unknown(file, "", key, [*_SPECS[Scenario], *SECTIONS])
+    env: dict[str, Any] = {}
+    filled: set[str] = set()
+    top = {k: v for k, v in raw.items() if k in _SPECS[Scenario]}
+    values = _parse_fields(Scenario, "", top, file, env, filled,
+                           {"name": Path(file).stem if is_path else "scenario"})
+    if "floor" not in raw:
+        raise ScenarioError(file, "floor", "missing required section [floor] (rows and cols)")
+    for section, cls in _SECTION_TYPES.items():
+        if section in raw or section != "robot1":  # [robot1] is the one optional section
+            table = _table(file, section, raw.get(section, {}))
+            values[section] = cls(**_parse_fields(cls, section, table, file, env, filled))
+    s = Scenario(**values, source=file if is_path else "")
+    _cross_checks(s, file, filled)
+    return s
+
+
+# ----------------------------------------------------------------------------- files and --set
+
+
+def _toml_error_key(text: str, err: tomllib.TOMLDecodeError) -> str:
+    """Best-effort dotted key of the line a TOML syntax error points at, else "-"."""
+    m = re.search(r"at line (\d+)", str(err))
+    if not m:
+        return "-"
+    lines = text.splitlines()[: int(m.group(1))]
+    key = re.match(r"\s*([A-Za-z0-9_-]+)\s*=", lines[-1]) if lines else None
+    if not key:
+        return "-"
+    headers = [h.group(1) for line in lines[:-1]
+               if (h := re.match(r"\s*\[\s*([A-Za-z0-9_-]+)\s*\]", line))]
+    return _dotted(headers[-1] if headers else "", key.group(1))
+
+
+def _override_value(text: str) -> Any:
+    """A --set value: a TOML value if it parses as one, else the plain string."""
+    try:
+        doc = tomllib.loads("v = " + text)
+    except tomllib.TOMLDecodeError:
+        return text
+    return doc["v"] if list(doc) == ["v"] else text
+
+
+def apply_overrides(raw: Mapping[str, Any], overrides: Sequence[str],
+                    file: str = "<dict>") -> dict:
+    """A copy of raw with each "section.key=value" (or "name=x", "seed=3") applied in order.
+
+    A malformed override raises ScenarioError with file "--set"; the values themselves
+    are validated later, with the rest of the scenario.
+    """
+    out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in raw.items()}
+    for item in [overrides] if isinstance(overrides, str) else overrides:
+        key, eq, text = str(item).partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise ScenarioError("--set", key or "-", f"expected section.key=value, got {item!r}")
+        parts = key.split(".")
+        if len(parts) == 1:
+            if key in SECTIONS:
+                raise ScenarioError("--set", key, f"is a section; set one of its keys, "
+                                    f"e.g. {key}.{next(iter(_SPECS[_SECTION_TYPES[key]]))}=...")
+            if key not in _SPECS[Scenario]:
+                raise ScenarioError("--set", key, "unknown top-level key (top-level keys: "
+                                    f"{', '.join(_SPECS[Scenario])})")
+            out[key] = _override_value(text.strip())
+            continue
+        section, name = parts[0], ".".join(parts[1:])
+        if section not in _SECTION_TYPES:
+            raise ScenarioError("--set", key, f"unknown section {section!r} "
+                                f"(sections: {', '.join(SECTIONS)})")
+        if len(parts) > 2 or name not in _SPECS[_SECTION_TYPES[section]]:
+            raise _unknown("--set", section, name, list(_SPECS[_SECTION_TYPES[section]]))
+        table = out.setdefault(section, {})
+        _table(file, section, table)  # the file's [section] may not be a table
+        table[name] = _override_value(text.strip())
+    return out
+
+
+def load_scenario(path: str | os.PathLike, overrides: Sequence[str] = (),
+                  seed: int | None = None) -> Scenario:
+    """Read a scenario file, apply --set overrides and --seed, validate, fill defaults."""
+    file = os.fsdecode(path)
+    try:
+        data = Path(file).read_bytes()
+    except OSError as err:
+        raise ScenarioError(file, "-", f"cannot read the file: {err.strerror or err}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(file, "-", "not a TOML file (not UTF-8 text)") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(file, _toml_error_key(text, err), f"invalid TOML: {err}") from None
+    raw = apply_overrides(raw, overrides, file)
+    if seed is not None:
+        raw["seed"] = seed
+    return scenario_from_dict(raw, file)
+
+
+def _toml_char(c: str) -> str:
+    """One character of a TOML basic string, escaped where TOML requires it."""
+    if c in '"\\':
+        return "\\" + c
+    if c.isprintable():
+        return c
+    return f"\\u{ord(c):04X}" if ord(c) < 0x10000 else f"\\U{ord(c):08X}"
+
+
+def _toml_value(v: Any) -> str:
+    """One value (bool, int, float, str, or a sequence of them) as TOML."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)  # shortest round-tripping form: 1e-05, 0.1, -0.9
+    if isinstance(v, str):
+        return '"' + "".join(_toml_char(c) for c in v) + '"'
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def scenario_to_toml(s: Scenario) -> str:
+    """The fully resolved scenario (every key, defaults filled) as TOML text.
+
+    Reading it back (load_scenario / scenario_from_dict) gives an equal Scenario.
+    None values (no [robot1], no robot2.theta) are left out; ``source`` is not written.
+    """
+    out = [f"name = {_toml_value(s.name)}", f"seed = {_toml_value(s.seed)}"]
+    for section in SECTIONS:
+        obj = getattr(s, section)
+        if obj is None:
+            continue
+        out += ["", f"[{section}]"]
+        for key in _SPECS[type(obj)]:
+            v = getattr(obj, key)
+            if v is None:
+                continue
+            if section == "robot2" and key == "theta":  # one row of 5 weights per kernel
+                rows = [v[i:i + N_ACTIONS] for i in range(0, len(v), N_ACTIONS)]
+                out.append("theta = [\n" + "".join(f"  {_toml_value(r)},\n" for r in rows) + "]")
+            else:
+                out.append(f"{key} = {_toml_value(v)}")
+    return "\n".join(out) + "\n"

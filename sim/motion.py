@@ -1,0 +1,127 @@
+"""The discrete motion model of one robot (thesis Table 2.1) and geodesic distances.
+
+An intended move succeeds with probability ``1 - slip`` and slips to each
+perpendicular neighbour with ``slip / 2``; an outcome that would leave the floor or
+enter a shelf is a Stay; Stay is certain.  Obstacle cells are sinks: a robot that
+enters one stays there under every action.
+
+The model is kept in *successor* form: every (cell, action) has at most three
+outcomes, so ``succ[s, a, k]`` is an outcome cell and ``prob[s, a, k]`` its
+probability (zero-probability slots repeat the cell).  ``dense()`` gives T(s'|s,a).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+from sim.grid import EAST, MOVES, N_ACTIONS, NORTH, PERPENDICULAR, SOUTH, STAY, WEST, Grid
+
+#: Outcome slots per (cell, action): the intended move and the two perpendicular slips.
+SLOTS = 3
+
+
+@dataclass(frozen=True)
+class Floor:
+    """A floor: grid, hazard (sink) cells, shelf (blocking) cells and slip probability."""
+
+    grid: Grid
+    obstacles: tuple[int, ...] = ()
+    shelves: tuple[int, ...] = ()
+    slip: float = 0.2
+
+    @property
+    def n(self) -> int:
+        return self.grid.n
+
+    @cached_property
+    def sink(self) -> np.ndarray:
+        """(n,) bool: obstacle (sink) cells."""
+        m = np.zeros(self.n, dtype=bool)
+        m[list(self.obstacles)] = True
+        return m
+
+    @cached_property
+    def shelf(self) -> np.ndarray:
+        """(n,) bool: shelf cells (never occupied)."""
+        m = np.zeros(self.n, dtype=bool)
+        m[list(self.shelves)] = True
+        return m
+
+    @cached_property
+    def free(self) -> np.ndarray:
+        """(n,) bool: cells that are neither sinks nor shelves (where policies are scored)."""
+        return ~(self.sink | self.shelf)
+
+    @cached_property
+    def neighbours(self) -> np.ndarray:
+        """(n, 5) int: the cell each action's *nominal* move leads to (Stay on wall or shelf)."""
+        cells = np.arange(self.n)
+        row, col = self.grid.to_rc(cells)
+        r2 = row[:, None] + MOVES[None, :, 0]
+        c2 = col[:, None] + MOVES[None, :, 1]
+        ok = self.grid.inside(r2, c2)
+        target = np.where(ok, self.grid.to_cell(np.clip(r2, 0, self.grid.rows - 1),
+                                                np.clip(c2, 0, self.grid.cols - 1)), cells[:, None])
+        blocked = self.shelf[target]
+        return np.where(blocked, cells[:, None], target)
+
+    @cached_property
+    def successors(self) -> tuple[np.ndarray, np.ndarray]:
+        """(succ, prob), each (n, 5, 3): outcome cells and their probabilities."""
+        n, nb = self.n, self.neighbours
+        cells = np.arange(n)
+        succ = np.broadcast_to(cells[:, None, None], (n, N_ACTIONS, SLOTS)).copy()
+        prob = np.zeros((n, N_ACTIONS, SLOTS))
+        prob[:, STAY, 0] = 1.0
+        for a in (NORTH, SOUTH, EAST, WEST):
+            p1, p2 = PERPENDICULAR[a]
+            succ[:, a] = np.stack([nb[:, a], nb[:, p1], nb[:, p2]], axis=1)
+            prob[:, a] = [1.0 - self.slip, self.slip / 2, self.slip / 2]
+        # sinks absorb; shelves are never occupied but get a self-loop to keep rows stochastic
+        absorbing = self.sink | self.shelf
+        succ[absorbing] = cells[absorbing, None, None]
+        prob[absorbing] = 0.0
+        prob[absorbing, :, 0] = 1.0
+        return succ, prob
+
+    def dense(self) -> np.ndarray:
+        """T(s'|s,a) as a dense (n, 5, n) array."""
+        succ, prob = self.successors
+        T = np.zeros((self.n, N_ACTIONS, self.n))
+        s = np.arange(self.n)[:, None, None]
+        a = np.arange(N_ACTIONS)[None, :, None]
+        np.add.at(T, (np.broadcast_to(s, succ.shape), np.broadcast_to(a, succ.shape), succ), prob)
+        return T
+
+    def nominal_action(self, s: np.ndarray, s_next: np.ndarray) -> np.ndarray:
+        """The action whose nominal move explains s -> s' (thesis §2.3.1's action-outcome).
+
+        This is the most probable action for the move under T; Stay when s' = s.
+        Returns -1 where no action's nominal move gives s'.
+        """
+        s, s_next = np.asarray(s), np.asarray(s_next)
+        match = self.neighbours[s] == s_next[..., None]
+        out = np.where(match.any(axis=-1), match.argmax(axis=-1), -1)
+        return np.where(s == s_next, STAY, out)
+
+    @cached_property
+    def geodesic(self) -> np.ndarray:
+        """(n, n) shortest-path distance in moves, around obstacles and shelves.
+
+        Paths run through free cells only; a path may end in (or start from) an
+        obstacle cell but never passes through one.  Shelf cells are unreachable
+        (distance inf).  Computed on the graph where obstacles have no outgoing edges,
+        symmetrised by the shorter direction.
+        """
+        nb = self.neighbours
+        src = np.repeat(np.arange(self.n), 4)
+        dst = nb[:, 1:].ravel()
+        keep = (src != dst) & ~self.sink[src] & ~self.shelf[src] & ~self.shelf[dst]
+        adj = csr_matrix((np.ones(keep.sum()), (src[keep], dst[keep])), shape=(self.n, self.n))
+        d = shortest_path(adj, method="D", directed=True, unweighted=True)
+        return np.minimum(d, d.T)

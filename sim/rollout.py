@@ -1,0 +1,40 @@
+"""The discrete backend: sample trajectories of one robot from a policy and T."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim.motion import Floor
+
+
+def sample_categorical(p: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One draw per row of p (..., k) -> indices (...,), by inverse CDF."""
+    c = np.cumsum(p, axis=-1)
+    u = rng.random(p.shape[:-1] + (1,)) * c[..., -1:]
+    return np.minimum((u >= c).sum(axis=-1), p.shape[-1] - 1)
+
+
+def rollout(floor: Floor, pi: np.ndarray, starts: np.ndarray, length: int,
+            rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Roll out ``len(starts)`` trajectories of ``length`` steps.
+
+    pi: (n, 5) policy; starts: (D,) cells.  Returns states (D, length+1) and the
+    hidden actions (D, length) that were taken.
+    """
+    succ, prob = floor.successors
+    D = len(starts)
+    states = np.empty((D, length + 1), dtype=np.int64)
+    actions = np.empty((D, length), dtype=np.int64)
+    states[:, 0] = starts
+    for t in range(length):
+        s = states[:, t]
+        a = sample_categorical(pi[s], rng)
+        k = sample_categorical(prob[s, a], rng)
+        actions[:, t] = a
+        states[:, t + 1] = succ[s, a, k]
+    return states, actions
+
+
+def sample_starts(dist: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` start cells drawn from a distribution over cells (n,)."""
+    return sample_categorical(np.broadcast_to(dist, (count, len(dist))), rng)

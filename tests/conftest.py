@@ -1,0 +1,19 @@
+"""Shared fixtures: small floors and the thesis's ch2 world."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim.grid import Grid
+from sim.motion import Floor
+
+
+@pytest.fixture(scope="session")
+def ch2_floor() -> Floor:
+    return Floor(Grid(5, 5), (13, 14, 20), (), 0.2)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(1234)

@@ -1,0 +1,115 @@
+import numpy as np
+import pytest
+
+from inference.data import single_transitions
+from inference.features import fixed_features, kernel_centres
+from inference.laplace import fit_laplace
+from inference.likelihood import derivatives, loglik_batch
+from inference.metrics import error_fraction, l1
+from inference.pgpe import auto_step, fit_pgpe
+from inference.policy import softmax_policy
+from inference.result import FitError
+from planner.robot2 import goal_policy
+from sim.grid import Grid
+from sim.motion import Floor
+from sim.rollout import rollout
+
+PGPE_CH2 = dict(samples=5000, step=1e-5, momentum=0.0, nu_min=0.2, history=60, tolerance=1e-3,
+                min_iterations=120, max_iterations=2000)
+
+
+def ch2_data(floor, F, seed, trajectories=5000):
+    rng = np.random.default_rng(seed)
+    pi = goal_policy(floor, 4, 0.9, 0.0)
+    states, _ = rollout(floor, pi, rng.integers(0, 25, trajectories), 10, rng)
+    return pi, single_transitions(floor, F, states)
+
+
+def test_exact_laplace_recovers_a_known_theta():
+    f = Floor(Grid(4, 4), (), (), 0.2)
+    F = fixed_features(f, np.array([0, 3, 12, 15, 5, 10]), 1.5)
+    rng = np.random.default_rng(0)
+    theta = rng.normal(size=30)
+    pi = softmax_policy(F, theta, 1.0)
+    states, _ = rollout(f, pi, rng.integers(0, 16, 20000), 10, rng)
+    fits = [fit_laplace(single_transitions(f, F, states[:n]), 1.0, "exact", mu0=np.zeros(30),
+                        nu0=3.0) for n in (500, 20000)]
+    small, big = fits
+    assert big.converged
+    assert error_fraction(pi, softmax_policy(F, big.mu, 1.0), f.free) < 0.03
+    # the posterior is honest: the truth lies within a few posterior widths
+    assert np.max(np.abs(big.mu - theta) / big.nu) < 5
+    # and it tightens with data, as does the error
+    assert big.nu.mean() < 0.5 * small.nu.mean()
+    assert (error_fraction(pi, softmax_policy(F, big.mu, 1.0), f.free)
+            < error_fraction(pi, softmax_policy(F, small.mu, 1.0), f.free))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_laplace_exact_on_ch2(ch2_floor, seed):
+    F = fixed_features(ch2_floor, kernel_centres(ch2_floor, "all"), 1.1)
+    pi, d = ch2_data(ch2_floor, F, seed)
+    res = fit_laplace(d, 0.1, "exact", mu0=np.zeros(125), nu0=1.0)
+    assert res.converged and np.isfinite(res.nu).all() and (res.nu > 0).all()
+    assert l1(pi, softmax_policy(F, res.mu, 0.1), ch2_floor.free) < 0.4
+    # the MAP is a stationary point of the log posterior
+    _, g, _ = derivatives(d, res.mu, 0.1, "exact")
+    assert np.abs(g - res.mu).max() < 1e-4
+
+
+def test_pgpe_at_the_thesis_settings_stops_by_its_rule(ch2_floor):
+    F = fixed_features(ch2_floor, kernel_centres(ch2_floor, "all"), 1.1)
+    pi, d = ch2_data(ch2_floor, F, 0)
+    res = fit_pgpe(d, 0.1, "outcome", mu=np.zeros(125), nu=np.ones(125),
+                   rng=np.random.default_rng(0), **PGPE_CH2)
+    assert res.converged and 120 <= res.iterations < 2000
+    assert np.isfinite(res.mu).all() and (res.nu >= 0.2).all()
+    h = res.history["loglik"]
+    assert len(h) == res.iterations and np.isfinite(h).all()
+    assert h[-60:].mean() > h[:60].mean()  # it climbed
+
+
+def test_pgpe_step_is_equation_2_7_with_covariance_nu_squared():
+    """One step with eta=0 moves mu by step * grad_mu and nu by step * grad_nu, where
+    the samples are theta = mu + nu * eps (covariance diag(nu^2)) and the gradients
+    are Eq. 2.7's score-function averages; and that score, baselined to cut its
+    variance, agrees with the average analytic gradient at the same samples."""
+    f = Floor(Grid(2, 3), (), (), 0.2)
+    F = fixed_features(f, np.array([0, 5]), 1.0)
+    rng = np.random.default_rng(0)
+    states, _ = rollout(f, np.full((6, 5), 0.2), rng.integers(0, 6, 200), 5, rng)
+    d = single_transitions(f, F, states)
+    mu, nu, m, step = np.full(10, 0.3), np.full(10, 0.5), 200_000, 1e-6
+    res = fit_pgpe(d, 1.0, "exact", mu=mu, nu=nu, samples=m, step=step, momentum=0.0,
+                   nu_min=0.0, history=5, tolerance=0.0, min_iterations=1, max_iterations=1,
+                   rng=np.random.default_rng(5))
+    eps = np.random.default_rng(5).standard_normal((m, 10))
+    theta = mu + nu * eps
+    L = loglik_batch(d, theta, 1.0, "exact")
+    g_mu = ((theta - mu) / nu**2 * L[:, None]).mean(axis=0)
+    g_nu = (((theta - mu) ** 2 - nu**2) / nu**3 * L[:, None]).mean(axis=0)
+    assert np.allclose(res.mu, mu + step * g_mu, rtol=1e-9, atol=1e-12)
+    assert np.allclose(res.nu, nu + step * g_nu, rtol=1e-9, atol=1e-12)
+    g_base = ((theta - mu) / nu**2 * (L - L.mean())[:, None]).mean(axis=0)
+    g_path = np.mean([derivatives(d, t, 1.0, "exact", hessian=False)[1] for t in theta[:4000]],
+                     axis=0)
+    assert np.corrcoef(g_base, g_path)[0, 1] > 0.98
+
+
+def test_pgpe_divergence_is_an_error_not_nan(ch2_floor):
+    F = fixed_features(ch2_floor, kernel_centres(ch2_floor, "all"), 1.1)
+    _, d = ch2_data(ch2_floor, F, 0, trajectories=500)
+    with pytest.raises(FitError, match="diverged"):
+        fit_pgpe(d, 0.1, "outcome", mu=np.zeros(125), nu=np.ones(125),
+                 rng=np.random.default_rng(0), **{**PGPE_CH2, "step": 1e3, "samples": 50})
+
+
+def test_auto_step_equation_4_4(ch2_floor):
+    F = fixed_features(ch2_floor, np.array([0, 24]), 2.0)
+    _, d = ch2_data(ch2_floor, F, 0, trajectories=50)
+    assert auto_step(d, 10.0) == pytest.approx(1 / (-10 * d.outcome_constant()))
+    det = Floor(Grid(5, 5), (), (), 0.0)
+    Fd = fixed_features(det, np.array([0, 24]), 2.0)
+    _, dd = ch2_data(det, Fd, 0, trajectories=50)
+    assert dd.outcome_constant() == 0.0
+    assert auto_step(dd, 10.0) == pytest.approx(1 / (10 * 51))

@@ -1,0 +1,34 @@
+import numpy as np
+
+from inference.features import fixed_features, kernel_values, q_values
+from sim.grid import Grid
+from sim.motion import Floor
+
+
+def test_features_match_equation_2_3_by_loops():
+    f = Floor(Grid(3, 4), (5,), (6,), 0.2)
+    centres = np.array([0, 3, 11])
+    sigma = 1.3
+    F = fixed_features(f, centres, sigma)
+    T, D = f.dense(), f.geodesic
+    for s in range(f.n):
+        for a in range(5):
+            for l, c in enumerate(centres):
+                k = sum(T[s, a, s2] * (np.exp(-D[s2, c] ** 2 / (2 * sigma**2))
+                                       if np.isfinite(D[s2, c]) else 0.0) for s2 in range(f.n))
+                assert np.isclose(F[s, a, l], k)
+
+
+def test_kernel_is_one_at_centre_and_zero_when_unreachable():
+    k = kernel_values(np.array([0.0, 1.0, np.inf]), 2.0)
+    assert k[0] == 1.0 and np.isclose(k[1], np.exp(-1 / 8)) and k[2] == 0.0
+
+
+def test_q_is_linear_in_theta_with_kernel_major_index():
+    F = np.random.default_rng(0).random((4, 5, 3))
+    theta = np.zeros(15)
+    theta[2 * 5 + 3] = 1.0  # kernel 2, action East
+    Q = q_values(F, theta)
+    assert np.allclose(Q[:, 3], F[:, 3, 2]) and np.allclose(np.delete(Q, 3, axis=1), 0)
+    batch = q_values(F, np.stack([theta, 2 * theta]))
+    assert np.allclose(batch[1], 2 * Q)
