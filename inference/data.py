@@ -42,22 +42,52 @@ class Transitions:
         return float((self.count * np.log(t)).sum())
 
 
-def single_transitions(floor: Floor, F: np.ndarray, states: np.ndarray) -> Transitions:
-    """Transitions of one robot from trajectories ``states`` (D, T+1) of cells.
+def _compress(floor: Floor, F: np.ndarray, state: np.ndarray, c: np.ndarray, c2: np.ndarray,
+              where: np.ndarray, n_trajectories: int) -> Transitions:
+    """Merge identical steps (state, c -> c2) of robot2 into counted rows.
 
-    Raises ValueError naming the first step that no action can produce.
+    state, c, c2: (D, T) arrays (feature row, robot2's cell before and after);
+    where: (D, T) bool, the steps to use.  Raises ValueError naming the first step
+    that no action can produce.
     """
-    states = np.asarray(states, dtype=np.int64)
-    s, s2 = states[:, :-1].ravel(), states[:, 1:].ravel()
-    pairs, count = np.unique(s * floor.n + s2, return_counts=True)
+    S = F.shape[0]
+    key = (state * floor.n + c2)[where]
+    pairs, count = np.unique(key, return_counts=True)
     ps, ps2 = pairs // floor.n, pairs % floor.n
+    pc = (np.zeros(S, dtype=np.int64))
+    pc[state[where]] = c[where]  # robot2's cell at each feature row
+    pc = pc[ps]
     succ, prob = floor.successors
-    T = (prob[ps] * (succ[ps] == ps2[:, None, None])).sum(axis=-1)  # (P, 5)
+    T = (prob[pc] * (succ[pc] == ps2[:, None, None])).sum(axis=-1)  # (P, 5)
     impossible = T.sum(axis=1) == 0
     if impossible.any():
         bad = pairs[impossible][0]
-        d, t = np.argwhere((s * floor.n + s2).reshape(states.shape[0], -1) == bad)[0]
-        raise ValueError(f"trajectory {d} step {t}: cell {bad // floor.n} -> {bad % floor.n} "
+        d, t = np.argwhere(where & (state * floor.n + c2 == bad))[0]
+        raise ValueError(f"trajectory {d} step {t}: robot2's cell {c[d, t]} -> {c2[d, t]} "
                          "is not a possible move")
-    label = floor.nominal_action(ps, ps2)
-    return Transitions(ps, F[ps], T, label, count.astype(float), states.shape[0])
+    label = floor.nominal_action(pc, ps2)
+    return Transitions(ps, F[ps], T, label, count.astype(float), n_trajectories)
+
+
+def single_transitions(floor: Floor, F: np.ndarray, states: np.ndarray) -> Transitions:
+    """Transitions of one robot from trajectories ``states`` (D, T+1) of cells."""
+    states = np.asarray(states, dtype=np.int64)
+    c, c2 = states[:, :-1], states[:, 1:]
+    return _compress(floor, F, c, c, c2, np.ones(c.shape, dtype=bool), states.shape[0])
+
+
+def joint_transitions(floor2: Floor, F: np.ndarray, states: np.ndarray,
+                      collision_step: np.ndarray | None = None) -> Transitions:
+    """Robot2's transitions from joint trajectories ``states`` (D, T+1, 2) of cells
+    (robot1, robot2); F (n*n, 5, K) over joint states.  Steps after a collision
+    (``collision_step`` (D,), -1 for none) are dropped; robot2's move in the
+    colliding step itself was observed and is kept."""
+    states = np.asarray(states, dtype=np.int64)
+    n = floor2.n
+    s1, s2 = states[:, :-1, 0], states[:, :-1, 1]
+    T = s1.shape[1]
+    where = np.ones(s1.shape, dtype=bool)
+    if collision_step is not None:
+        cs = np.where(np.asarray(collision_step) < 0, T, collision_step)
+        where = np.arange(T)[None, :] <= cs[:, None]
+    return _compress(floor2, F, s1 * n + s2, s2, states[:, 1:, 1], where, states.shape[0])

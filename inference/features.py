@@ -47,3 +47,26 @@ def q_values(F: np.ndarray, theta: np.ndarray) -> np.ndarray:
     K = F.shape[-1]
     th = np.asarray(theta).reshape(theta.shape[:-1] + (K, N_ACTIONS))
     return np.einsum("sal,...la->...sa", F, th)
+
+
+def mobile_features(floor: Floor, sigma: float) -> np.ndarray:
+    """The mobile kernel of §3.2.1 over joint states: (n*n, 5) with row s1 * n + s2 =
+    sum_{s2'} T(s2'|s2, a) k(s2', s1), the kernel centred on robot1's cell s1."""
+    k = kernel_values(floor.geodesic, sigma)  # (s2', s1)
+    succ, prob = floor.successors  # robot2's own motion model
+    n = floor.n
+    # rows ordered (s1, s2): value[s1, s2, a] = sum_k prob[s2, a, k] * k[succ[s2, a, k], s1]
+    val = np.einsum("sak,sakc->csa", prob, k[succ])
+    return val.reshape(n * n, N_ACTIONS)
+
+
+def joint_features(floor: Floor, centres: np.ndarray, sigma, mobile_sigma: float | None
+                   ) -> np.ndarray:
+    """F over joint states (n*n, 5, K [+1]): robot2's fixed kernels (which depend on s2
+    only), plus the mobile kernel as the last column when ``mobile_sigma`` is given."""
+    n = floor.n
+    fixed = fixed_features(floor, centres, sigma)  # (n, 5, K)
+    F = np.broadcast_to(fixed[None], (n, n) + fixed.shape[1:]).reshape(n * n, N_ACTIONS, -1)
+    if mobile_sigma is None:
+        return np.ascontiguousarray(F)
+    return np.concatenate([F, mobile_features(floor, mobile_sigma)[:, :, None]], axis=2)

@@ -55,12 +55,17 @@ def loglik_batch(data: Transitions, thetas: np.ndarray, kappa: float, kind: str,
                            for i in range(0, len(thetas), chunk)])
 
 
-def _responsibilities(data: Transitions, pi: np.ndarray, kind: str) -> np.ndarray:
+def _responsibilities(data: Transitions, logpi: np.ndarray, kind: str) -> np.ndarray:
+    """r (P, A): one-hot at the label (outcome) or the posterior of the hidden action
+    T_a pi_a / sum_b T_b pi_b (exact), computed in the log domain."""
     if kind == "outcome":
-        r = np.zeros_like(pi)
-        r[np.arange(len(pi)), data.label] = 1.0
+        r = np.zeros_like(logpi)
+        r[np.arange(len(logpi)), data.label] = 1.0
         return r
-    w = data.T * pi
+    with np.errstate(divide="ignore"):
+        z = logpi + np.log(data.T)
+    z -= z.max(axis=1, keepdims=True)
+    w = np.exp(z)
     return w / w.sum(axis=1, keepdims=True)
 
 
@@ -70,7 +75,7 @@ def derivatives(data: Transitions, theta: np.ndarray, kappa: float, kind: str = 
     logpi = log_softmax_policy(_q(data, np.asarray(theta, dtype=float)), kappa)
     pi = np.exp(logpi)
     L = float(_log_terms(data, logpi, kind) @ data.count)
-    r = _responsibilities(data, pi, kind)
+    r = _responsibilities(data, logpi, kind)
     c = data.count[:, None]
     gQ = c * (r - pi) / kappa  # (P, A)
     grad = np.einsum("pa,pal->la", gQ, data.F).ravel()

@@ -37,6 +37,7 @@ class RunOutput:
     pi_hat: np.ndarray
     l1_path: np.ndarray
     timings: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
 
 
 def streams(seed: int, count: int) -> list[np.random.Generator]:
@@ -44,7 +45,7 @@ def streams(seed: int, count: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(count)]
 
 
-def _l1_path(world: SingleWorld, fit_result: FitResult, kappa: float) -> np.ndarray:
+def _l1_path(world, fit_result: FitResult, kappa: float) -> np.ndarray:
     return np.array([l1(world.pi2, softmax_policy(world.F, th, kappa), world.scored)
                      for th in fit_result.history["mu"]])
 

@@ -57,3 +57,50 @@ def single_robot_policy(floor: Floor, r2) -> np.ndarray:
     if r2.policy == "theta":
         return theta_policy(floor, r2.kernels, r2.sigma, r2.theta, r2.temperature)
     raise ValueError(f"robot2.policy {r2.policy!r} depends on robot1 and needs a two-robot loop")
+
+
+def fixed_theta_for_goal(floor: Floor, goal: int, gamma: float, kernels, sigma: float,
+                         kappa: float, weight: float = 10.0) -> np.ndarray:
+    """theta*_FIXED of Table 3.1: the thesis fits its Ch. 2 inference to the goal
+    policy.  We take the MAP of the concave outcome likelihood with every free cell
+    observed ``weight`` times taking the goal policy's action, under a N(0, 1) prior,
+    at temperature ``kappa``.  Returns (K*5,)."""
+    from inference.data import Transitions
+    from inference.laplace import fit_laplace
+
+    F = fixed_features(floor, kernel_centres(floor, kernels), sigma)
+    cells = np.flatnonzero(floor.free)
+    label = goal_policy(floor, goal, gamma, 0.0)[cells].argmax(axis=1)
+    data = Transitions(cells, F[cells], np.ones((len(cells), 5)), label,
+                       np.full(len(cells), weight), len(cells))
+    W = F.shape[2] * 5
+    return fit_laplace(data, kappa, "outcome", mu0=np.zeros(W), nu0=1.0).mu
+
+
+def mobile_policy(floor: Floor, r2) -> np.ndarray:
+    """``repulsive`` / ``attracted`` (Table 3.1): pi2 over joint states (n*n, 5).
+
+    Q(s, a) = theta*_FIXED . phi_fixed(s2, a) + theta_mobile[a] phi_mobile(s1, s2, a),
+    fixed kernels r2.kernels of width r2.sigma, mobile kernel of width
+    r2.mobile_sigma, theta_mobile = r2.mobile_theta (negated for attracted if it was
+    given as the repulsive default), softmax at r2.temperature.
+    """
+    from inference.features import joint_features
+
+    kappa = r2.temperature if r2.temperature > 0 else 1.0
+    theta_fixed = fixed_theta_for_goal(floor, r2.goal, r2.gamma, r2.kernels, r2.sigma, kappa)
+    mob = np.asarray(r2.mobile_theta, dtype=float)
+    if r2.policy == "attracted":
+        mob = np.abs(mob)
+    elif r2.policy == "repulsive":
+        mob = -np.abs(mob)
+    F = joint_features(floor, kernel_centres(floor, r2.kernels), r2.sigma, r2.mobile_sigma)
+    theta = np.concatenate([theta_fixed, mob])
+    return softmax_policy(F, theta, kappa)
+
+
+def joint_robot_policy(floor: Floor, r2) -> np.ndarray:
+    """robot2's hidden policy over joint states (n*n, 5) for a two-robot scenario."""
+    if r2.policy in ("repulsive", "attracted"):
+        return mobile_policy(floor, r2)
+    return np.tile(single_robot_policy(floor, r2), (floor.n, 1))

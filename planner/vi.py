@@ -19,3 +19,26 @@ def value_iteration(T: np.ndarray, R: np.ndarray, gamma: float, tol: float = 1e-
             return V_new, Q, it
         V = V_new
     return V, Q, max_iterations
+
+
+def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
+                           max_iterations: int = 100_000
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """VI on one CSR matrix (S, S) per action, P[a]; R (S, A).
+
+    Stops when the sup-norm change of V is below ``tol``.  Returns V (S,), Q (S, A),
+    the greedy policy (S, A) (ties to the earlier action) and the number of sweeps.
+    """
+    from inference.policy import greedy_policy
+
+    S, A = R.shape
+    V = np.zeros(S)
+    Q = np.empty((S, A))
+    sweeps, change = 0, np.inf
+    while change >= tol and sweeps < max_iterations:
+        for a in range(A):
+            Q[:, a] = R[:, a] + gamma * (P[a] @ V)
+        V_new = Q.max(axis=1)
+        change = np.max(np.abs(V_new - V))
+        V, sweeps = V_new, sweeps + 1
+    return V, Q, greedy_policy(Q), sweeps

@@ -6,9 +6,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from inference.features import fixed_features, kernel_centres
-from planner.robot2 import single_robot_policy
-from sim.grid import Grid
+from inference.features import fixed_features, joint_features, kernel_centres
+from planner.robot2 import joint_robot_policy, single_robot_policy
+from sim.grid import STAY, Grid
+from sim.joint import JointFloor
 from sim.motion import Floor
 
 
@@ -53,3 +54,54 @@ def start_weights(world: SingleWorld, start) -> np.ndarray:
     else:
         w[start] = 1.0
     return w / w.sum()
+
+
+@dataclass(frozen=True)
+class MultiWorld:
+    """A two-robot world (joint states s = s1 * n + s2, collision sink n * n).
+
+    joint: the JointFloor; centres: (K,) fixed kernel centres; F: (n*n, 5, K[+1])
+    features over joint states (the mobile kernel last when enabled); pi2: (n*n, 5)
+    robot2's hidden policy; scored: (n*n,) joint states the L1 is summed over
+    (occupiable, robot2 not in a hazard); R: (S, 5) robot1's reward (1 for Stay on
+    its goal); starts: (n*n,) the joint start distribution.
+    """
+
+    joint: JointFloor
+    centres: np.ndarray
+    F: np.ndarray
+    pi2: np.ndarray
+    scored: np.ndarray
+    R: np.ndarray
+    starts: np.ndarray
+
+    @property
+    def floor(self) -> Floor:
+        return self.joint.floor2
+
+
+def multi_world(sc) -> MultiWorld:
+    """Build the two-robot world of scenario ``sc`` (which has a [robot1] section)."""
+    floor = make_floor(sc.floor)
+    jf = JointFloor(floor, floor)
+    centres = kernel_centres(floor, sc.inference.kernels)
+    F = joint_features(floor, centres, sc.inference.sigma,
+                       sc.inference.mobile_sigma if sc.inference.mobile_kernel else None)
+    s1, s2 = jf.split(np.arange(floor.n ** 2))
+    scored = jf.occupiable & ~floor.sink[s2]
+    R = np.zeros((jf.S, 5))
+    R[: floor.n ** 2, STAY] = ((s1 == sc.robot1.goal) & jf.occupiable).astype(float)
+    w1 = _cell_weights(floor, sc.robot1.start)
+    w2 = _cell_weights(floor, sc.robot2.start)
+    starts = (w1[:, None] * w2[None, :]).ravel() * jf.occupiable
+    return MultiWorld(joint=jf, centres=centres, F=F, pi2=joint_robot_policy(floor, sc.robot2),
+                      scored=scored, R=R, starts=starts / starts.sum())
+
+
+def _cell_weights(floor: Floor, start) -> np.ndarray:
+    w = np.zeros(floor.n)
+    if isinstance(start, str):
+        w[~floor.shelf] = 1.0
+    else:
+        w[start] = 1.0
+    return w

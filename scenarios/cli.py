@@ -45,15 +45,21 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(inf)
     inf.add_argument("--data", required=True, help="trajectory file (.npz with 'states')")
     inf.add_argument("--out", required=True, help="run folder to write")
+    pl = sub.add_parser("plan", help="robot1's plan against robot2's true policy (plan.npz)")
+    _scenario_args(pl)
+    pl.add_argument("--out", required=True, help="folder to write plan.npz into")
     return ap
 
 
 def _progress(sc: Scenario, quiet: bool):
     from tqdm import tqdm
 
+    batches = sc.loop.algorithm in ("multi", "single", "update")
     total = sc.inference.max_iterations if sc.inference.estimator == "pgpe" else None
-    return tqdm(total=total, desc=f"fit {sc.inference.estimator}+{sc.inference.likelihood}",
-                unit="it", disable=quiet, file=sys.stderr, leave=False)
+    desc = (f"{sc.loop.algorithm} batches" if batches
+            else f"fit {sc.inference.estimator}+{sc.inference.likelihood}")
+    return tqdm(total=total, desc=desc, unit="batch" if batches else "it", disable=quiet,
+                file=sys.stderr, leave=False, delay=1.0)
 
 
 def _print_table(summary: dict, folder: Path) -> None:
@@ -71,23 +77,19 @@ def _print_table(summary: dict, folder: Path) -> None:
 
 
 def _run(args, sc: Scenario) -> Path:
-    from planner.loops import infer_batch, run_batch
+    from planner.algorithms import run_scenario
+    from planner.loops import infer_batch
     from planner.world import make_floor
     from scenarios.data import load_trajectories
     from scenarios.report import write_run
     from scenarios.runfolder import atomic_folder
 
-    if sc.loop.algorithm != "batch":
-        raise ScenarioError(sc.source, "loop.algorithm", f"{sc.loop.algorithm!r} is not available "
-                            "yet in this version (only \"batch\")")
-    if sc.loop.backend != "discrete":
-        raise ScenarioError(sc.source, "loop.backend", f"{sc.loop.backend!r} is not available yet "
-                            "in this version (only \"discrete\")")
-    if sc.robot2.policy in ("repulsive", "attracted"):
-        raise ScenarioError(sc.source, "robot2.policy", f"{sc.robot2.policy!r} depends on robot1; "
-                            "single-robot runs take goal, stuck or theta")
+    _check_backend(sc)
     t0 = time.perf_counter()
     if args.command == "infer":
+        if sc.robot1 is not None:
+            raise ScenarioError(sc.source, "robot1", "infer fits single-robot data; remove the "
+                                "[robot1] section")
         states = load_trajectories(args.data, make_floor(sc.floor))
         out_dir = Path(args.out)
     else:
@@ -97,8 +99,10 @@ def _run(args, sc: Scenario) -> Path:
     with atomic_folder(out_dir, force=args.force) as tmp:
         with _progress(sc, args.quiet) as bar:
             try:
-                out = run_batch(sc, bar) if states is None else infer_batch(sc, states, bar)
+                out = run_scenario(sc, bar) if states is None else infer_batch(sc, states, bar)
             except ValueError as err:  # data that no action can produce
+                if states is None:
+                    raise
                 raise ScenarioError(args.data, "states", str(err)) from None
         out.timings["total"] = time.perf_counter() - t0
         summary = write_run(tmp, sc, out)
@@ -107,11 +111,40 @@ def _run(args, sc: Scenario) -> Path:
     return out_dir
 
 
+def _check_backend(sc: Scenario) -> None:
+    if sc.loop.backend != "discrete":
+        raise ScenarioError(sc.source, "loop.backend", f"{sc.loop.backend!r} is not available "
+                            "yet in this version (only \"discrete\")")
+
+
+def _plan(args, sc: Scenario) -> Path:
+    import numpy as np
+
+    from planner.multi import plan
+    from planner.world import multi_world
+    from scenarios.runfolder import atomic_folder, write_summary
+
+    if sc.robot1 is None:
+        raise ScenarioError(sc.source, "robot1", "plan needs a [robot1] section")
+    world = multi_world(sc)
+    pi1, V, info = plan(world, world.pi2, sc.robot1)
+    with atomic_folder(args.out, force=args.force) as tmp:
+        np.savez_compressed(tmp / "plan.npz", V=V, pi1=pi1)
+        write_summary(tmp, {"scenario": sc.name, "seed": sc.seed, "planner": info["planner"],
+                            "iterations": info["iterations"], "seconds": info["seconds"],
+                            "value_at_start": float(np.append(world.starts, 0) @ V)})
+    if not args.quiet:
+        print(f"{info['planner']} plan: {info['iterations']} iterations, {info['seconds']:.3f} s, "
+              f"value at start {float(np.append(world.starts, 0) @ V):.4f}")
+        print(f"plan: {Path(args.out) / 'plan.npz'}")
+    return Path(args.out)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         sc = load_scenario(args.scenario, args.overrides, args.seed)
-        _run(args, sc)
+        {"run": _run, "infer": _run, "plan": _plan}[args.command](args, sc)
     except ScenarioError as err:
         print(f"proactive: error: {err}", file=sys.stderr)
         return USAGE_ERROR

@@ -96,7 +96,8 @@ class Robot2:
     gamma: float = 0.9
     """Discount of robot2's own value iteration, in (0, 1)."""
     start: int | str = "uniform"
-    """Start cell of every trajectory, or "uniform" over the free cells."""
+    """Start cell of every trajectory, or "uniform" over all cells but shelves (hazards
+    included, as in the thesis's Fig. 2.2)."""
     stuck_cells: tuple[int, ...] = ()
     """Cells where robot2 Stays with probability 1 (policy "stuck", which needs them)."""
     kernels: str | tuple[int, ...] = "all"
@@ -115,8 +116,9 @@ class Robot2:
 class Robot1:
     """The controllable robot (two-robot scenarios only)."""
 
-    start: int
-    """Start cell; when loaded and absent, n - 1 (the south-east corner)."""
+    start: int | str
+    """Start cell, or "uniform" (with robot2's start, uniform over distinct cell pairs);
+    when loaded and absent, n - 1 (the south-east corner)."""
     goal: int = 0
     """Goal cell: reward 1 for Stay on it."""
     planner: str = "em"
@@ -434,7 +436,8 @@ _SPECS: dict[type, dict[str, Parser]] = {
         "mobile_theta": _floats(N_ACTIONS), "theta": _theta,
     },
     Robot1: {
-        "start": _cell, "goal": _cell, "planner": _choice(*PLANNERS), "gamma": _UNIT_OPEN,
+        "start": _cell_or("uniform"), "goal": _cell, "planner": _choice(*PLANNERS),
+        "gamma": _UNIT_OPEN,
         "em_iterations": _COUNT, "horizon": _COUNT,
     },
     Inference: {
@@ -558,9 +561,10 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
         raise ScenarioError(file, "robot2.policy", f'policy "{r2.policy}" reacts to robot1 and '
                             "needs a [robot1] section")
     if r1 is not None:
-        _free(file, "robot1.start", r1.start, f, filled)
+        if isinstance(r1.start, int):
+            _free(file, "robot1.start", r1.start, f, filled)
         _free(file, "robot1.goal", r1.goal, f, filled)
-        if r1.start == r2.start:
+        if isinstance(r1.start, int) and r1.start == r2.start:
             raise ScenarioError(file, "robot1.start", f"cell {r1.start} is robot2's start "
                                 "(robot1 starts on robot2's cell)")
     if inf.mobile_kernel and r1 is None:

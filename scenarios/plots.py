@@ -430,3 +430,31 @@ def plot_nu_history(path, nu: np.ndarray, *, kernel_labels: Sequence[str] | None
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_curves(path, x: np.ndarray, series: dict, *, xlabel: str = "batch", ylabel: str = "",
+                title: str = "", ylim: tuple[float, float] | None = None) -> Path:
+    """Lines with optional bands: series maps a label to y (N,) or (y, lo, hi) arrays
+    (e.g. a mean and its 95% interval over trials, Figs 4.3–4.7)."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    try:
+        for i, (label, ys) in enumerate(series.items()):
+            color = f"C{i}"
+            if isinstance(ys, tuple):
+                y, lo, hi = (np.asarray(v, dtype=float) for v in ys)
+                ax.fill_between(x, lo, hi, color=color, alpha=0.2, linewidth=0)
+            else:
+                y = np.asarray(ys, dtype=float)
+            ax.plot(x, y, color=color, label=label, linewidth=1.6)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        if ylim is not None:
+            ax.set_ylim(*ylim)
+        if title:
+            ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(frameon=False)
+        fig.tight_layout()
+        return _save(fig, path)
+    finally:
+        plt.close(fig)

@@ -8,6 +8,7 @@ import numpy as np
 
 from inference.activity import omega, start_distribution
 from planner.loops import RunOutput
+from planner.world import MultiWorld
 from scenarios import plots
 from scenarios.config import Scenario, scenario_to_toml
 from scenarios.data import save_trajectories
@@ -18,19 +19,21 @@ def summary_of(sc: Scenario, out: RunOutput) -> dict:
     """summary.json's content (DESIGN.md §6)."""
     last = out.batches[-1]
     multi = last["goal_reached"] is not None
-    n_traj = sum(b["trajectories"] for b in out.batches)
+    n_traj = last["trajectories"]
     return {
         "scenario": sc.name,
         "scenario_file": sc.source,
         "seed": sc.seed,
         "algorithm": sc.loop.algorithm,
+        "active": sc.loop.active,
         "backend": sc.loop.backend,
         "estimator": sc.inference.estimator,
         "likelihood": sc.inference.likelihood,
+        "planner": sc.robot1.planner if sc.robot1 else None,
         "final_l1": last["l1"],
         "final_error_fraction": last["error_fraction"],
         "goal_reach_rate": sum(b["goal_reached"] for b in out.batches) / n_traj if multi else None,
-        "collision_rate": (sum(b["collisions"] for b in out.batches) / n_traj) if multi else None,
+        "collision_rate": sum(b["collisions"] for b in out.batches) / n_traj if multi else None,
         "iterations": out.fit.iterations,
         "converged": out.fit.converged,
         "batches": out.batches,
@@ -39,34 +42,73 @@ def summary_of(sc: Scenario, out: RunOutput) -> dict:
     }
 
 
+def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
+    w, fl = out.world, out.world.floor
+    R, C, n = fl.grid.rows, fl.grid.cols, fl.n
+    kern = tuple(int(c) for c in w.centres)
+    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck", "repulsive",
+                                                  "attracted") else None
+    title = (f"inferred ({sc.inference.estimator}+{sc.inference.likelihood}, "
+             f"L1 {out.batches[-1]['l1']:.3f})")
+    if not isinstance(w, MultiWorld):
+        plots.plot_policy_pair(p / "policy.png", R, C, w.pi2, out.pi_hat, goal=goal, kernels=kern,
+                               titles=("hidden policy of robot2", title), **geo)
+        return
+    # Fig. 3.3: robot2's policy given robot1's cell, at robot1's start and goal
+    cells = {"start": sc.robot1.start if isinstance(sc.robot1.start, int) else n - 1,
+             "goal": sc.robot1.goal}
+    for name, c1 in cells.items():
+        rows = slice(c1 * n, (c1 + 1) * n)
+        pt, ph = w.pi2[rows].copy(), out.pi_hat[rows].copy()
+        pt[c1] = ph[c1] = 0.2  # robot2 is never on robot1's cell
+        plots.plot_policy_pair(p / f"policy_robot1_at_{name}.png", R, C, pt, ph, goal=goal,
+                               kernels=kern, highlight=c1, **geo,
+                               titles=(f"hidden pi2, robot1 at {c1}", title))
+
+
 def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
     """Fill ``folder`` with the run folder of DESIGN.md §6; returns the summary."""
     w, fl = out.world, out.world.floor
+    multi = isinstance(w, MultiWorld)
     (folder / "scenario.toml").write_text(scenario_to_toml(sc))
-    save_trajectories(folder / "trajectories.npz", out.states, hidden_actions2=out.hidden_actions)
+    extra = {k: v for k, v in out.extra.items() if k in ("actions1", "collision_step")}
+    save_trajectories(folder / "trajectories.npz", out.states, hidden_actions2=out.hidden_actions,
+                      **extra)
     hist = out.fit.history
+    om = omega(w.F, out.fit.nu, sc.inference.known_threshold)
     np.savez_compressed(
         folder / "posterior.npz", mu=out.fit.mu, nu=out.fit.nu, pi_hat=out.pi_hat, pi_true=w.pi2,
-        kernels=w.centres, history_mu=hist["mu"], history_nu=hist["nu"],
+        kernels=w.centres, omega=om, history_mu=hist["mu"], history_nu=hist["nu"],
         history_loglik=hist["loglik"], history_l1=out.l1_path)
     R, C = fl.grid.rows, fl.grid.cols
     geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
     p = folder / "plots"
-    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck") else None
-    plots.plot_policy_pair(p / "policy.png", R, C, w.pi2, out.pi_hat, goal=goal,
-                           kernels=tuple(int(c) for c in w.centres), **geo,
-                           titles=("hidden policy of robot2",
-                                   f"inferred ({sc.inference.estimator}+{sc.inference.likelihood}, "
-                                   f"L1 {out.batches[-1]['l1']:.3f})"))
-    visits = np.bincount(out.states.ravel(), minlength=fl.n)
-    plots.plot_visits(p / "visits.png", R, C, visits, **geo)
+    _policy_plots(p, sc, out, geo)
+    cells2 = out.states[..., 1] if multi else out.states
+    plots.plot_visits(p / "visits.png", R, C, np.bincount(cells2.ravel(), minlength=fl.n),
+                      title="robot2's state visitation count", **geo)
     plots.plot_fit_history(p / "fit.png", hist["loglik"], out.l1_path,
                            loglik_best=hist.get("loglik_best"),
-                           title=f"{sc.inference.estimator} + {sc.inference.likelihood}")
+                           title=f"last fit: {sc.inference.estimator} + {sc.inference.likelihood}")
     plots.plot_nu_history(p / "nu.png", hist["nu"], title="parameter std nu per iteration")
-    om = omega(w.F, out.fit.nu, sc.inference.known_threshold)
-    plots.plot_heatmap(p / "start_distribution.png", R, C, start_distribution(om, w.start_cells),
-                       title="next active start distribution (Eq. 4.3)", **geo, label="I0(s)")
+    if multi:
+        per_cell = om.sum(axis=1).reshape(fl.n, fl.n).mean(axis=0)
+        plots.plot_heatmap(p / "omega.png", R, C, per_cell, label="mean over robot1's cell",
+                           title="uncertainty sum_a Omega(s, a) by robot2's cell", **geo)
+    else:
+        plots.plot_heatmap(p / "start_distribution.png", R, C,
+                           start_distribution(om, w.start_cells),
+                           title="next active start distribution (Eq. 4.3)", **geo, label="I0(s)")
+    if len(out.batches) > 1:
+        x = np.array([b["batch"] for b in out.batches])
+        plots.plot_curves(p / "l1.png", x, {"L1": np.array([b["l1"] for b in out.batches])},
+                          ylabel="||pi2 - pi2_hat||_1", title="inference error per batch")
+        if multi:
+            per = sc.loop.trajectories
+            plots.plot_curves(p / "goals.png", x, {
+                "goal reached": np.array([b["goal_reached"] / per for b in out.batches]),
+                "collision": np.array([b["collisions"] / per for b in out.batches])},
+                ylabel="fraction of trajectories", ylim=(0, 1.05), title="robot1's task")
     summary = summary_of(sc, out)
     write_summary(folder, summary)
     write_metrics(folder, out.batches)

@@ -32,3 +32,19 @@ def test_q_is_linear_in_theta_with_kernel_major_index():
     assert np.allclose(Q[:, 3], F[:, 3, 2]) and np.allclose(np.delete(Q, 3, axis=1), 0)
     batch = q_values(F, np.stack([theta, 2 * theta]))
     assert np.allclose(batch[1], 2 * Q)
+
+
+def test_mobile_kernel_is_centred_on_robot1():
+    from inference.features import joint_features, mobile_features
+
+    f = Floor(Grid(3, 3), (), (), 0.2)
+    M = mobile_features(f, 1.0)
+    T, D = f.dense(), f.geodesic
+    for s1 in range(9):
+        for s2 in range(9):
+            for a in range(5):
+                expect = sum(T[s2, a, t] * np.exp(-D[t, s1] ** 2 / 2) for t in range(9))
+                assert np.isclose(M[s1 * 9 + s2, a], expect)
+    J = joint_features(f, np.array([0, 8]), 2.0, 1.0)
+    assert J.shape == (81, 5, 3)
+    assert np.allclose(J[3 * 9 + 5, :, :2], fixed_features(f, np.array([0, 8]), 2.0)[5])

@@ -1,0 +1,220 @@
+"""EM planning: Toussaint & Storkey (ICML 2006), thesis Sect. 3.1.1.
+
+The infinite-horizon discounted MDP is read as a mixture of finite-time MDPs with
+time prior P(T) = (1 - gamma) gamma^T that emit a binary reward only at their final
+step, with P(r=1 | s, a) = (R - min R) / (max R - min R).  Maximising the
+likelihood of reward P(r=1; pi) over the policy by EM gives, per iteration,
+
+* E-step (truncated at the horizon H), with P_pi = sum_a diag(pi[:, a]) P[a]:
+  forward  alpha_0 = start,              alpha_{t+1} = P_pi.T @ alpha_t,
+  backward beta_0 = sum_a pi * P(r|s,a), beta_{tau+1} = P_pi @ beta_tau,
+  alpha_hat = sum_{t<H} gamma^t alpha_t, beta_hat = sum_{tau<H} gamma^tau beta_tau;
+* M-step: pi_new(a|s) ∝ pi_old(a|s) [P(r|s,a) + gamma sum_s' P(s'|s,a) beta_hat(s')]
+  at every state with alpha_hat(s) > 0 (the factor alpha_hat(s) of the paper's update
+  cancels in the per-state normalisation).
+
+The result is a stochastic policy.  A state keeps its current policy when
+
+* it is never reached from the start distribution within H - 1 steps
+  (alpha_hat(s) = 0), or
+* no reward is reachable from it within H steps (the bracket is 0 for every action):
+  this is thesis Remark 3.1.1 -- with a short horizon and a sparse reward, far states
+  keep the (uniform) initial policy, whose argmax is the first action, Stay.
+
+Speed: the union sparsity pattern of the P[a] is built once; each iteration only
+refills its values to form P_pi, so the 2 (H - 1) message passes are CSR mat-vecs
+over nnz(union) entries.  When ``start`` has full support alpha_hat > 0 everywhere,
+so the forward pass changes nothing and is skipped.  The likelihood uses the
+identity sum_{T<H} P(T) alpha_T . beta_0 = (1 - gamma) start . beta_hat.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_matrix, diags, identity
+from scipy.sparse.linalg import gmres, spsolve
+
+#: Largest S for which policy_value uses a sparse direct solve (larger: Krylov + polish).
+DIRECT_MAX_STATES = 4096
+
+
+@dataclass
+class EMResult:
+    pi: np.ndarray  # (S, A) stochastic policy, rows sum to 1
+    V: np.ndarray  # (S,) exact value of pi under the original reward R
+    likelihood: np.ndarray  # (Z,) P(r=1; pi) of the policy entering each iteration
+    iterations: int
+    seconds: float  # wall time of the EM iterations (setup included, V excluded)
+
+
+def reward_probability(R: np.ndarray) -> np.ndarray:
+    """P(r=1 | s, a) (S, A): R rescaled to [0, 1]; all zeros when R is constant."""
+    R = np.asarray(R, dtype=float)
+    lo, hi = R.min(), R.max()
+    if hi <= lo:
+        return np.zeros_like(R)
+    return (R - lo) / (hi - lo)
+
+
+def policy_matrix(P: Sequence[csr_matrix], pi: np.ndarray) -> csr_matrix:
+    """P_pi (S, S) = sum_a diag(pi[:, a]) P[a]."""
+    out = diags(pi[:, 0]) @ P[0]
+    for a in range(1, len(P)):
+        out = out + diags(pi[:, a]) @ P[a]
+    return csr_matrix(out)
+
+
+def forward_messages(P_pi: csr_matrix, start: np.ndarray, gamma: float,
+                     horizon: int) -> np.ndarray:
+    """alpha_hat (S,) = sum_{t<H} gamma^t alpha_t, alpha_0 = start, alpha_{t+1} = P_pi.T alpha_t.
+
+    alpha_t(s) is the probability of being in s at time t: mass moves along P_pi's
+    rows, alpha_{t+1}(s') = sum_s P_pi[s, s'] alpha_t(s).
+    """
+    PT = P_pi.T
+    alpha = np.asarray(start, dtype=float)
+    out = alpha.copy()
+    g = 1.0
+    for _ in range(horizon - 1):
+        alpha = PT @ alpha
+        g *= gamma
+        out += g * alpha
+    return out
+
+
+def backward_messages(P_pi: csr_matrix, beta0: np.ndarray, gamma: float,
+                      horizon: int) -> np.ndarray:
+    """beta_hat (S,) = sum_{tau<H} gamma^tau beta_tau, beta_{tau+1} = P_pi beta_tau."""
+    beta = np.asarray(beta0, dtype=float)
+    out = beta.copy()
+    g = 1.0
+    for _ in range(horizon - 1):
+        beta = P_pi @ beta
+        g *= gamma
+        out += g * beta
+    return out
+
+
+class _Union:
+    """The union sparsity pattern of the P[a], with each action's entries located in it."""
+
+    def __init__(self, P: Sequence[csr_matrix]):
+        mats = []
+        for p in P:
+            m = csr_matrix(p, dtype=float, copy=True)
+            m.sum_duplicates()  # canonical: sorted indices, no duplicates
+            mats.append(m)
+        S = mats[0].shape[0]
+        pattern = csr_matrix((np.ones(mats[0].nnz), mats[0].indices, mats[0].indptr),
+                             shape=(S, S))
+        for m in mats[1:]:
+            pattern = pattern + csr_matrix((np.ones(m.nnz), m.indices, m.indptr), shape=(S, S))
+        pattern.sum_duplicates()
+        self.S = S
+        self.mats = mats
+        self.indices, self.indptr = pattern.indices, pattern.indptr
+        key = self._keys(pattern)
+        self.pos, self.flat, self.vals = [], [], []
+        for a, m in enumerate(mats):
+            rows = np.repeat(np.arange(S), np.diff(m.indptr))
+            self.pos.append(np.searchsorted(key, rows * S + m.indices))
+            self.flat.append(rows * len(mats) + a)  # index into pi.ravel()
+            self.vals.append(m.data)
+
+    @staticmethod
+    def _keys(m: csr_matrix) -> np.ndarray:
+        rows = np.repeat(np.arange(m.shape[0], dtype=np.int64), np.diff(m.indptr))
+        return rows * m.shape[1] + m.indices
+
+    def policy_matrix(self, pi: np.ndarray) -> csr_matrix:
+        """P_pi on the union pattern."""
+        flat_pi = pi.ravel()
+        data = np.zeros(len(self.indices))
+        for pos, flat, vals in zip(self.pos, self.flat, self.vals, strict=True):
+            data[pos] += vals * flat_pi[flat]  # positions are distinct within one action
+        return csr_matrix((data, self.indices, self.indptr), shape=(self.S, self.S))
+
+    def expect(self, v: np.ndarray) -> np.ndarray:
+        """(S, A): sum_s' P(s'|s, a) v(s')."""
+        return np.stack([m @ v for m in self.mats], axis=1)
+
+
+def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.ndarray:
+    """Solve (I - gamma P_pi) V = r; for large S to sup-norm error <= tol * max(1, |V|)."""
+    S = len(r)
+    M = (identity(S, format="csr") - gamma * P_pi).tocsc()
+    if S <= DIRECT_MAX_STATES:
+        return np.asarray(spsolve(M, r), dtype=float)
+    V, _ = gmres(M, r, rtol=1e-13, atol=0.0, restart=50, maxiter=200)
+    # polish by fixed-point steps: |V_new - V*| <= gamma / (1 - gamma) |V_new - V|
+    for _ in range(1_000_000):
+        V_new = r + gamma * (P_pi @ V)
+        step = np.max(np.abs(V_new - V))
+        V = V_new
+        if gamma / (1.0 - gamma) * step <= tol * max(1.0, np.max(np.abs(V))):
+            break
+    return V
+
+
+def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.ndarray,
+                 *, tol: float = 1e-10) -> np.ndarray:
+    """Exact value (S,) of the stochastic policy pi (S, A) under reward R (S, A).
+
+    Solves (I - gamma P_pi) V = R_pi with R_pi(s) = sum_a pi(a|s) R(s, a): a sparse direct
+    solve up to DIRECT_MAX_STATES states, GMRES polished by fixed-point steps beyond.
+    """
+    return _evaluate(policy_matrix(P, pi), (pi * R).sum(axis=1), gamma, tol)
+
+
+def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: int,
+            iterations: int, start: np.ndarray | None = None,
+            pi0: np.ndarray | None = None) -> EMResult:
+    """Z = ``iterations`` EM iterations with message horizon H = ``horizon``.
+
+    P[a] (S, S) is action a's transition matrix (rows sum to 1), A = len(P); R (S, A);
+    start (S,) is alpha_0 (default uniform; normalised); pi0 (S, A) is the initial
+    policy (default uniform).  States not reached from ``start`` within H - 1 steps,
+    and states with no reward within H steps, keep their policy (see module doc).
+    """
+    t0 = time.perf_counter()
+    A = len(P)
+    S = P[0].shape[0]
+    R = np.asarray(R, dtype=float)
+    if R.shape != (S, A):
+        raise ValueError(f"R has shape {R.shape}, expected {(S, A)}")
+    if not 0.0 < gamma < 1.0:
+        raise ValueError("gamma must lie in (0, 1)")
+    if horizon < 1 or iterations < 0:
+        raise ValueError("horizon must be >= 1 and iterations >= 0")
+    start = np.full(S, 1.0 / S) if start is None else np.asarray(start, dtype=float)
+    if start.shape != (S,) or (start < 0).any() or start.sum() <= 0:
+        raise ValueError("start must be a non-negative (S,) vector with positive mass")
+    start = start / start.sum()
+    pi = np.full((S, A), 1.0 / A) if pi0 is None else np.array(pi0, dtype=float)
+    if pi.shape != (S, A) or (pi < 0).any() or (pi.sum(axis=1) <= 0).any():
+        raise ValueError("pi0 must be a non-negative (S, A) array with positive rows")
+    pi /= pi.sum(axis=1, keepdims=True)
+
+    union = _Union(P)
+    rp = reward_probability(R)
+    full_support = bool((start > 0).all())
+    likelihood = np.zeros(iterations)
+    for z in range(iterations):
+        P_pi = union.policy_matrix(pi)
+        beta_hat = backward_messages(P_pi, (pi * rp).sum(axis=1), gamma, horizon)
+        likelihood[z] = (1.0 - gamma) * (start @ beta_hat)
+        if full_support:
+            reached = np.ones(S, dtype=bool)  # alpha_hat >= alpha_0 > 0
+        else:
+            reached = forward_messages(P_pi, start, gamma, horizon) > 0
+        w = pi * (rp + gamma * union.expect(beta_hat))
+        norm = w.sum(axis=1)
+        update = reached & (norm > 0)
+        pi[update] = w[update] / norm[update, None]
+    seconds = time.perf_counter() - t0
+    V = _evaluate(union.policy_matrix(pi), (pi * R).sum(axis=1), gamma, 1e-10)
+    return EMResult(pi=pi, V=V, likelihood=likelihood, iterations=iterations, seconds=seconds)

@@ -1,0 +1,151 @@
+"""Two robots: robot1 plans against its estimate of robot2 (Algorithm 4), and the
+two-robot ``batch`` data set of Ch. 3 (robot1 on its plan against the true pi2).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from inference.activity import omega
+from inference.data import joint_transitions
+from inference.fit import fit
+from inference.metrics import error_fraction, l1
+from inference.policy import softmax_policy
+from planner.em import em_plan
+from planner.loops import RunOutput, streams
+from planner.vi import sparse_value_iteration
+from planner.world import MultiWorld, multi_world
+from sim.joint import joint_rollout
+from sim.rollout import sample_starts
+
+
+def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
+         ) -> tuple[np.ndarray, np.ndarray, dict]:
+    """robot1's policy (S, 5) and value (S,) against pi2 (n*n, 5) with reward R + bonus.
+
+    ``r1`` is the scenario's [robot1] section (planner, gamma, horizon, em_iterations);
+    bonus (n*n,) is added to every action's reward at each joint state.
+    """
+    P = world.joint.transitions(pi2)
+    R = world.R.copy()
+    if bonus is not None:
+        R[: len(bonus)] += bonus[:, None]
+    t0 = time.perf_counter()
+    if r1.planner == "vi":
+        V, _, pi1, it = sparse_value_iteration(P, R, r1.gamma)
+    else:
+        start = np.append(world.starts, 0.0)
+        res = em_plan(P, R, r1.gamma, horizon=r1.horizon, iterations=r1.em_iterations,
+                      start=start)
+        pi1, V, it = res.pi, res.V, res.iterations
+    return pi1, V, {"planner": r1.planner, "iterations": it, "seconds": time.perf_counter() - t0}
+
+
+def _starts(world: MultiWorld, count: int, rng) -> np.ndarray:
+    s = sample_starts(world.starts, count, rng)
+    return np.stack(world.joint.split(s), axis=1)
+
+
+def _goal_reached(states: np.ndarray, collision_step: np.ndarray, goal: int) -> np.ndarray:
+    """(D,) robot1 stood on its goal at some step before any collision."""
+    T1 = states.shape[1]
+    alive = np.arange(T1)[None, :] <= np.where(collision_step < 0, T1, collision_step)[:, None]
+    return ((states[:, :, 0] == goal) & alive).any(axis=1)
+
+
+def run_multi(sc, progress=None) -> RunOutput:
+    """Algorithm 4: per batch plan pi1 (EM or VI) against pi2_hat with reward R (+ the
+    Eq. 4.5 bonus when active), roll out with the true pi2, refit on all data warm-
+    started from the last posterior (step by Eq. 4.4 when "auto")."""
+    t_start = time.perf_counter()
+    world = multi_world(sc)
+    r_roll, r_fit = streams(sc.seed, 2)
+    n2 = world.floor.n ** 2
+    kappa = sc.inference.temperature
+    pi2_hat = np.full((n2, 5), 0.2)
+    bonus = None
+    mu = nu = None
+    chunks: list[dict] = []
+    batches = []
+    timings = {"planning": 0.0, "rollout": 0.0, "inference": 0.0}
+    if progress is not None:
+        progress.total = sc.loop.batches
+    for b in range(1, sc.loop.batches + 1):
+        pi1, _, pinfo = plan(world, pi2_hat, sc.robot1, bonus)
+        timings["planning"] += pinfo["seconds"]
+        t0 = time.perf_counter()
+        roll = joint_rollout(world.joint, pi1, world.pi2,
+                             _starts(world, sc.loop.trajectories, r_roll), sc.loop.length, r_roll)
+        chunks.append(roll)
+        timings["rollout"] += time.perf_counter() - t0
+        states = np.concatenate([c["states"] for c in chunks])
+        hits = np.concatenate([c["collision_step"] for c in chunks])
+        data = joint_transitions(world.floor, world.F, states, hits)
+        res = fit(data, sc.inference, r_fit, mu=mu, nu=nu)
+        timings["inference"] += res.seconds
+        mu, nu = res.mu, res.nu
+        pi2_hat = softmax_policy(world.F, mu, kappa)
+        om = omega(world.F, nu, sc.inference.known_threshold)
+        bonus = sc.loop.bonus_weight * om.sum(axis=1) if sc.loop.active else None
+        reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+        batches.append({
+            "batch": b,
+            "l1": l1(world.pi2, pi2_hat, world.scored),
+            "error_fraction": error_fraction(world.pi2, pi2_hat, world.scored),
+            "goal_reached": int(reached.sum()),
+            "collisions": int((roll["collision_step"] >= 0).sum()),
+            "trajectories": int(states.shape[0]),
+            "steps": data.n_steps,
+            "iterations": res.iterations,
+            "converged": res.converged,
+            "loglik": res.loglik,
+            "inference_seconds": res.seconds,
+            "planner_iterations": pinfo["iterations"],
+            "bonus_max": float(bonus.max()) if bonus is not None else 0.0,
+        })
+        if progress is not None:
+            progress.update(1)
+    timings["total"] = time.perf_counter() - t_start
+    from planner.loops import _l1_path
+
+    out = RunOutput(world, states, np.concatenate([c["actions2"] for c in chunks]), batches, res,
+                    pi2_hat, _l1_path(world, res, kappa), timings)
+    out.extra = {"actions1": np.concatenate([c["actions1"] for c in chunks]),
+                 "collision_step": hits, "pi1": pi1, "omega": om}
+    return out
+
+
+def run_joint_batch(sc, progress=None) -> RunOutput:
+    """Ch. 3 (§3.4): one data set with robot1 on its plan against the true pi2, then infer."""
+    t_start = time.perf_counter()
+    world = multi_world(sc)
+    r_roll, r_fit = streams(sc.seed, 2)
+    pi1, _, pinfo = plan(world, world.pi2, sc.robot1)
+    t0 = time.perf_counter()
+    roll = joint_rollout(world.joint, pi1, world.pi2, _starts(world, sc.loop.trajectories, r_roll),
+                         sc.loop.length, r_roll)
+    t_roll = time.perf_counter() - t0
+    data = joint_transitions(world.floor, world.F, roll["states"], roll["collision_step"])
+    res = fit(data, sc.inference, r_fit, progress=progress)
+    kappa = sc.inference.temperature
+    pi2_hat = softmax_policy(world.F, res.mu, kappa)
+    reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+    batch = {"batch": 1, "l1": l1(world.pi2, pi2_hat, world.scored),
+             "error_fraction": error_fraction(world.pi2, pi2_hat, world.scored),
+             "goal_reached": int(reached.sum()),
+             "collisions": int((roll["collision_step"] >= 0).sum()),
+             "trajectories": sc.loop.trajectories, "steps": data.n_steps,
+             "iterations": res.iterations, "converged": res.converged, "loglik": res.loglik,
+             "inference_seconds": res.seconds, "planner_iterations": pinfo["iterations"],
+             "bonus_max": 0.0}
+    from planner.loops import _l1_path
+
+    timings = {"planning": pinfo["seconds"], "rollout": t_roll, "inference": res.seconds,
+               "total": time.perf_counter() - t_start}
+    out = RunOutput(world, roll["states"], roll["actions2"], [batch], res, pi2_hat,
+                    _l1_path(world, res, kappa), timings)
+    out.extra = {"actions1": roll["actions1"], "collision_step": roll["collision_step"],
+                 "pi1": pi1}
+    return out

@@ -1,0 +1,171 @@
+"""The real ``proactive`` command in a subprocess, on tiny budgets."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CH2 = ROOT / "scenarios" / "ch2.toml"
+SMALL = ["--set", "loop.trajectories=300", "--quiet"]
+
+
+def proactive(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "scenarios.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd or ROOT,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300)
+
+
+def numbers(summary: dict) -> dict:
+    return {k: v for k, v in summary.items() if k not in ("timings", "versions", "batches")} | {
+        "batches": [{k: v for k, v in b.items() if k != "inference_seconds"}
+                    for b in summary["batches"]]}
+
+
+def test_help_lists_the_subcommands():
+    r = proactive("--help")
+    assert r.returncode == 0
+    for cmd in ("run", "infer"):
+        assert cmd in r.stdout
+
+
+def test_run_writes_the_run_folder(tmp_path):
+    out = tmp_path / "run"
+    r = proactive("run", CH2, "--out", out, *SMALL)
+    assert r.returncode == 0, r.stderr
+    for f in ("summary.json", "metrics.csv", "trajectories.npz", "posterior.npz", "scenario.toml",
+              "plots/policy.png", "plots/visits.png", "plots/fit.png", "plots/nu.png"):
+        assert (out / f).is_file(), f
+    s = json.loads((out / "summary.json").read_text())
+    for key in ("scenario", "seed", "final_l1", "final_error_fraction", "batches", "timings",
+                "versions"):
+        assert key in s
+    assert s["timings"]["inference"] > 0 and s["timings"]["total"] >= s["timings"]["inference"]
+    assert 0 <= s["final_error_fraction"] <= 1
+    with np.load(out / "posterior.npz") as p:
+        assert p["pi_hat"].shape == (25, 5) and p["mu"].shape == p["nu"].shape == (125,)
+        assert np.allclose(p["pi_hat"].sum(axis=1), 1)
+    with np.load(out / "trajectories.npz") as t:
+        assert t["states"].shape == (300, 11)
+    # no temporary folders left beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_same_seed_same_numbers_and_seed_changes_them(tmp_path):
+    runs = {}
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        r = proactive("run", CH2, "--out", tmp_path / name, "--seed", seed, *SMALL)
+        assert r.returncode == 0, r.stderr
+        runs[name] = numbers(json.loads((tmp_path / name / "summary.json").read_text()))
+    assert runs["a"] == runs["b"]
+    assert runs["a"]["seed"] == 3 and runs["a"]["final_l1"] != runs["c"]["final_l1"]
+    a = np.load(tmp_path / "a" / "posterior.npz")["mu"]
+    assert np.array_equal(a, np.load(tmp_path / "b" / "posterior.npz")["mu"])
+
+
+def test_pgpe_outcome_is_selectable(tmp_path):
+    r = proactive("run", CH2, "--out", tmp_path / "p", *SMALL, "--set", "inference.estimator=pgpe",
+                  "--set", "inference.likelihood=outcome", "--set", "inference.samples=200",
+                  "--set", "inference.step=auto")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert s["estimator"] == "pgpe" and s["likelihood"] == "outcome" and s["iterations"] >= 120
+
+
+def test_infer_fits_given_trajectories(tmp_path):
+    r = proactive("run", CH2, "--out", tmp_path / "run", *SMALL)
+    assert r.returncode == 0, r.stderr
+    r = proactive("infer", CH2, "--data", tmp_path / "run" / "trajectories.npz",
+                  "--out", tmp_path / "inf", "--quiet")
+    assert r.returncode == 0, r.stderr
+    a = json.loads((tmp_path / "run" / "summary.json").read_text())
+    b = json.loads((tmp_path / "inf" / "summary.json").read_text())
+    assert a["final_l1"] == pytest.approx(b["final_l1"])
+
+
+def test_existing_output_needs_force(tmp_path):
+    out = tmp_path / "run"
+    assert proactive("run", CH2, "--out", out, *SMALL).returncode == 0
+    r = proactive("run", CH2, "--out", out, *SMALL)
+    assert r.returncode == 2 and "--force" in r.stderr
+    assert proactive("run", CH2, "--out", out, *SMALL, "--force").returncode == 0
+
+
+def _write(tmp_path, text, name="bad.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+GOOD = "[floor]\nrows = 3\ncols = 3\n[loop]\ntrajectories = 50\n"
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[floor\nrows = 3", "-"),                                          # malformed TOML
+    (GOOD + "[inference]\nfoo = 1\n", "inference.foo"),                 # unknown key
+    (GOOD.replace("rows = 3", 'rows = "3"'), "floor.rows"),             # wrong type
+    (GOOD + "[robot2]\ngoal = 9\n", "robot2.goal"),                     # cell off the floor
+    (GOOD.replace("cols = 3", "cols = 3\nobstacles = [2]"), "robot2.goal"),  # goal in a sink
+    (GOOD + "[inference]\ntemperature = 0.0\n", "inference.temperature"),
+    (GOOD.replace("cols = 3", "cols = 3\nslip = 1.5"), "floor.slip"),
+])
+def test_bad_scenarios_exit_2_with_one_line(tmp_path, text, key):
+    bad = _write(tmp_path, text)
+    out = tmp_path / "out"
+    r = proactive("run", bad, "--out", out)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    assert str(bad) in lines[0] and key in lines[0] and "Traceback" not in r.stderr
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_non_toml_file_and_bad_override(tmp_path):
+    png = tmp_path / "x.toml"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00")
+    r = proactive("run", png, "--out", tmp_path / "o")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and str(png) in r.stderr
+    r = proactive("run", CH2, "--out", tmp_path / "o", "--set", "inference.nope=1")
+    assert r.returncode == 2 and "inference.nope" in r.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("arrays, key, problem", [
+    ({"states": np.zeros((4, 3, 2), dtype=np.int64)}, "states", "shape"),
+    ({"states": np.array([[0, 1, 99]])}, "states", "off the floor"),
+    ({"states": np.array([[0.0, 1.0]])}, "states", "integer"),
+    ({"cells": np.array([[0, 1]])}, "states", "missing"),
+    ({"states": np.array([[0, 24]])}, "states", "not a possible move"),
+])
+def test_bad_trajectory_files_exit_2(tmp_path, arrays, key, problem):
+    data = tmp_path / "d.npz"
+    np.savez(data, **arrays)
+    out = tmp_path / "out"
+    r = proactive("infer", CH2, "--data", data, "--out", out)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and problem in lines[0] and str(data) in lines[0]
+    assert not out.exists()
+
+
+def test_not_an_npz_file(tmp_path):
+    data = tmp_path / "d.npz"
+    data.write_text("hello")
+    r = proactive("infer", CH2, "--data", data, "--out", tmp_path / "out")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_diverging_pgpe_is_one_line_and_leaves_nothing(tmp_path):
+    out = tmp_path / "out"
+    r = proactive("run", CH2, "--out", out, *SMALL, "--set", "inference.estimator=pgpe",
+                  "--set", "inference.likelihood=outcome", "--set", "inference.step=1000.0",
+                  "--set", "inference.samples=20")
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "diverged" in r.stderr
+    assert not out.exists()
