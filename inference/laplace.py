@@ -94,18 +94,23 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
     x, f, nit, ok, path = best
     prec = 1.0 / nu0**2
 
-    def nu_at(th):
+    def cov_at(th):
         H = -derivatives(data, th, kappa, kind)[2] + prec * np.eye(W)
         try:
-            Hinv = np.linalg.inv(np.linalg.cholesky(H))
+            Linv = np.linalg.inv(np.linalg.cholesky(H))
         except np.linalg.LinAlgError:
-            return np.full(W, np.nan)
-        return np.sqrt((Hinv**2).sum(axis=0))
+            return None
+        return Linv.T @ Linv
 
-    nu = nu_at(x)
-    if not np.isfinite(nu).all():
+    def nu_at(th):
+        c = cov_at(th)
+        return np.full(W, np.nan) if c is None else np.sqrt(np.diag(c))
+
+    cov = cov_at(x)
+    if cov is None:
         raise FitError("laplace: the Hessian at the MAP is not positive definite; "
                        "the fit did not reach a maximum")
+    nu = np.sqrt(np.diag(cov))
     thetas = np.array(path)
     hist = {
         "mu": thetas,
@@ -116,5 +121,5 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
     L = float(hist["loglik"][-1])
     out = FitResult(mu=x, nu=nu, loglik=L, iterations=nit, converged=ok, estimator="laplace",
                     likelihood=kind, seconds=time.perf_counter() - t0, history=hist,
-                    info={"log_posterior": float(-f), "starts": len(starts)})
+                    info={"log_posterior": float(-f), "starts": len(starts)}, cov=cov)
     return out.check_finite()

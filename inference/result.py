@@ -30,6 +30,13 @@ class FitResult:
     seconds: float = 0.0
     history: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    cov: np.ndarray | None = None
+    """(W, W) posterior covariance where the estimator has one (laplace: H^-1)."""
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """The full covariance, or diag(nu^2) when the estimator keeps only nu."""
+        return self.cov if self.cov is not None else np.diag(self.nu**2)
 
     def check_finite(self) -> FitResult:
         """Raise FitError unless mu, nu and loglik are finite."""

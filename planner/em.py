@@ -22,10 +22,13 @@ The result is a stochastic policy.  A state keeps its current policy when
   keep the (uniform) initial policy, whose argmax is the first action, Stay.
 
 Speed: the union sparsity pattern of the P[a] is built once; each iteration only
-refills its values to form P_pi, so the 2 (H - 1) message passes are CSR mat-vecs
-over nnz(union) entries.  When ``start`` has full support alpha_hat > 0 everywhere,
-so the forward pass changes nothing and is skipped.  The likelihood uses the
-identity sum_{T<H} P(T) alpha_T . beta_0 = (1 - gamma) start . beta_hat.
+refills its values to form P_pi, so the H - 1 backward passes are CSR mat-vecs over
+nnz(union) entries.  The forward messages only decide *where* alpha_hat > 0, which
+depends on the support of pi alone, so they are recomputed only when that support
+changes, and never when ``start`` has full support (then alpha_hat >= alpha_0 > 0).
+The likelihood uses the identity
+sum_{T<H} P(T) alpha_T . beta_0 = (1 - gamma) start . beta_hat  (alpha_T . beta_0 =
+start . beta_T), exact for the truncated mixture T < H.
 """
 
 from __future__ import annotations
@@ -36,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix, diags, identity
-from scipy.sparse.linalg import gmres, spsolve
+from scipy.sparse.linalg import bicgstab, spsolve
 
 #: Largest S for which policy_value uses a sparse direct solve (larger: Krylov + polish).
 DIRECT_MAX_STATES = 4096
@@ -100,7 +103,11 @@ def backward_messages(P_pi: csr_matrix, beta0: np.ndarray, gamma: float,
 
 
 class _Union:
-    """The union sparsity pattern of the P[a], with each action's entries located in it."""
+    """The union sparsity pattern of the P[a], refilled with P_pi's values per policy.
+
+    With little fill (A * nnz(union) <= 2 sum_a nnz(P[a])) the coefficients are kept
+    dense, C (A, nnz(union)); otherwise each action's entries are scattered in.
+    """
 
     def __init__(self, P: Sequence[csr_matrix]):
         mats = []
@@ -108,22 +115,28 @@ class _Union:
             m = csr_matrix(p, dtype=float, copy=True)
             m.sum_duplicates()  # canonical: sorted indices, no duplicates
             mats.append(m)
-        S = mats[0].shape[0]
+        S, A = mats[0].shape[0], len(mats)
         pattern = csr_matrix((np.ones(mats[0].nnz), mats[0].indices, mats[0].indptr),
                              shape=(S, S))
         for m in mats[1:]:
             pattern = pattern + csr_matrix((np.ones(m.nnz), m.indices, m.indptr), shape=(S, S))
         pattern.sum_duplicates()
-        self.S = S
-        self.mats = mats
+        self.S, self.mats = S, mats
         self.indices, self.indptr = pattern.indices, pattern.indptr
+        self.counts = np.diff(self.indptr)
+        nnz = len(self.indices)
         key = self._keys(pattern)
-        self.pos, self.flat, self.vals = [], [], []
-        for a, m in enumerate(mats):
-            rows = np.repeat(np.arange(S), np.diff(m.indptr))
-            self.pos.append(np.searchsorted(key, rows * S + m.indices))
-            self.flat.append(rows * len(mats) + a)  # index into pi.ravel()
-            self.vals.append(m.data)
+        pos = [np.searchsorted(key, self._keys(m)) for m in mats]
+        self.dense = A * nnz <= 2 * sum(m.nnz for m in mats)
+        if self.dense:
+            self.C = np.zeros((A, nnz))
+            for a, m in enumerate(mats):
+                self.C[a, pos[a]] = m.data
+        else:
+            self.pos = np.concatenate(pos)
+            self.flat = np.concatenate([np.repeat(np.arange(S) * A + a, np.diff(m.indptr))
+                                        for a, m in enumerate(mats)])  # into pi.ravel()
+            self.vals = np.concatenate([m.data for m in mats])
 
     @staticmethod
     def _keys(m: csr_matrix) -> np.ndarray:
@@ -131,11 +144,15 @@ class _Union:
         return rows * m.shape[1] + m.indices
 
     def policy_matrix(self, pi: np.ndarray) -> csr_matrix:
-        """P_pi on the union pattern."""
-        flat_pi = pi.ravel()
-        data = np.zeros(len(self.indices))
-        for pos, flat, vals in zip(self.pos, self.flat, self.vals, strict=True):
-            data[pos] += vals * flat_pi[flat]  # positions are distinct within one action
+        """P_pi (S, S) on the union pattern."""
+        if self.dense:
+            piT = np.ascontiguousarray(pi.T)
+            data = self.C[0] * np.repeat(piT[0], self.counts)
+            for a in range(1, len(self.C)):
+                data += self.C[a] * np.repeat(piT[a], self.counts)
+        else:
+            data = np.bincount(self.pos, weights=self.vals * pi.ravel()[self.flat],
+                               minlength=len(self.indices))
         return csr_matrix((data, self.indices, self.indptr), shape=(self.S, self.S))
 
     def expect(self, v: np.ndarray) -> np.ndarray:
@@ -144,20 +161,21 @@ class _Union:
 
 
 def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.ndarray:
-    """Solve (I - gamma P_pi) V = r; for large S to sup-norm error <= tol * max(1, |V|)."""
+    """Solve (I - gamma P_pi) V = r: directly for small S, else BiCGSTAB then fixed-point
+    steps until the sup-norm error bound gamma / (1 - gamma) |V_new - V| <= tol * max(1, |V|)."""
     S = len(r)
-    M = (identity(S, format="csr") - gamma * P_pi).tocsc()
+    M = identity(S, format="csr") - gamma * P_pi
     if S <= DIRECT_MAX_STATES:
-        return np.asarray(spsolve(M, r), dtype=float)
-    V, _ = gmres(M, r, rtol=1e-13, atol=0.0, restart=50, maxiter=200)
-    # polish by fixed-point steps: |V_new - V*| <= gamma / (1 - gamma) |V_new - V|
-    for _ in range(1_000_000):
+        return np.asarray(spsolve(M.tocsc(), r), dtype=float)
+    V, info = bicgstab(M, r, rtol=1e-13, atol=0.0, maxiter=10 * S)
+    if info != 0 or not np.isfinite(V).all():
+        V = np.zeros(S)
+    while True:
         V_new = r + gamma * (P_pi @ V)
         step = np.max(np.abs(V_new - V))
         V = V_new
         if gamma / (1.0 - gamma) * step <= tol * max(1.0, np.max(np.abs(V))):
-            break
-    return V
+            return V
 
 
 def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.ndarray,
@@ -165,15 +183,18 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
     """Exact value (S,) of the stochastic policy pi (S, A) under reward R (S, A).
 
     Solves (I - gamma P_pi) V = R_pi with R_pi(s) = sum_a pi(a|s) R(s, a): a sparse direct
-    solve up to DIRECT_MAX_STATES states, GMRES polished by fixed-point steps beyond.
+    solve up to DIRECT_MAX_STATES states; beyond, BiCGSTAB polished by fixed-point steps
+    to sup-norm error <= tol * max(1, |V|).
     """
+    if not 0.0 <= gamma < 1.0:
+        raise ValueError("gamma must lie in [0, 1)")
     return _evaluate(policy_matrix(P, pi), (pi * R).sum(axis=1), gamma, tol)
 
 
 def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: int,
             iterations: int, start: np.ndarray | None = None,
             pi0: np.ndarray | None = None) -> EMResult:
-    """Z = ``iterations`` EM iterations with message horizon H = ``horizon``.
+    """Z = ``iterations`` EM iterations with message horizon H = ``horizon`` (>= 1).
 
     P[a] (S, S) is action a's transition matrix (rows sum to 1), A = len(P); R (S, A);
     start (S,) is alpha_0 (default uniform; normalised); pi0 (S, A) is the initial
@@ -201,16 +222,18 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
 
     union = _Union(P)
     rp = reward_probability(R)
-    full_support = bool((start > 0).all())
+    reached = np.ones(S, dtype=bool)  # alpha_hat > 0
+    forward = bool((start <= 0).any())  # else alpha_hat >= alpha_0 > 0 everywhere
+    support = None
     likelihood = np.zeros(iterations)
     for z in range(iterations):
         P_pi = union.policy_matrix(pi)
         beta_hat = backward_messages(P_pi, (pi * rp).sum(axis=1), gamma, horizon)
         likelihood[z] = (1.0 - gamma) * (start @ beta_hat)
-        if full_support:
-            reached = np.ones(S, dtype=bool)  # alpha_hat >= alpha_0 > 0
-        else:
+        if forward and (support is None or not np.array_equal(support, pi > 0)):
+            # where alpha_hat > 0 depends on the support of pi only
             reached = forward_messages(P_pi, start, gamma, horizon) > 0
+            support = pi > 0
         w = pi * (rp + gamma * union.expect(beta_hat))
         norm = w.sum(axis=1)
         update = reached & (norm > 0)

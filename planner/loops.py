@@ -12,7 +12,7 @@ import numpy as np
 
 from inference.data import single_transitions
 from inference.fit import fit
-from inference.metrics import error_fraction, l1
+from inference.metrics import error_fraction, l1, outcome_l1
 from inference.policy import softmax_policy
 from inference.result import FitResult
 from planner.world import SingleWorld, single_world, start_weights
@@ -45,6 +45,20 @@ def streams(seed: int, count: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(count)]
 
 
+def score(world, pi_hat: np.ndarray) -> dict:
+    """The inference metrics of pi_hat against the world's hidden policy.
+
+    ``l1``/``error_fraction`` compare action probabilities (the thesis's metric,
+    Eq. 3.6, with absolute values); ``outcome_error_fraction`` compares the predicted
+    distributions of robot2's next cell, which is all the data can reveal.
+    """
+    slots = world.slots2 if hasattr(world, "slots2") else world.floor.outcome_slots
+    m = world.scored
+    return {"l1": l1(world.pi2, pi_hat, m),
+            "error_fraction": error_fraction(world.pi2, pi_hat, m),
+            "outcome_error_fraction": outcome_l1(world.pi2, pi_hat, slots, m) / (2.0 * m.sum())}
+
+
 def _l1_path(world, fit_result: FitResult, kappa: float) -> np.ndarray:
     return np.array([l1(world.pi2, softmax_policy(world.F, th, kappa), world.scored)
                      for th in fit_result.history["mu"]])
@@ -60,8 +74,7 @@ def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,
     pi_hat = softmax_policy(world.F, res.mu, kappa)
     batch = {
         "batch": 1,
-        "l1": l1(world.pi2, pi_hat, world.scored),
-        "error_fraction": error_fraction(world.pi2, pi_hat, world.scored),
+        **score(world, pi_hat),
         "goal_reached": None,
         "collisions": None,
         "trajectories": int(states.shape[0]),

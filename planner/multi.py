@@ -9,12 +9,17 @@ import time
 import numpy as np
 
 from inference.activity import omega
+from inference.bonus import (
+    information_gain,
+    outcome_scores,
+    policy_jacobian_gram,
+    variance_reduction,
+)
 from inference.data import joint_transitions
 from inference.fit import fit
-from inference.metrics import error_fraction, l1
 from inference.policy import softmax_policy
 from planner.em import em_plan
-from planner.loops import RunOutput, streams
+from planner.loops import RunOutput, score, streams
 from planner.vi import sparse_value_iteration
 from planner.world import MultiWorld, multi_world
 from sim.joint import joint_rollout
@@ -41,6 +46,22 @@ def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
                       start=start)
         pi1, V, it = res.pi, res.V, res.iterations
     return pi1, V, {"planner": r1.planner, "iterations": it, "seconds": time.perf_counter() - t0}
+
+
+def make_bonus(world: MultiWorld, res, sc) -> np.ndarray:
+    """The active arm's bonus (n*n,) after a fit, by ``loop.bonus``; 0 off scored states."""
+    kind, eps = sc.loop.bonus, sc.loop.bonus_weight
+    if kind == "thesis":
+        b = eps * omega(world.F, res.nu, sc.inference.known_threshold).sum(axis=1)
+    else:
+        kappa, cov = sc.inference.temperature, res.covariance
+        G = outcome_scores(world.F, res.mu, kappa, world.slots2)
+        if kind == "info":
+            b = eps * information_gain(G, cov)
+        else:
+            M = policy_jacobian_gram(world.F, res.mu, kappa, world.scored)
+            b = eps * variance_reduction(G, cov, M)
+    return np.where(world.joint.occupiable, b, 0.0)
 
 
 def _starts(world: MultiWorld, count: int, rng) -> np.ndarray:
@@ -88,12 +109,11 @@ def run_multi(sc, progress=None) -> RunOutput:
         mu, nu = res.mu, res.nu
         pi2_hat = softmax_policy(world.F, mu, kappa)
         om = omega(world.F, nu, sc.inference.known_threshold)
-        bonus = sc.loop.bonus_weight * om.sum(axis=1) if sc.loop.active else None
+        bonus = make_bonus(world, res, sc) if sc.loop.active else None
         reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
         batches.append({
             "batch": b,
-            "l1": l1(world.pi2, pi2_hat, world.scored),
-            "error_fraction": error_fraction(world.pi2, pi2_hat, world.scored),
+            **score(world, pi2_hat),
             "goal_reached": int(reached.sum()),
             "collisions": int((roll["collision_step"] >= 0).sum()),
             "trajectories": int(states.shape[0]),
@@ -132,8 +152,7 @@ def run_joint_batch(sc, progress=None) -> RunOutput:
     kappa = sc.inference.temperature
     pi2_hat = softmax_policy(world.F, res.mu, kappa)
     reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
-    batch = {"batch": 1, "l1": l1(world.pi2, pi2_hat, world.scored),
-             "error_fraction": error_fraction(world.pi2, pi2_hat, world.scored),
+    batch = {"batch": 1, **score(world, pi2_hat),
              "goal_reached": int(reached.sum()),
              "collisions": int((roll["collision_step"] >= 0).sum()),
              "trajectories": sc.loop.trajectories, "steps": data.n_steps,

@@ -24,7 +24,12 @@ applied: both arms of one seed share batch 1 bit for bit.  Start cells are drawn
 inverse CDF with one uniform number per trajectory, and a rollout draws a fixed
 number of uniforms per step, so the two arms also use the same random numbers in
 later batches (common random numbers): they differ only through the start
-distribution and what follows from it.
+distribution and what follows from it.  Each batch's fit has its own generator, so a
+PGPE fit that takes more iterations in one arm shifts no other batch's stream.
+
+Warm start.  ``inference.fit.fit(..., mu=, nu=)``: PGPE starts its search
+distribution at the last (mu, nu); Laplace keeps the prior N(mu0, nu0^2) and adds the
+last mu as a starting point of its MAP search (its nu is the posterior width).
 
 Fixed starts.  When ``robot2.start`` is a cell, every trajectory starts there and
 ``loop.active`` has no effect (robot1 cannot move robot2's start); start_entropy is 0.

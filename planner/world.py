@@ -79,6 +79,12 @@ class MultiWorld:
     def floor(self) -> Floor:
         return self.joint.floor2
 
+    @property
+    def slots2(self) -> np.ndarray:
+        """(n*n, 5, 5): P(robot2's outcome slot | joint state, robot2's action)."""
+        n = self.floor.n
+        return self.floor.outcome_slots[np.arange(n * n) % n]
+
 
 def multi_world(sc) -> MultiWorld:
     """Build the two-robot world of scenario ``sc`` (which has a [robot1] section)."""

@@ -48,6 +48,15 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plan", help="robot1's plan against robot2's true policy (plan.npz)")
     _scenario_args(pl)
     pl.add_argument("--out", required=True, help="folder to write plan.npz into")
+    sw = sub.add_parser("sweep", help="trials of a scenario, active vs passive arm on the same "
+                        "seeds; sweep.json and plots (reruns reuse finished trials)")
+    _scenario_args(sw)
+    sw.add_argument("--trials", type=int, default=None,
+                    help="number of trials (default: the scenario's loop.trials)")
+    sw.add_argument("--out", required=True, help="sweep folder (resumed when it holds this sweep)")
+    sw.add_argument("--workers", type=int, default=1, help="parallel runs (default 1: in-process)")
+    sw.add_argument("--executor", choices=["local"], default="local",
+                    help="where runs execute (local: a process pool on this machine)")
     return ap
 
 
@@ -140,11 +149,42 @@ def _plan(args, sc: Scenario) -> Path:
     return Path(args.out)
 
 
+def _sweep(args, sc: Scenario) -> Path:
+    from planner.sweep import make_executor, run_sweep
+
+    _check_backend(sc)
+    trials = sc.loop.trials if args.trials is None else args.trials
+    if trials < 1:
+        raise ScenarioError(sc.source, "--trials", f"must be >= 1, got {trials}")
+    if args.workers < 1:
+        raise ScenarioError(sc.source, "--workers", f"must be >= 1, got {args.workers}")
+    out = Path(args.out)
+    doc = run_sweep(sc, trials, out, executor=make_executor(args.executor, args.workers),
+                    progress=not args.quiet, force=args.force)
+    if not args.quiet:
+        print(f"sweep {doc['scenario']}: {trials} trials x 2 arms, {doc['reused']} runs reused, "
+              f"{doc['timings']['total']:.1f} s")
+        for arm, agg in doc["aggregates"].items():
+            fin = agg["final"]
+            ef = fin["error_fraction"]
+            line = f"  {arm:<8} final error fraction {ef['mean']:.4f} ± {ef['ci']:.4f}"
+            if fin["goal_reach_rate"] is not None:
+                g = fin["goal_reach_rate"]
+                line += f"   goal reach {g['mean']:.3f} ± {g['ci']:.3f}"
+            print(line)
+        btr = doc["batches_to_reach"]
+        print("batches to reach passive's final error (active arm): "
+              f"{btr if btr is not None else 'never'}")
+        print(f"sweep:   {out / 'sweep.json'}")
+        print(f"plots:   {out / 'plots'}/")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         sc = load_scenario(args.scenario, args.overrides, args.seed)
-        {"run": _run, "infer": _run, "plan": _plan}[args.command](args, sc)
+        {"run": _run, "infer": _run, "plan": _plan, "sweep": _sweep}[args.command](args, sc)
     except ScenarioError as err:
         print(f"proactive: error: {err}", file=sys.stderr)
         return USAGE_ERROR

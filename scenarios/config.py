@@ -35,6 +35,7 @@ LIKELIHOODS = ("exact", "outcome")
 ESTIMATORS = ("laplace", "pgpe")
 ALGORITHMS = ("single", "update", "multi", "batch")
 BACKENDS = ("discrete", "physics")
+BONUSES = ("thesis", "info", "variance")
 SECTIONS = ("floor", "robot2", "robot1", "inference", "loop")
 """The scenario's tables, in file (and validation) order; only ``floor`` is required."""
 
@@ -189,6 +190,10 @@ class Loop:
     """Steps per trajectory tau, >= 1."""
     active: bool = True
     """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
+    bonus: str = "info"
+    """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
+    parameters) | info (expected information gain about theta from robot2's next move) |
+    variance (expected reduction of the policy's posterior variance summed over states)."""
     bonus_weight: float = 1.0
     """epsilon of Eq. 4.5, >= 0."""
     backend: str = "discrete"
@@ -451,8 +456,8 @@ _SPECS: dict[type, dict[str, Parser]] = {
     },
     Loop: {
         "algorithm": _choice(*ALGORITHMS), "batches": _COUNT, "trajectories": _COUNT,
-        "length": _COUNT, "active": _boolean, "bonus_weight": _NONNEG,
-        "backend": _choice(*BACKENDS), "trials": _COUNT,
+        "length": _COUNT, "active": _boolean, "bonus": _choice(*BONUSES),
+        "bonus_weight": _NONNEG, "backend": _choice(*BACKENDS), "trials": _COUNT,
     },
 }
 """Per dataclass: its file keys, in validation order, and their parsers."""

@@ -60,20 +60,9 @@ class JointFloor:
         s1, s2 = self.split(np.arange(self.n * self.n))
         return (s1 != s2) & ~self.floor1.shelf[s1] & ~self.floor2.shelf[s2]
 
-    @staticmethod
-    def slot_probs(floor: Floor) -> np.ndarray:
-        """(n, 5 actions, 5 slots): P(outcome is nominal neighbour slot c | cell, action)."""
-        succ, prob = floor.successors
-        nb = floor.neighbours  # (n, 5): slot c's cell
-        # a slot's cell may coincide with another's (walls): credit the first match only
-        same = nb[:, :, None] == nb[:, None, :]  # (n, c, c')
-        first = ~np.tril(same, -1).any(axis=2)
-        hit = (succ[:, :, :, None] == nb[:, None, None, :]) & first[:, None, None, :]
-        return (prob[..., None] * hit).sum(axis=2)
-
     @cached_property
     def _slots(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.slot_probs(self.floor1), self.slot_probs(self.floor2)
+        return self.floor1.outcome_slots, self.floor2.outcome_slots
 
     def robot2_slots(self, pi2: np.ndarray) -> np.ndarray:
         """(n*n, 5): P(robot2's outcome slot | joint state) under pi2 (n*n, 5)."""

@@ -89,6 +89,20 @@ class Floor:
         prob[absorbing, :, 0] = 1.0
         return succ, prob
 
+    @cached_property
+    def outcome_slots(self) -> np.ndarray:
+        """(n, 5 actions, 5 slots): P(the outcome is nominal neighbour slot c | cell, action).
+
+        Slot c is the cell ``neighbours[:, c]`` leads to; where two slots share a cell
+        (walls, shelves, sinks) the first one carries the probability.
+        """
+        succ, prob = self.successors
+        nb = self.neighbours
+        same = nb[:, :, None] == nb[:, None, :]  # (n, c, c')
+        first = ~np.tril(same, -1).any(axis=2)
+        hit = (succ[:, :, :, None] == nb[:, None, None, :]) & first[:, None, None, :]
+        return (prob[..., None] * hit).sum(axis=2)
+
     def dense(self) -> np.ndarray:
         """T(s'|s,a) as a dense (n, 5, n) array."""
         succ, prob = self.successors

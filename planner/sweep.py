@@ -1,0 +1,511 @@
+"""Sweeps over trials (DESIGN.md §6 ``sweep``; thesis Figs 4.2-4.7, A.5, A.6, 3.3).
+
+A sweep runs one scenario ``trials`` times in two arms, ``active`` and ``passive``
+(``loop.active`` True / False), both arms of a trial on the same trial seed.  Trial
+seeds come from ``SeedSequence(seed).spawn``, so trial i's seed does not depend on how
+many trials there are: a sweep grown from 10 to 20 trials keeps the first 10.
+
+Folder layout (``out``)::
+
+    scenario.toml               the scenario as resolved (root seed included)
+    trials/<ttt>-<arm>.json     one finished run: trial, seed, arm, fingerprint, summary
+    trials/<ttt>-<arm>.npz      its per-cell arrays (uncertainty, error map, ...)
+    sweep.json                  entries (sorted by trial, arm) and aggregates per arm
+    plots/*.png                 curves with 95% bands and mean maps
+
+Every trial file is written to a temporary name and ``os.replace``-d into place as soon
+as its run comes back, the ``.npz`` before the ``.json`` (the json marks the run
+finished).  Rerunning a sweep into the same folder reuses every finished run whose
+scenario fingerprint (``scenario_to_toml`` with seed, ``loop.active`` and
+``loop.trials`` normalised) and trial seed match; a killed sweep loses only the runs
+that were in flight.
+
+Runs are farmed out through an :class:`Executor` (``map_unordered``); a new backend is
+one class plus one branch in :func:`make_executor`.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import dataclasses
+import hashlib
+import json
+import math
+import multiprocessing
+import os
+import shutil
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from inference.activity import omega, start_distribution
+from planner.algorithms import run_scenario
+from planner.world import MultiWorld
+from scenarios.config import Scenario, ScenarioError, scenario_to_toml
+
+ARMS = ("active", "passive")
+"""The two arms of a sweep, in the order entries are sorted."""
+
+EXECUTORS = ("local",)
+"""Executor kinds :func:`make_executor` knows."""
+
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+               "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")
+"""Set to 1 in pool workers so K workers on K cores do not oversubscribe them."""
+
+_ARRAYS = ("omega_map", "error_map", "start_distribution", "pi_hat")
+
+
+# ----------------------------------------------------------------------------- seeds, one run
+
+
+def trial_seeds(seed: int, trials: int) -> list[int]:
+    """Per-trial seeds (uint32) from ``SeedSequence(seed).spawn(trials)``.
+
+    Child i has spawn key (i,), so ``trial_seeds(s, n)[i] == trial_seeds(s, m)[i]``.
+    """
+    return [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(seed).spawn(trials)]
+
+
+def arm_scenario(sc: Scenario, seed: int, arm: str) -> Scenario:
+    """``sc`` with root seed ``seed`` and ``loop.active`` = (arm == "active")."""
+    if arm not in ARMS:
+        raise ValueError(f"arm must be one of {ARMS}, got {arm!r}")
+    return dataclasses.replace(sc, seed=int(seed),
+                               loop=dataclasses.replace(sc.loop, active=arm == "active"))
+
+
+def fingerprint(sc: Scenario) -> str:
+    """sha256 of the scenario's TOML with seed, loop.active and loop.trials normalised:
+    equal for every run of one sweep, different for any other scenario."""
+    norm = dataclasses.replace(sc, seed=0, loop=dataclasses.replace(sc.loop, active=True,
+                                                                     trials=1))
+    return hashlib.sha256(scenario_to_toml(norm).encode()).hexdigest()
+
+
+def _cell_maps(sc: Scenario, out) -> dict[str, np.ndarray]:
+    """Per-cell (n,) arrays of robot2's cell: sum_a Omega, L1 error of pi_hat (NaN where
+    no state is scored); for two robots both averaged over robot1's cell."""
+    w = out.world
+    n = w.floor.n
+    om = omega(w.F, out.fit.nu, sc.inference.known_threshold)
+    err = np.abs(w.pi2 - out.pi_hat).sum(axis=1)
+    if isinstance(w, MultiWorld):
+        om_cell = om[: n * n].sum(axis=1).reshape(n, n).mean(axis=0)
+        scored = w.scored[: n * n].reshape(n, n)
+        e = np.where(scored, err[: n * n].reshape(n, n), 0.0).sum(axis=0)
+        k = scored.sum(axis=0)
+        err_cell = np.where(k > 0, e / np.maximum(k, 1), np.nan)
+        return {"omega_map": om_cell, "error_map": err_cell}
+    return {"omega_map": om.sum(axis=1),
+            "error_map": np.where(w.scored, err, np.nan),
+            "start_distribution": start_distribution(om, w.start_cells)}
+
+
+def run_trial(sc: Scenario, trial: int, seed: int, arm: str) -> dict:
+    """Run ``sc`` with seed ``seed`` in ``arm`` ("active" / "passive").
+
+    Returns {"trial", "seed", "arm", "summary" (summary_of without "versions"),
+    "arrays": {"omega_map" (n,), "error_map" (n,), "start_distribution" (n,) for one
+    robot, "pi_hat" (|S|, 5) for trial 0 only}}.
+    """
+    from scenarios.report import summary_of
+
+    run_sc = arm_scenario(sc, seed, arm)
+    t0 = time.perf_counter()
+    out = run_scenario(run_sc, None)
+    out.timings.setdefault("total", time.perf_counter() - t0)
+    summary = summary_of(run_sc, out)
+    summary.pop("versions", None)
+    arrays = _cell_maps(run_sc, out)
+    if trial == 0:
+        arrays["pi_hat"] = np.asarray(out.pi_hat)
+    return {"trial": int(trial), "seed": int(seed), "arm": arm, "summary": summary,
+            "arrays": arrays}
+
+
+def _run_task(task: tuple) -> dict:
+    return run_trial(*task)
+
+
+# ----------------------------------------------------------------------------- executors
+
+
+class Executor(Protocol):
+    """Runs ``fn`` over ``tasks`` and yields each result as soon as it is done (any order)."""
+
+    workers: int
+
+    def map_unordered(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        ...
+
+
+class SerialExecutor:
+    """In this process, one task after another (``--workers 1``)."""
+
+    workers = 1
+
+    def map_unordered(self, fn, tasks):
+        for t in tasks:
+            yield fn(t)
+
+
+@contextlib.contextmanager
+def _single_threaded_env():
+    """THREAD_VARS = 1 while worker processes are started (they read it at import)."""
+    old = {k: os.environ.get(k) for k in THREAD_VARS}
+    os.environ.update({k: "1" for k in THREAD_VARS})
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _init_worker() -> None:
+    os.environ.update({k: "1" for k in THREAD_VARS})
+
+
+class LocalExecutor:
+    """A ``ProcessPoolExecutor`` of ``workers`` fresh (spawned) processes on this machine,
+    each with one BLAS / OpenMP thread."""
+
+    def __init__(self, workers: int):
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
+        self.workers = int(workers)
+
+    def map_unordered(self, fn, tasks):
+        tasks = list(tasks)
+        if not tasks:
+            return
+        ctx = multiprocessing.get_context("spawn")
+        with _single_threaded_env():  # workers spawn during submit
+            pool = cf.ProcessPoolExecutor(min(self.workers, len(tasks)), mp_context=ctx,
+                                          initializer=_init_worker)
+            futures = [pool.submit(fn, t) for t in tasks]
+        ok = False
+        try:
+            for f in cf.as_completed(futures):
+                yield f.result()
+            ok = True
+        finally:
+            pool.shutdown(wait=ok, cancel_futures=True)
+
+
+def make_executor(kind: str = "local", workers: int = 1) -> Executor:
+    """The executor for ``--executor kind --workers workers``."""
+    if kind == "local":
+        return SerialExecutor() if workers == 1 else LocalExecutor(workers)
+    raise ValueError(f"unknown executor {kind!r} (known: {', '.join(EXECUTORS)})")
+
+
+# ----------------------------------------------------------------------------- trial files
+
+
+def _atomic_write(path: Path, write: Callable[[Any], None], binary: bool = False) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _jsonable(v):
+    from scenarios.runfolder import _jsonable as conv
+
+    return conv(v)
+
+
+def _dump(obj) -> str:
+    return json.dumps(_jsonable(obj), indent=1) + "\n"
+
+
+def _stem(trial: int, arm: str) -> str:
+    return f"{trial:03d}-{arm}"
+
+
+def _write_trial(folder: Path, rec: dict, fp: str, root_seed: int) -> dict:
+    """Write one finished run (npz first, then json) and return its stored record."""
+    stem = _stem(rec["trial"], rec["arm"])
+    _atomic_write(folder / f"{stem}.npz", lambda fh: np.savez_compressed(fh, **rec["arrays"]),
+                  binary=True)
+    doc = {"trial": rec["trial"], "seed": rec["seed"], "arm": rec["arm"],
+           "root_seed": root_seed, "fingerprint": fp, "summary": rec["summary"]}
+    doc = json.loads(_dump(doc))  # what a rerun will read back
+    _atomic_write(folder / f"{stem}.json", lambda fh: fh.write(_dump(doc)))
+    return doc | {"arrays": {k: np.asarray(v) for k, v in rec["arrays"].items()}}
+
+
+def _read_trial(folder: Path, trial: int, arm: str) -> dict | None:
+    """A stored run, or None when it is missing or unreadable (then it is recomputed)."""
+    stem = _stem(trial, arm)
+    try:
+        doc = json.loads((folder / f"{stem}.json").read_text())
+        with np.load(folder / f"{stem}.npz") as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError):
+        return None
+    if not isinstance(doc, dict) or "summary" not in doc or "omega_map" not in arrays:
+        return None
+    return doc | {"arrays": arrays}
+
+
+def _stored_docs(folder: Path) -> Iterator[tuple[Path, dict]]:
+    if not folder.is_dir():
+        return
+    for p in sorted(folder.glob("[0-9]*-*.json")):
+        try:
+            doc = json.loads(p.read_text())
+        except (OSError, ValueError):
+            continue
+        if isinstance(doc, dict):
+            yield p, doc
+
+
+_OURS = ("trials", "plots", "sweep.json", "scenario.toml")
+
+
+def _prepare(out: Path, sc: Scenario, fp: str, force: bool) -> None:
+    """Make ``out`` ready: new, empty, or a sweep of this scenario and root seed."""
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(str(out), "--out", "exists and is not a folder")
+    if out.is_dir() and force:
+        for name in _OURS:
+            p = out / name
+            if p.is_dir():
+                shutil.rmtree(p)
+            elif p.exists():
+                p.unlink()
+    elif out.is_dir():
+        if any(out.iterdir()) and not ((out / "trials").is_dir() or (out / "sweep.json").exists()):
+            raise ScenarioError(str(out), "--out", "exists and is not a sweep folder "
+                                "(pass --force to write the sweep into it)")
+        docs = [d for _, d in _stored_docs(out / "trials")]
+        with contextlib.suppress(OSError, ValueError):
+            if (out / "sweep.json").exists():
+                docs.append(json.loads((out / "sweep.json").read_text()))
+        for d in docs:
+            if d.get("fingerprint") != fp:
+                raise ScenarioError(str(out), "--out", "holds a sweep of another scenario "
+                                    "(pass --force to replace it)")
+        for d in docs:
+            seed = d.get("root_seed", d.get("seed"))
+            if seed != sc.seed:
+                raise ScenarioError(str(out), "--out", f"holds a sweep with seed {seed}, not "
+                                    f"{sc.seed} (pass --force to replace it)")
+    (out / "trials").mkdir(parents=True, exist_ok=True)
+    for p in (out / "trials").glob(".*.tmp"):  # left by a killed sweep
+        with contextlib.suppress(OSError):
+            p.unlink()
+    _atomic_write(out / "scenario.toml", lambda fh: fh.write(scenario_to_toml(sc)))
+
+
+# ----------------------------------------------------------------------------- aggregates
+
+
+def mean_ci(values) -> dict:
+    """Mean and 95% normal-approximation half width 1.96 * std(ddof=1) / sqrt(N) of
+    values (N,) or (N, B) along axis 0; N = 1 gives width 0.  Returns lists for (N, B)."""
+    a = np.asarray(values, dtype=float)
+    n = a.shape[0]
+    m = a.mean(axis=0)
+    h = 1.96 * a.std(axis=0, ddof=1) / math.sqrt(n) if n > 1 else np.zeros_like(m)
+    if a.ndim == 1:
+        return {"mean": float(m), "ci": float(h)}
+    return {"mean": m.tolist(), "ci": h.tolist(), "lo": (m - h).tolist(), "hi": (m + h).tolist()}
+
+
+def _per_batch(summary: dict, key: str) -> list[float]:
+    bs = summary["batches"]
+    if key in ("goal_fraction", "collision_fraction"):
+        raw = "goal_reached" if key == "goal_fraction" else "collisions"
+        cum = [b["trajectories"] for b in bs]
+        per = np.diff([0, *cum])
+        return [b[raw] / max(int(d), 1) for b, d in zip(bs, per, strict=True)]
+    return [np.nan if b[key] is None else b[key] for b in bs]
+
+
+def aggregate(entries: list[dict]) -> dict:
+    """Per arm: per-batch mean / 95% CI of l1, error_fraction, goal_fraction and
+    collision_fraction (two robots; None otherwise), and the final (last-batch) means;
+    plus "batches_to_reach" (see :func:`batches_to_reach`)."""
+    out: dict[str, Any] = {}
+    for arm in ARMS:
+        rows = [e["summary"] for e in entries if e["arm"] == arm]
+        if not rows:
+            continue
+        multi = rows[0]["batches"][-1]["goal_reached"] is not None
+        agg: dict[str, Any] = {"runs": len(rows),
+                               "batch": [b["batch"] for b in rows[0]["batches"]]}
+        keys = ("l1", "error_fraction", "goal_fraction", "collision_fraction")
+        for key in keys:
+            two = key in ("goal_fraction", "collision_fraction")
+            agg[key] = mean_ci([_per_batch(s, key) for s in rows]) if multi or not two else None
+        final = {key: (None if agg[key] is None else
+                       mean_ci([_per_batch(s, key)[-1] for s in rows])) for key in keys}
+        for key in ("goal_reach_rate", "collision_rate"):
+            final[key] = mean_ci([s[key] for s in rows]) if multi else None
+        agg["final"] = final
+        out[arm] = agg
+    return out
+
+
+def batches_to_reach(aggregates: dict) -> int | None:
+    """First batch at which the active arm's mean error fraction <= the passive arm's
+    final mean error fraction (None if never, or an arm is missing)."""
+    if "active" not in aggregates or "passive" not in aggregates:
+        return None
+    target = aggregates["passive"]["final"]["error_fraction"]["mean"]
+    act = aggregates["active"]
+    for b, m in zip(act["batch"], act["error_fraction"]["mean"], strict=True):
+        if m <= target:
+            return int(b)
+    return None
+
+
+# ----------------------------------------------------------------------------- plots
+
+
+def _plots(folder: Path, sc: Scenario, records: list[dict], aggregates: dict) -> None:
+    from planner.world import make_floor, multi_world, single_world
+    from scenarios import plots
+
+    p = folder / "plots"
+    p.mkdir(parents=True, exist_ok=True)
+    for old in p.glob("*.png"):
+        old.unlink()
+    fl = make_floor(sc.floor)
+    R, C, n = sc.floor.rows, sc.floor.cols, fl.n
+    geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
+    multi = sc.robot1 is not None
+    arms = [a for a in ARMS if a in aggregates]
+    N = {a: aggregates[a]["runs"] for a in arms}
+    x = np.asarray(aggregates[arms[0]]["batch"])
+
+    def band(arm, key):
+        d = aggregates[arm][key]
+        return np.asarray(d["mean"]), np.asarray(d["lo"]), np.asarray(d["hi"])
+
+    for key, ylabel in (("l1", "||pi2 - pi2_hat||_1"), ("error_fraction", "error fraction")):
+        plots.plot_curves(p / f"{key}.png", x, {f"{a} (N={N[a]})": band(a, key) for a in arms},
+                          ylabel=ylabel, title=f"{sc.name}: {key.replace('_', ' ')}, mean "
+                          "and 95% CI over trials")
+    if multi:
+        series = {f"{a} goal reached": band(a, "goal_fraction") for a in arms}
+        series |= {f"{a} collision": band(a, "collision_fraction") for a in arms}
+        plots.plot_curves(p / "goals.png", x, series, ylabel="fraction of the batch's "
+                          "trajectories", ylim=(0, 1.05), title=f"{sc.name}: robot1's task")
+
+    def mean_map(arm, key):
+        maps = [r["arrays"][key] for r in records if r["arm"] == arm and key in r["arrays"]]
+        return np.nan_to_num(np.mean(maps, axis=0)) if maps else None
+
+    label = "mean over robot1's cell and trials" if multi else "mean over trials"
+    om_arm = "active" if "active" in arms else arms[0]
+    plots.plot_heatmap(p / "omega.png", R, C, mean_map(om_arm, "omega_map"), label=label,
+                       title=f"final uncertainty sum_a Omega, {om_arm} arm", **geo)
+    if not multi:
+        plots.plot_heatmap(p / "start_distribution.png", R, C,
+                           mean_map(om_arm, "start_distribution"), label="I0(s)",
+                           title=f"next start distribution (Eq. 4.3), {om_arm} arm", **geo)
+    for arm in arms:
+        plots.plot_heatmap(p / f"error_map_{arm}.png", R, C, mean_map(arm, "error_map"),
+                           label=f"sum_a |pi2 - pi2_hat|, {label}",
+                           title=f"per-cell error of pi2_hat, {arm} arm", **geo)
+    first = next((r for r in records if r["trial"] == 0 and r["arm"] == om_arm
+                  and "pi_hat" in r["arrays"]), None)
+    if first is None:
+        return
+    pi_hat = np.asarray(first["arrays"]["pi_hat"])
+    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck", "repulsive",
+                                                  "attracted") else None
+    title = f"inferred (trial 0, {om_arm} arm)"
+    if multi:
+        w = multi_world(sc)
+        c1 = sc.robot1.start if isinstance(sc.robot1.start, int) else n - 1
+        rows = slice(c1 * n, (c1 + 1) * n)
+        pt, ph = w.pi2[rows].copy(), pi_hat[rows].copy()
+        pt[c1] = ph[c1] = 0.2  # robot2 is never on robot1's cell
+        plots.plot_policy_pair(p / "policy.png", R, C, pt, ph, goal=goal, highlight=c1,
+                               kernels=tuple(int(c) for c in w.centres), **geo,
+                               titles=(f"hidden pi2, robot1 at {c1}", title))
+    else:
+        w = single_world(sc)
+        plots.plot_policy_pair(p / "policy.png", R, C, w.pi2, pi_hat, goal=goal,
+                               kernels=tuple(int(c) for c in w.centres), **geo,
+                               titles=("hidden policy of robot2", title))
+
+
+# ----------------------------------------------------------------------------- the sweep
+
+
+def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
+              executor: Executor | None = None, progress: bool = True,
+              force: bool = False) -> dict:
+    """Run ``trials`` trials of ``sc`` in both arms into folder ``out``; returns sweep.json.
+
+    Finished runs already in ``out`` (same scenario fingerprint and root seed) are
+    reused; a folder holding a sweep of another scenario or seed raises ScenarioError
+    (``--out``) unless ``force``, which discards the sweep files there first.
+    sweep.json = {"scenario", "scenario_file", "seed", "trials", "fingerprint",
+    "entries" (trial, seed, arm, summary; sorted by trial, arm), "aggregates" (per arm,
+    :func:`aggregate`), "batches_to_reach", "reused", "versions", "timings"}.
+    """
+    from tqdm import tqdm
+
+    from scenarios.runfolder import versions
+
+    if trials < 1:
+        raise ScenarioError(sc.source or sc.name, "--trials", f"must be >= 1, got {trials}")
+    t0 = time.perf_counter()
+    out = Path(out)
+    executor = executor if executor is not None else SerialExecutor()
+    fp = fingerprint(sc)
+    seeds = trial_seeds(sc.seed, trials)
+    _prepare(out, sc, fp, force)
+    tdir = out / "trials"
+
+    done: dict[tuple[int, str], dict] = {}
+    for t, s in enumerate(seeds):
+        for arm in ARMS:
+            rec = _read_trial(tdir, t, arm)
+            if rec is not None and rec.get("fingerprint") == fp and rec.get("seed") == s \
+                    and rec.get("arm") == arm and rec.get("trial") == t:
+                done[(t, arm)] = rec
+    reused = len(done)
+    tasks = [(sc, t, s, arm) for t, s in enumerate(seeds) for arm in ARMS
+             if (t, arm) not in done]
+    with tqdm(total=2 * trials, initial=reused, desc=f"sweep {sc.name}", unit="run",
+              file=sys.stderr, disable=not progress, leave=False, dynamic_ncols=True) as bar:
+        for rec in executor.map_unordered(_run_task, tasks):
+            done[(rec["trial"], rec["arm"])] = _write_trial(tdir, rec, fp, sc.seed)
+            bar.update(1)
+
+    records = [done[k] for k in sorted(done)]
+    entries = [{"trial": r["trial"], "seed": r["seed"], "arm": r["arm"],
+                "summary": r["summary"]} for r in records]
+    aggs = aggregate(entries)
+    doc = {"scenario": sc.name, "scenario_file": sc.source, "seed": sc.seed, "trials": trials,
+           "fingerprint": fp, "entries": entries, "aggregates": aggs,
+           "batches_to_reach": batches_to_reach(aggs), "reused": reused,
+           "versions": versions()}
+    _plots(out, sc, records, aggs)
+    doc["timings"] = {"total": time.perf_counter() - t0,
+                      "workers": getattr(executor, "workers", None)}
+    _atomic_write(out / "sweep.json", lambda fh: fh.write(json.dumps(_jsonable(doc), indent=1)
+                                                          + "\n"))
+    return json.loads(json.dumps(_jsonable(doc)))

@@ -1,0 +1,274 @@
+"""Sweeps over trials (planner/sweep.py, ``proactive sweep``) on tiny budgets."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planner.sweep import (
+    ARMS,
+    LocalExecutor,
+    SerialExecutor,
+    batches_to_reach,
+    mean_ci,
+    run_sweep,
+    run_trial,
+    trial_seeds,
+)
+from scenarios import cli
+from scenarios.config import ScenarioError, load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+TWO = """\
+name = "tiny2"
+seed = 3
+[floor]
+rows = 3
+cols = 3
+slip = 0.1
+[robot2]
+policy = "repulsive"
+goal = 2
+temperature = 1.0
+start = 6
+[robot1]
+start = 8
+goal = 0
+planner = "vi"
+[inference]
+kernels = [0, 4, 8]
+mobile_kernel = true
+temperature = 0.5
+estimator = "laplace"
+known_threshold = 0.8
+nu_min = 0.4
+[loop]
+algorithm = "multi"
+batches = 3
+trajectories = 2
+length = 5
+"""
+
+ONE = """\
+name = "tiny1"
+seed = 5
+[floor]
+rows = 3
+cols = 3
+slip = 0.1
+[robot2]
+policy = "goal"
+goal = 2
+[inference]
+kernels = [0, 4, 8]
+estimator = "laplace"
+known_threshold = 0.5
+[loop]
+algorithm = "single"
+batches = 3
+trajectories = 2
+length = 5
+"""
+
+
+def scenario_file(tmp_path: Path, text: str = TWO) -> Path:
+    p = tmp_path / "scenario.toml"
+    p.write_text(text)
+    return p
+
+
+def numbers(doc: dict) -> dict:
+    """sweep.json without timings, run bookkeeping and versions."""
+    def summ(s):
+        return {k: v for k, v in s.items() if k != "timings"} | {
+            "batches": [{k: v for k, v in b.items() if k != "inference_seconds"}
+                        for b in s["batches"]]}
+    return {"entries": [e | {"summary": summ(e["summary"])} for e in doc["entries"]],
+            "aggregates": doc["aggregates"], "batches_to_reach": doc["batches_to_reach"],
+            "seed": doc["seed"], "trials": doc["trials"]}
+
+
+def proactive(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "scenarios.cli", *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)}, **kw)
+
+
+def test_trial_seeds_are_stable_when_trials_grow():
+    s3, s10 = trial_seeds(7, 3), trial_seeds(7, 10)
+    assert s10[:3] == s3
+    assert len(set(s10)) == 10 and all(isinstance(s, int) and s >= 0 for s in s10)
+    assert trial_seeds(8, 3) != s3
+
+
+def test_mean_ci_and_batches_to_reach():
+    assert mean_ci([0.5]) == {"mean": 0.5, "ci": 0.0}
+    d = mean_ci([[1.0, 2.0], [3.0, 2.0]])
+    assert d["mean"] == [2.0, 2.0] and d["ci"][1] == 0.0
+    assert d["ci"][0] == pytest.approx(1.96 * np.std([1, 3], ddof=1) / np.sqrt(2))
+    assert d["lo"][0] == pytest.approx(2 - d["ci"][0])
+    assert d["hi"][0] == pytest.approx(2 + d["ci"][0])
+    agg = {"active": {"batch": [1, 2, 3], "error_fraction": {"mean": [0.5, 0.3, 0.1]}},
+           "passive": {"final": {"error_fraction": {"mean": 0.3}}}}
+    assert batches_to_reach(agg) == 2
+    agg["passive"]["final"]["error_fraction"]["mean"] = 0.05
+    assert batches_to_reach(agg) is None
+
+
+def test_run_trial_arrays(tmp_path):
+    sc = load_scenario(scenario_file(tmp_path))
+    r = run_trial(sc, 0, 11, "passive")
+    assert (r["trial"], r["seed"], r["arm"]) == (0, 11, "passive")
+    s = r["summary"]
+    assert s["seed"] == 11 and s["active"] is False and "versions" not in s
+    a = r["arrays"]
+    assert a["omega_map"].shape == a["error_map"].shape == (9,)
+    assert a["pi_hat"].shape == (81, 5) and "start_distribution" not in a
+    assert np.all(a["omega_map"] >= 0) and np.all(a["error_map"][np.isfinite(a["error_map"])] >= 0)
+    assert "pi_hat" not in run_trial(sc, 1, 11, "active")["arrays"]
+
+
+def test_serial_and_pool_agree_and_arms_share_seeds(tmp_path):
+    sc = load_scenario(scenario_file(tmp_path))
+    a = run_sweep(sc, 3, tmp_path / "serial", executor=SerialExecutor(), progress=False)
+    b = run_sweep(sc, 3, tmp_path / "pool", executor=LocalExecutor(2), progress=False)
+    assert numbers(a) == numbers(b)
+    assert numbers(json.loads((tmp_path / "pool" / "sweep.json").read_text())) == numbers(a)
+    seeds = trial_seeds(sc.seed, 3)
+    assert [(e["trial"], e["arm"]) for e in a["entries"]] == [(t, arm) for t in range(3)
+                                                             for arm in ARMS]
+    for e in a["entries"]:
+        assert e["seed"] == seeds[e["trial"]] == e["summary"]["seed"]
+        assert e["summary"]["active"] is (e["arm"] == "active")
+    for arm in ARMS:
+        agg = a["aggregates"][arm]
+        assert agg["runs"] == 3 and agg["batch"] == [1, 2, 3]
+        efs = [e["summary"]["final_error_fraction"] for e in a["entries"] if e["arm"] == arm]
+        assert agg["final"]["error_fraction"]["mean"] == pytest.approx(np.mean(efs))
+        assert all(0 <= g <= 1 for g in agg["goal_fraction"]["mean"])
+        assert agg["final"]["goal_reach_rate"] is not None
+    assert "batches_to_reach" in a
+    out = tmp_path / "serial"
+    for f in ("scenario.toml", "plots/l1.png", "plots/error_fraction.png", "plots/goals.png",
+              "plots/omega.png", "plots/error_map_active.png", "plots/error_map_passive.png",
+              "plots/policy.png", "trials/002-passive.json", "trials/002-passive.npz"):
+        assert (out / f).is_file(), f
+    assert not (out / "plots" / "start_distribution.png").exists()
+    assert not list((out / "trials").glob(".*"))  # no temporary files left
+
+
+def test_single_robot_sweep(tmp_path):
+    sc = load_scenario(scenario_file(tmp_path, ONE))
+    d = run_sweep(sc, 2, tmp_path / "one", progress=False)
+    assert d["aggregates"]["active"]["goal_fraction"] is None
+    assert d["aggregates"]["passive"]["final"]["goal_reach_rate"] is None
+    for f in ("l1.png", "error_fraction.png", "omega.png", "start_distribution.png",
+              "error_map_active.png", "policy.png"):
+        assert (tmp_path / "one" / "plots" / f).is_file(), f
+    assert not (tmp_path / "one" / "plots" / "goals.png").exists()
+    with np.load(tmp_path / "one" / "trials" / "001-active.npz") as z:
+        assert z["start_distribution"].shape == (9,)
+        assert z["start_distribution"].sum() == pytest.approx(1.0)
+
+
+def test_resume_reuses_finished_runs_and_recomputes_missing(tmp_path):
+    sc = load_scenario(scenario_file(tmp_path))
+    out = tmp_path / "sw"
+    first = run_sweep(sc, 2, out, progress=False)
+    t = out / "trials"
+    for ext in ("json", "npz"):
+        (t / f"001-passive.{ext}").unlink()
+    doc = json.loads((t / "000-active.json").read_text())
+    doc["summary"]["final_l1"] = 12345.0
+    (t / "000-active.json").write_text(json.dumps(doc))
+    kept = [t / f"{s}.{ext}" for s in ("000-active", "000-passive", "001-active")
+            for ext in ("json", "npz")]
+    mtimes = {p: p.stat().st_mtime_ns for p in kept}
+    time.sleep(0.02)
+    again = run_sweep(sc, 2, out, progress=False)
+    assert again["reused"] == 3
+    by = {(e["trial"], e["arm"]): e for e in again["entries"]}
+    assert by[(0, "active")]["summary"]["final_l1"] == 12345.0  # reused, not recomputed
+    assert {p: p.stat().st_mtime_ns for p in kept} == mtimes
+    old = {(e["trial"], e["arm"]): e for e in numbers(first)["entries"]}
+    assert numbers(again)["entries"][3] == old[(1, "passive")]  # recomputed identically
+    # growing the sweep keeps the finished trials
+    grown = run_sweep(sc, 3, out, progress=False)
+    assert grown["reused"] == 4 and len(grown["entries"]) == 6
+    assert grown["entries"][0]["summary"]["final_l1"] == 12345.0
+
+
+def test_another_scenario_or_seed_in_the_folder_is_refused(tmp_path, capsys):
+    f = scenario_file(tmp_path)
+    out = tmp_path / "sw"
+    assert cli.main(["sweep", str(f), "--trials", "1", "--out", str(out), "--quiet"]) == 0
+    capsys.readouterr()
+    rc = cli.main(["sweep", str(f), "--trials", "1", "--out", str(out), "--quiet",
+                   "--set", "loop.length=4"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1
+    assert f"{out}: --out: holds a sweep of another scenario" in err
+    rc = cli.main(["sweep", str(f), "--trials", "1", "--out", str(out), "--quiet", "--seed", "9"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "--out" in err and "seed 3" in err
+    with pytest.raises(ScenarioError, match="another scenario"):
+        run_sweep(load_scenario(f, ["loop.length=4"]), 1, out, progress=False)
+    d = run_sweep(load_scenario(f, ["loop.length=4"]), 1, out, progress=False, force=True)
+    assert d["reused"] == 0 and "length = 4" in (out / "scenario.toml").read_text()
+    assert len(list((out / "trials").glob("*.json"))) == 2
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "summary.json").write_text("{}")
+    assert cli.main(["sweep", str(f), "--trials", "1", "--out", str(tmp_path / "other"),
+                     "--quiet"]) == 2
+    assert "not a sweep folder" in capsys.readouterr().err
+
+
+def test_interrupted_sweep_completes_with_the_same_numbers(tmp_path):
+    f = scenario_file(tmp_path, TWO.replace("length = 5", "length = 8"))
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "scenarios.cli", "sweep", str(f), "--trials", "5",
+            "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(args, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not list((out / "trials").glob("*.json")) and time.monotonic() < deadline:
+            assert proc.poll() is None, "the sweep ended before writing a trial"
+            time.sleep(0.01)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert not (out / "sweep.json").exists()
+    finished = len(list((out / "trials").glob("*.json")))
+    assert 1 <= finished < 10
+    r = proactive("sweep", f, "--trials", 5, "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    resumed = json.loads((out / "sweep.json").read_text())
+    assert resumed["reused"] >= finished
+    whole = run_sweep(load_scenario(f), 5, tmp_path / "whole", progress=False)
+    assert numbers(resumed) == numbers(whole)
+
+
+def test_cli_smoke(tmp_path):
+    f = scenario_file(tmp_path)
+    out = tmp_path / "sw"
+    r = proactive("sweep", f, "--trials", 2, "--out", out, "--workers", 2)
+    assert r.returncode == 0, r.stderr
+    assert f"sweep:   {out / 'sweep.json'}" in r.stdout and str(out / "plots") in r.stdout
+    lines = {ln.split()[0]: ln for ln in r.stdout.splitlines() if ln.startswith("  ")}
+    assert "batches to reach" in r.stdout
+    assert "±" in lines["active"] and "goal reach" in lines["passive"]
+    d = json.loads((out / "sweep.json").read_text())
+    assert d["trials"] == 2 and len(d["entries"]) == 4 and d["scenario"] == "tiny2"
+    r = proactive("sweep", f, "--trials", 2, "--out", out, "--executor", "ray")
+    assert r.returncode == 2 and "--executor" in r.stderr and r.stderr.count("\n") == 1
