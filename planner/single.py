@@ -48,9 +48,8 @@ import numpy as np
 from inference.activity import omega, start_distribution
 from inference.data import single_transitions
 from inference.fit import fit
-from inference.metrics import error_fraction, l1
 from inference.policy import softmax_policy
-from planner.loops import RunOutput, _l1_path, streams
+from planner.loops import RunOutput, _l1_path, score, streams
 from planner.world import SingleWorld, single_world, start_weights
 from sim.rollout import rollout, sample_starts
 
@@ -104,8 +103,7 @@ def _loop(sc, batches: int, progress=None) -> RunOutput:
         pi_hat = softmax_policy(world.F, res.mu, kappa)
         records.append({
             "batch": b + 1,
-            "l1": l1(world.pi2, pi_hat, world.scored),
-            "error_fraction": error_fraction(world.pi2, pi_hat, world.scored),
+            **score(world, pi_hat),
             "goal_reached": None,
             "collisions": None,
             "trajectories": int(states.shape[0]),

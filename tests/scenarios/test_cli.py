@@ -169,3 +169,43 @@ def test_diverging_pgpe_is_one_line_and_leaves_nothing(tmp_path):
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "diverged" in r.stderr
     assert not out.exists()
+
+
+TWO = ("[floor]\nrows = 3\ncols = 3\nslip = 0.0\nobstacles = [4]\n"
+       "[robot2]\npolicy = \"repulsive\"\ngoal = 2\nstart = 6\n"
+       "[robot1]\nstart = 8\ngoal = 0\nplanner = \"vi\"\n"
+       "[inference]\nkernels = [0, 2, 6, 8]\nsigma = 2.0\nmobile_kernel = true\n"
+       "[loop]\nalgorithm = \"multi\"\nbatches = 3\ntrajectories = 3\nlength = 5\n")
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("goal = 0\nplanner", "goal = 4\nplanner", "robot1.goal"),          # goal in a sink
+    ("[robot1]\nstart = 8", "[robot1]\nstart = 6", "robot1.start"),    # on robot2's start
+    ('planner = "vi"', 'planner = "astar"', "robot1.planner"),         # unknown planner
+])
+def test_bad_two_robot_scenarios_exit_2(tmp_path, old, new, key):
+    assert old in TWO
+    bad = _write(tmp_path, TWO.replace(old, new))
+    r = proactive("run", bad, "--out", tmp_path / "out")
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and str(bad) in lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_two_robot_run_and_plan(tmp_path):
+    sc = _write(tmp_path, TWO, "two.toml")
+    r = proactive("run", sc, "--out", tmp_path / "run", "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert len(s["batches"]) == 3 and 0 <= s["goal_reach_rate"] <= 1
+    assert 0 <= s["collision_rate"] <= 1
+    for f in ("l1.png", "goals.png", "policy_robot1_at_start.png", "omega.png"):
+        assert (tmp_path / "run" / "plots" / f).is_file()
+    with np.load(tmp_path / "run" / "trajectories.npz") as t:
+        assert t["states"].shape == (9, 6, 2) and t["actions1"].shape == (9, 5)
+    r = proactive("plan", sc, "--out", tmp_path / "plan", "--quiet")
+    assert r.returncode == 0, r.stderr
+    with np.load(tmp_path / "plan" / "plan.npz") as p:
+        assert p["V"].shape == (82,) and p["pi1"].shape == (82, 5)
+        assert np.allclose(p["pi1"].sum(axis=1), 1)

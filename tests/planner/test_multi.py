@@ -1,0 +1,134 @@
+"""Algorithm 4 and the two-robot batch on tiny budgets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from inference.bonus import (
+    information_gain,
+    outcome_scores,
+    policy_jacobian_gram,
+    variance_reduction,
+)
+from inference.data import joint_transitions
+from inference.likelihood import derivatives
+from planner.multi import make_bonus, plan, run_joint_batch, run_multi
+from planner.vi import sparse_value_iteration
+from planner.world import multi_world
+from scenarios.config import scenario_from_dict
+
+BASE = {
+    "name": "tiny",
+    "floor": {"rows": 3, "cols": 3, "slip": 0.0},
+    "robot2": {"policy": "repulsive", "goal": 2, "temperature": 1.0, "start": 6},
+    "robot1": {"start": 8, "goal": 0, "planner": "vi", "em_iterations": 20, "horizon": 8},
+    "inference": {"kernels": [0, 2, 4, 6, 8], "sigma": 2.0, "mobile_kernel": True,
+                  "temperature": 0.5, "nu_min": 0.4, "known_threshold": 0.8},
+    "loop": {"algorithm": "multi", "batches": 4, "trajectories": 4, "length": 6},
+}
+
+
+def scenario(**sections):
+    raw = {k: dict(v) if isinstance(v, dict) else v for k, v in BASE.items()}
+    for sec, upd in sections.items():
+        raw[sec] = {**raw.get(sec, {}), **upd}
+    return scenario_from_dict(raw)
+
+
+def numbers(out):
+    return [{k: v for k, v in b.items() if not k.endswith("seconds")} for b in out.batches]
+
+
+@pytest.mark.parametrize("planner", ["vi", "em"])
+@pytest.mark.parametrize("bonus", ["thesis", "info", "variance"])
+def test_multi_records_every_batch_and_is_deterministic(planner, bonus):
+    sc = scenario(robot1={"planner": planner}, loop={"bonus": bonus})
+    a, b = run_multi(sc), run_multi(sc)
+    assert numbers(a) == numbers(b)
+    assert [x["batch"] for x in a.batches] == [1, 2, 3, 4]
+    assert [x["trajectories"] for x in a.batches] == [4, 8, 12, 16]
+    for x in a.batches:
+        assert 0 <= x["error_fraction"] <= 1 and 0 <= x["goal_reached"] <= 4
+        assert 0 <= x["collisions"] <= 4
+    assert np.array_equal(a.states, b.states)
+    assert a.states.shape == (16, 7, 2)
+
+
+def test_passive_and_active_share_the_first_batch_and_then_differ():
+    act = run_multi(scenario(loop={"active": True, "bonus_weight": 5.0}))
+    pas = run_multi(scenario(loop={"active": False}))
+    first = [{k: v for k, v in numbers(r)[0].items() if k != "bonus_max"} for r in (act, pas)]
+    assert first[0] == first[1]
+    assert np.array_equal(act.states[:4], pas.states[:4])
+    assert act.batches[-1]["bonus_max"] > 0 and pas.batches[-1]["bonus_max"] == 0
+
+
+def test_two_robot_batch_fits_the_joint_data():
+    sc = scenario(loop={"algorithm": "batch", "trajectories": 300, "length": 6},
+                  robot1={"start": "uniform"}, robot2={"start": "uniform"})
+    out = run_joint_batch(sc)
+    assert out.batches[0]["error_fraction"] < 0.2
+    assert out.batches[0]["outcome_error_fraction"] <= out.batches[0]["error_fraction"] + 1e-12
+
+
+def test_vi_plan_reaches_the_goal_and_matches_a_brute_force_vi():
+    sc = scenario()
+    w = multi_world(sc)
+    pi1, V, info = plan(w, w.pi2, sc.robot1)
+    P = w.joint.transitions(w.pi2)
+    dense = np.stack([p.toarray() for p in P], axis=1)  # (S, A, S)
+    Vb = np.zeros(w.joint.S)
+    for _ in range(2000):
+        Vb = (w.R + 0.9 * dense @ Vb).max(axis=1)
+    assert np.allclose(V, Vb, atol=1e-6)
+    s = w.joint.index(0, 6)
+    assert pi1[s].argmax() == 0  # Stay on the goal while robot2 is away
+    assert info["iterations"] > 1
+
+
+def test_em_plan_approaches_vi_on_the_joint_floor():
+    sc = scenario(robot1={"planner": "em", "em_iterations": 150, "horizon": 40})
+    w = multi_world(sc)
+    _, V_em, _ = plan(w, w.pi2, sc.robot1)
+    V_vi, _, _, _ = sparse_value_iteration(w.joint.transitions(w.pi2), w.R, 0.9)
+    start = np.append(w.starts, 0)
+    assert start @ V_em == pytest.approx(start @ V_vi, rel=0.02)
+
+
+def test_bonuses_are_non_negative_and_fade_with_data():
+    sc = scenario(loop={"batches": 1, "trajectories": 5})
+    w = multi_world(sc)
+    out_small = run_multi(sc)
+    out_big = run_multi(scenario(loop={"batches": 1, "trajectories": 200}))
+    for kind in ("thesis", "info", "variance"):
+        sck = scenario(loop={"bonus": kind})
+        small = make_bonus(w, out_small.fit, sck)
+        big = make_bonus(w, out_big.fit, sck)
+        assert (small >= -1e-12).all() and (big >= -1e-12).all()
+        assert big.sum() <= small.sum()
+
+
+def test_information_gain_matches_the_fisher_information_of_the_exact_likelihood():
+    """G^T G at a state is the expected outer product of the exact likelihood's score."""
+    sc = scenario(floor={"slip": 0.2})
+    w = multi_world(sc)
+    theta = np.random.default_rng(0).normal(size=w.F.shape[1] * w.F.shape[2]) * 0.5
+    G = outcome_scores(w.F, theta, 0.5, w.slots2)
+    s1, s2 = 8, 4
+    s = s1 * 9 + s2
+    nb = w.floor.neighbours[s2]
+    fisher = np.zeros((G.shape[2],) * 2)
+    for o in range(5):
+        if nb[o] in nb[:o]:
+            continue
+        states = np.array([[[s1, s2], [s1, nb[o]]]])
+        d = joint_transitions(w.floor, w.F, states)
+        L, g, _ = derivatives(d, theta, 0.5, "exact", hessian=False)
+        fisher += np.exp(L) * np.outer(g, g)
+    assert np.allclose(G[s].T @ G[s], fisher, atol=1e-10)
+    cov = np.eye(G.shape[2]) * 0.3
+    ig = information_gain(G[[s]], cov)[0]
+    assert ig == pytest.approx(0.5 * np.linalg.slogdet(np.eye(G.shape[2]) + cov @ fisher)[1])
+    M = policy_jacobian_gram(w.F, theta, 0.5, w.scored)
+    assert variance_reduction(G[[s]], cov, M)[0] >= 0
