@@ -39,9 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_matrix, diags, identity
-from scipy.sparse.linalg import bicgstab, spsolve
+from scipy.sparse.linalg import spsolve
 
-#: Largest S for which policy_value uses a sparse direct solve (larger: Krylov + polish).
+#: Largest S for which policy_value uses a sparse direct solve (larger: fixed point).
 DIRECT_MAX_STATES = 4096
 
 
@@ -161,15 +161,14 @@ class _Union:
 
 
 def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.ndarray:
-    """Solve (I - gamma P_pi) V = r: directly for small S, else BiCGSTAB then fixed-point
-    steps until the sup-norm error bound gamma / (1 - gamma) |V_new - V| <= tol * max(1, |V|)."""
+    """Solve (I - gamma P_pi) V = r: a sparse direct solve for small S, else fixed-point
+    steps V <- r + gamma P_pi V until the sup-norm error bound
+    gamma / (1 - gamma) |V_new - V| <= tol * max(1, |V|)."""
     S = len(r)
-    M = identity(S, format="csr") - gamma * P_pi
     if S <= DIRECT_MAX_STATES:
-        return np.asarray(spsolve(M.tocsc(), r), dtype=float)
-    V, info = bicgstab(M, r, rtol=1e-13, atol=0.0, maxiter=10 * S)
-    if info != 0 or not np.isfinite(V).all():
-        V = np.zeros(S)
+        M = identity(S, format="csc") - gamma * P_pi.tocsc()
+        return np.asarray(spsolve(M, r), dtype=float)
+    V = r.copy()
     while True:
         V_new = r + gamma * (P_pi @ V)
         step = np.max(np.abs(V_new - V))
@@ -183,8 +182,8 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
     """Exact value (S,) of the stochastic policy pi (S, A) under reward R (S, A).
 
     Solves (I - gamma P_pi) V = R_pi with R_pi(s) = sum_a pi(a|s) R(s, a): a sparse direct
-    solve up to DIRECT_MAX_STATES states; beyond, BiCGSTAB polished by fixed-point steps
-    to sup-norm error <= tol * max(1, |V|).
+    solve up to DIRECT_MAX_STATES states; beyond, fixed-point steps to sup-norm error
+    <= tol * max(1, |V|) (about log(tol) / log(gamma) sparse mat-vecs).
     """
     if not 0.0 <= gamma < 1.0:
         raise ValueError("gamma must lie in [0, 1)")
@@ -229,7 +228,7 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
     for z in range(iterations):
         P_pi = union.policy_matrix(pi)
         beta_hat = backward_messages(P_pi, (pi * rp).sum(axis=1), gamma, horizon)
-        likelihood[z] = (1.0 - gamma) * (start @ beta_hat)
+        likelihood[z] = (1.0 - gamma) * np.sum(start * beta_hat)  # no BLAS call
         if forward and (support is None or not np.array_equal(support, pi > 0)):
             # where alpha_hat > 0 depends on the support of pi only
             reached = forward_messages(P_pi, start, gamma, horizon) > 0

@@ -37,6 +37,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
@@ -173,6 +174,14 @@ def _single_threaded_env():
 
 def _init_worker() -> None:
     os.environ.update({k: "1" for k in THREAD_VARS})
+    parent = os.getppid()
+
+    def watch() -> None:  # a killed sweep must not leave its workers running
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="sweep-parent-watch").start()
 
 
 class LocalExecutor:

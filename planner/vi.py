@@ -26,19 +26,25 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
     """VI on one CSR matrix (S, S) per action, P[a]; R (S, A).
 
-    Stops when the sup-norm change of V is below ``tol``.  Returns V (S,), Q (S, A),
-    the greedy policy (S, A) (ties to the earlier action) and the number of sweeps.
+    The actions' matrices are stacked into one (A*S, S) CSR scaled by gamma, so a
+    sweep is one sparse mat-vec and one max.  Stops when the sup-norm change of V is
+    below ``tol``.  Returns V (S,), Q (S, A), the greedy policy (S, A) (ties to the
+    earlier action) and the number of sweeps.
     """
+    from scipy.sparse import vstack
+
     from inference.policy import greedy_policy
 
     S, A = R.shape
+    M = vstack(P, format="csr")
+    M.data *= gamma
+    r = np.ascontiguousarray(R.T).ravel()  # (A*S,) action-major like M's rows
     V = np.zeros(S)
-    Q = np.empty((S, A))
+    Q = r.reshape(A, S)
     sweeps, change = 0, np.inf
     while change >= tol and sweeps < max_iterations:
-        for a in range(A):
-            Q[:, a] = R[:, a] + gamma * (P[a] @ V)
-        V_new = Q.max(axis=1)
+        Q = (r + M @ V).reshape(A, S)
+        V_new = Q.max(axis=0)
         change = np.max(np.abs(V_new - V))
         V, sweeps = V_new, sweeps + 1
-    return V, Q, greedy_policy(Q), sweeps
+    return V, np.ascontiguousarray(Q.T), greedy_policy(Q.T), sweeps
