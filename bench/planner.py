@@ -56,16 +56,16 @@ def ours(size: int, q) -> None:
     V, _, _, sweeps = sparse_value_iteration(P, w.R, 0.9, tol=1e-8)
     vi = time.perf_counter() - t0
     t0 = time.perf_counter()
-    em = em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=np.append(w.starts, 0.0))
+    em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=np.append(w.starts, 0.0))
     em_s = time.perf_counter() - t0
     q.put({"states": w.joint.S, "nnz": sum(p.nnz for p in P), "build": build, "vi": vi,
            "vi_sweeps": sweeps, "em": em_s, "rss_mb": _rss_mb()})
 
 
 def run_hiive(size: int, skip_check: bool, q) -> None:
+    import hiive.mdptoolbox.mdp as mdp
     import numpy as np
 
-    import hiive.mdptoolbox.mdp as mdp
     from planner.vi import sparse_value_iteration
 
     w = _world(size)

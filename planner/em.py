@@ -24,7 +24,8 @@ The result is a stochastic policy.  A state keeps its current policy when
 Speed: the union sparsity pattern of the P[a] is built once; each iteration only
 refills its values to form P_pi, so the H - 1 backward passes are CSR mat-vecs over
 nnz(union) entries.  The forward messages only decide *where* alpha_hat > 0, which
-depends on the support of pi alone, so they are recomputed only when that support
+depends on the support of pi alone (up to floating-point underflow), so they are
+recomputed only when that support
 changes, and never when ``start`` has full support (then alpha_hat >= alpha_0 > 0).
 The likelihood uses the identity
 sum_{T<H} P(T) alpha_T . beta_0 = (1 - gamma) start . beta_hat  (alpha_T . beta_0 =
@@ -172,6 +173,8 @@ def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.n
     while True:
         V_new = r + gamma * (P_pi @ V)
         step = np.max(np.abs(V_new - V))
+        if not np.isfinite(step):
+            raise ValueError("policy evaluation diverged (non-finite reward?)")
         V = V_new
         if gamma / (1.0 - gamma) * step <= tol * max(1.0, np.max(np.abs(V))):
             return V

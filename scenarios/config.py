@@ -190,7 +190,7 @@ class Loop:
     """Steps per trajectory tau, >= 1."""
     active: bool = True
     """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
-    bonus: str = "info"
+    bonus: str = "variance"
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |
     variance (expected reduction of the policy's posterior variance summed over states)."""

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Every experiment behind EXPERIMENTS.md, resumable (a rerun reuses finished trials).
+# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3
+# Sweeps go to runs/experiments/<name>/ (sweep.json + plots/); then
+#   .venv/bin/python experiments/summarize.py  prints the tables of EXPERIMENTS.md.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+P=.venv/bin/proactive
+OUT=runs/experiments
+W=${WORKERS:-2}
+sweep() { local name=$1; shift; $P sweep "$@" --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
+groups=${*:-ch2 single multi pgpe future ch3}
+for g in $groups; do case $g in
+ch2)
+  .venv/bin/python bench/inference.py --scenario scenarios/ch2.toml > "$OUT/../bench-ch2.md"
+  .venv/bin/python bench/inference.py --scenario scenarios/ch2-k7.toml > "$OUT/../bench-ch2-k7.md" ;;
+single)
+  sweep ch4-single scenarios/ch4-single.toml --trials 50
+  sweep ch4-long scenarios/ch4-long.toml --trials 50
+  sweep ch4-update scenarios/ch4-update.toml --trials 100 ;;
+multi)
+  sweep ch4-multi-em-thesis scenarios/ch4-multi.toml --trials 50
+  sweep ch4-multi-vi-thesis scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"'
+  sweep ch4-multi-em-variance scenarios/ch4-multi.toml --trials 50 --set 'loop.bonus="variance"'
+  sweep ch4-multi-vi-variance scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"'
+  sweep ch4-multi-vi-info scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="info"' ;;
+pgpe)
+  # the thesis's own method end to end: PGPE + outcome likelihood (its nu), EM planner
+  sweep ch4-multi-pgpe-thesis scenarios/ch4-multi.toml --trials 10 --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"'
+  sweep ch4-single-pgpe scenarios/ch4-single.toml --trials 10 --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"'
+  sweep ch4-long-pgpe scenarios/ch4-long.toml --trials 10 --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"' ;;
+future)
+  sweep ch4-attracted-thesis scenarios/ch4-attracted.toml --trials 50
+  sweep ch4-attracted-variance scenarios/ch4-attracted.toml --trials 50 --set 'loop.bonus="variance"'
+  sweep ch4-stuck-thesis scenarios/ch4-stuck.toml --trials 50
+  sweep ch4-stuck-variance scenarios/ch4-stuck.toml --trials 50 --set 'loop.bonus="variance"' ;;
+ch3)
+  $P run scenarios/ch3.toml --out "$OUT/ch3-laplace" --force --quiet
+  $P run scenarios/ch3.toml --out "$OUT/ch3-pgpe" --force --quiet --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"'
+  $P plan scenarios/ch3-plan.toml --out "$OUT/ch3-plan-em" --force
+  $P plan scenarios/ch3-plan.toml --out "$OUT/ch3-plan-vi" --force --set 'robot1.planner="vi"' ;;
+*) echo "unknown group $g" >&2; exit 2 ;;
+esac; done
