@@ -23,7 +23,10 @@ test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
 bench: $(STAMP)
+	$(BIN)/pip install --quiet -e '.[test,bench]'
 	$(BIN)/python bench/inference.py
+	$(BIN)/python bench/planner.py
+	$(BIN)/python bench/loop.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -59,6 +59,17 @@ def score(world, pi_hat: np.ndarray) -> dict:
             "outcome_error_fraction": outcome_l1(world.pi2, pi_hat, slots, m) / (2.0 * m.sum())}
 
 
+def batch_record(b: int, world, pi_hat: np.ndarray, res: FitResult, data, trajectories: int,
+                 goal_reached: int | None = None, collisions: int | None = None,
+                 **extra) -> dict:
+    """One batch's row of metrics.csv / summary.json ``batches``: its scores, robot1's
+    task counts (None for a single robot), the data size and the fit's outcome."""
+    return {"batch": b, **score(world, pi_hat), "goal_reached": goal_reached,
+            "collisions": collisions, "trajectories": int(trajectories), "steps": data.n_steps,
+            "iterations": res.iterations, "converged": res.converged, "loglik": res.loglik,
+            "inference_seconds": res.seconds, **extra}
+
+
 def _l1_path(world, fit_result: FitResult, kappa: float) -> np.ndarray:
     return np.array([l1(world.pi2, softmax_policy(world.F, th, kappa), world.scored)
                      for th in fit_result.history["mu"]])
@@ -72,18 +83,7 @@ def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,
     timings["inference"] = timings.get("inference", 0.0) + time.perf_counter() - t0
     kappa = sc.inference.temperature
     pi_hat = softmax_policy(world.F, res.mu, kappa)
-    batch = {
-        "batch": 1,
-        **score(world, pi_hat),
-        "goal_reached": None,
-        "collisions": None,
-        "trajectories": int(states.shape[0]),
-        "steps": data.n_steps,
-        "iterations": res.iterations,
-        "converged": res.converged,
-        "loglik": res.loglik,
-        "inference_seconds": res.seconds,
-    }
+    batch = batch_record(1, world, pi_hat, res, data, states.shape[0])
     return RunOutput(world, states, hidden, [batch], res, pi_hat, _l1_path(world, res, kappa),
                      timings)
 

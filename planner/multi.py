@@ -19,7 +19,7 @@ from inference.data import joint_transitions
 from inference.fit import fit
 from inference.policy import softmax_policy
 from planner.em import em_plan
-from planner.loops import RunOutput, score, streams
+from planner.loops import RunOutput, _l1_path, batch_record, streams
 from planner.vi import sparse_value_iteration
 from planner.world import MultiWorld, multi_world
 from sim.joint import joint_rollout
@@ -111,25 +111,13 @@ def run_multi(sc, progress=None) -> RunOutput:
         om = omega(world.F, nu, sc.inference.known_threshold)
         bonus = make_bonus(world, res, sc) if sc.loop.active else None
         reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
-        batches.append({
-            "batch": b,
-            **score(world, pi2_hat),
-            "goal_reached": int(reached.sum()),
-            "collisions": int((roll["collision_step"] >= 0).sum()),
-            "trajectories": int(states.shape[0]),
-            "steps": data.n_steps,
-            "iterations": res.iterations,
-            "converged": res.converged,
-            "loglik": res.loglik,
-            "inference_seconds": res.seconds,
-            "planner_iterations": pinfo["iterations"],
-            "bonus_max": float(bonus.max()) if bonus is not None else 0.0,
-        })
+        batches.append(batch_record(
+            b, world, pi2_hat, res, data, states.shape[0], int(reached.sum()),
+            int((roll["collision_step"] >= 0).sum()), planner_iterations=pinfo["iterations"],
+            bonus_max=float(bonus.max()) if bonus is not None else 0.0))
         if progress is not None:
             progress.update(1)
     timings["total"] = time.perf_counter() - t_start
-    from planner.loops import _l1_path
-
     out = RunOutput(world, states, np.concatenate([c["actions2"] for c in chunks]), batches, res,
                     pi2_hat, _l1_path(world, res, kappa), timings)
     out.extra = {"actions1": np.concatenate([c["actions1"] for c in chunks]),
@@ -152,15 +140,9 @@ def run_joint_batch(sc, progress=None) -> RunOutput:
     kappa = sc.inference.temperature
     pi2_hat = softmax_policy(world.F, res.mu, kappa)
     reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
-    batch = {"batch": 1, **score(world, pi2_hat),
-             "goal_reached": int(reached.sum()),
-             "collisions": int((roll["collision_step"] >= 0).sum()),
-             "trajectories": sc.loop.trajectories, "steps": data.n_steps,
-             "iterations": res.iterations, "converged": res.converged, "loglik": res.loglik,
-             "inference_seconds": res.seconds, "planner_iterations": pinfo["iterations"],
-             "bonus_max": 0.0}
-    from planner.loops import _l1_path
-
+    batch = batch_record(1, world, pi2_hat, res, data, sc.loop.trajectories, int(reached.sum()),
+                         int((roll["collision_step"] >= 0).sum()),
+                         planner_iterations=pinfo["iterations"], bonus_max=0.0)
     timings = {"planning": pinfo["seconds"], "rollout": t_roll, "inference": res.seconds,
                "total": time.perf_counter() - t_start}
     out = RunOutput(world, roll["states"], roll["actions2"], [batch], res, pi2_hat,

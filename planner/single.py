@@ -49,7 +49,7 @@ from inference.activity import omega, start_distribution
 from inference.data import single_transitions
 from inference.fit import fit
 from inference.policy import softmax_policy
-from planner.loops import RunOutput, _l1_path, score, streams
+from planner.loops import RunOutput, _l1_path, batch_record, streams
 from planner.world import SingleWorld, single_world, start_weights
 from sim.rollout import rollout, sample_starts
 
@@ -101,19 +101,8 @@ def _loop(sc, batches: int, progress=None) -> RunOutput:
         mu, nu = res.mu, res.nu
 
         pi_hat = softmax_policy(world.F, res.mu, kappa)
-        records.append({
-            "batch": b + 1,
-            **score(world, pi_hat),
-            "goal_reached": None,
-            "collisions": None,
-            "trajectories": int(states.shape[0]),
-            "steps": data.n_steps,
-            "iterations": res.iterations,
-            "converged": res.converged,
-            "loglik": res.loglik,
-            "inference_seconds": res.seconds,
-            "start_entropy": entropy(dist),
-        })
+        records.append(batch_record(b + 1, world, pi_hat, res, data, states.shape[0],
+                                    start_entropy=entropy(dist)))
         # I0^(b+1): Eq. 4.3 on the new nu (active), else unchanged (uniform / fixed cell)
         if loop.active and not fixed_start:
             dist = active_starts(world, res.nu, inf.known_threshold)

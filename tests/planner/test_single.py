@@ -18,7 +18,8 @@ from scenarios.config import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 KEYS = {"batch", "l1", "error_fraction", "goal_reached", "collisions", "trajectories",
-        "steps", "iterations", "converged", "loglik", "inference_seconds", "start_entropy"}
+        "steps", "iterations", "converged", "loglik", "inference_seconds", "start_entropy",
+        "outcome_error_fraction"}
 ESTIMATORS = ["laplace", "pgpe"]
 
 
