@@ -67,6 +67,8 @@ def summarize(name: str, doc: dict) -> str:
     return "\n".join(lines)
 
 
+KEEP = {"error_fraction", "goals", "l1", "policy"}
+
 HEADER = ("| sweep | arm | trials | final L1 | error fraction @ batch 15 (or last) | final error "
           "fraction | final outcome error fraction | first batch ≤ passive's final | "
           "goal reach, last third of batches | collisions per trajectory |\n"
@@ -87,6 +89,8 @@ def main(argv=None) -> int:
             dst = Path(args.copy_plots) / f.parent.name
             dst.mkdir(parents=True, exist_ok=True)
             for png in (f.parent / "plots").glob("*.png"):
+                if png.stem not in KEEP:
+                    continue
                 shutil.copy(png, dst / png.name)
     for f in sorted(root.glob("*/summary.json")):
         s = json.loads(f.read_text())

@@ -17,7 +17,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
 
 from inference.data import Transitions
 from inference.likelihood import derivatives
@@ -38,12 +37,13 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
         if np.max(np.abs(g)) <= gtol:
             return x, f, it - 1, True, path
         for _ in range(60):
+            A = H + lam * eye
             try:
-                c = cho_factor(H + lam * eye)
+                np.linalg.cholesky(A)  # positive definite?
             except np.linalg.LinAlgError:
                 lam = max(10.0 * lam, 1e-6 * (1.0 + np.abs(np.diag(H)).max()))
                 continue
-            step = -cho_solve(c, g)
+            step = -np.linalg.solve(A, g)
             f_new, g_new, H_new = fgh(x + step)
             if np.isfinite(f_new) and f_new <= f + 1e-4 * (g @ step):
                 break
@@ -112,14 +112,14 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
                        "the fit did not reach a maximum")
     nu = np.sqrt(np.diag(cov))
     thetas = np.array(path)
-    hist = {
-        "mu": thetas,
-        "nu": np.array([nu_at(th) for th in thetas[:-1]] + [nu]),
-        "loglik": np.array([derivatives(data, th, kappa, kind, hessian=False)[0]
-                            for th in thetas]),
-    }
-    L = float(hist["loglik"][-1])
+
+    def history() -> dict[str, np.ndarray]:  # for plots; computed when first asked for
+        return {"mu": thetas, "nu": np.array([nu_at(th) for th in thetas[:-1]] + [nu]),
+                "loglik": np.array([derivatives(data, th, kappa, kind, hessian=False)[0]
+                                    for th in thetas])}
+
+    L = derivatives(data, x, kappa, kind, hessian=False)[0]
     out = FitResult(mu=x, nu=nu, loglik=L, iterations=nit, converged=ok, estimator="laplace",
-                    likelihood=kind, seconds=time.perf_counter() - t0, history=hist,
+                    likelihood=kind, seconds=time.perf_counter() - t0, history=history,
                     info={"log_posterior": float(-f), "starts": len(starts)}, cov=cov)
     return out.check_finite()

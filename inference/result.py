@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,10 +29,19 @@ class FitResult:
     estimator: str
     likelihood: str
     seconds: float = 0.0
-    history: dict[str, np.ndarray] = field(default_factory=dict)
+    history: dict[str, np.ndarray] | Callable[[], dict[str, np.ndarray]] = field(
+        default_factory=dict)
+    """The iteration path, or a function computing it on first access (see ``path``)."""
     info: dict = field(default_factory=dict)
     cov: np.ndarray | None = None
     """(W, W) posterior covariance where the estimator has one (laplace: H^-1)."""
+
+    @property
+    def path(self) -> dict[str, np.ndarray]:
+        """The history arrays, computing them once if the estimator deferred that."""
+        if callable(self.history):
+            self.history = self.history()
+        return self.history
 
     @property
     def covariance(self) -> np.ndarray:

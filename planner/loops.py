@@ -72,7 +72,7 @@ def batch_record(b: int, world, pi_hat: np.ndarray, res: FitResult, data, trajec
 
 def _l1_path(world, fit_result: FitResult, kappa: float) -> np.ndarray:
     return np.array([l1(world.pi2, softmax_policy(world.F, th, kappa), world.scored)
-                     for th in fit_result.history["mu"]])
+                     for th in fit_result.path["mu"]])
 
 
 def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,

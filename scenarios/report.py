@@ -74,7 +74,7 @@ def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
     extra = {k: v for k, v in out.extra.items() if k in ("actions1", "collision_step")}
     save_trajectories(folder / "trajectories.npz", out.states, hidden_actions2=out.hidden_actions,
                       **extra)
-    hist = out.fit.history
+    hist = out.fit.path
     om = omega(w.F, out.fit.nu, sc.inference.known_threshold)
     np.savez_compressed(
         folder / "posterior.npz", mu=out.fit.mu, nu=out.fit.nu, pi_hat=out.pi_hat, pi_true=w.pi2,

@@ -64,7 +64,7 @@ def test_pgpe_at_the_thesis_settings_stops_by_its_rule(ch2_floor):
                    rng=np.random.default_rng(0), **PGPE_CH2)
     assert res.converged and 120 <= res.iterations < 2000
     assert np.isfinite(res.mu).all() and (res.nu >= 0.2).all()
-    h = res.history["loglik"]
+    h = res.path["loglik"]
     assert len(h) == res.iterations and np.isfinite(h).all()
     assert h[-60:].mean() > h[:60].mean()  # it climbed
 

@@ -75,7 +75,7 @@ def test_l1_per_batch_and_data_grows(estimator):
     assert out.states.shape == (3 * T, L + 1) and out.hidden_actions.shape == (3 * T, L)
     w = out.world
     assert out.batches[-1]["l1"] == pytest.approx(l1(w.pi2, out.pi_hat, w.scored))
-    assert len(out.l1_path) == len(out.fit.history["mu"])
+    assert len(out.l1_path) == len(out.fit.path["mu"])
     assert set(out.timings) >= {"rollout", "inference"}
     assert out.batches[0]["start_entropy"] == pytest.approx(np.log(w.start_cells.sum()))
 
@@ -171,7 +171,7 @@ def test_pgpe_second_fit_starts_at_batch_one_mu():
     sc = ch4_single("pgpe", batches=1)
     mu1 = run_single(sc).fit.mu
     two = run_single(replace(sc, loop=replace(sc.loop, batches=2)))
-    first_row = two.fit.history["mu"][0]  # after one PGPE step from mu1
+    first_row = two.fit.path["mu"][0]  # after one PGPE step from mu1
     # much nearer batch 1's mu than the prior mean mu0 = 0 a cold start would begin at
     assert np.linalg.norm(first_row - mu1) < 0.5 * np.linalg.norm(first_row)
 
