@@ -94,6 +94,10 @@ def main(argv=None) -> int:
                 shutil.copy(png, dst / png.name)
     for f in sorted(root.glob("*/summary.json")):
         s = json.loads(f.read_text())
+        if "batches" not in s:  # a plan
+            print(f"\n{f.parent.name}: {s['planner']} plan, {s['iterations']} iterations, "
+                  f"value at start {s['value_at_start']:.4f}")
+            continue
         b = s["batches"][-1]
         print(f"\n{f.parent.name}: L1 {s['final_l1']:.3f}, error fraction "
               f"{s['final_error_fraction']:.4f}, outcome error fraction "

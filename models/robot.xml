@@ -29,12 +29,21 @@
       <joint damping="2" armature="0.01"/>
       <default class="planar">
         <joint type="slide" actuatorfrcrange="-100 100"/>
-        <position kp="2000" ctrlrange="-20 20"/>
-        <velocity kv="250" ctrlrange="-3 3"/>
       </default>
       <default class="heading">
         <joint type="hinge" axis="0 0 1" damping="1" actuatorfrcrange="-8 8"/>
+      </default>
+      <!-- actuator shortcuts share one default per class: one class per actuator kind -->
+      <default class="drive">
+        <position kp="2000" ctrlrange="-20 20"/>
+      </default>
+      <default class="drive_damping">
+        <velocity kv="250" ctrlrange="-3 3"/>
+      </default>
+      <default class="steer">
         <position kp="40" ctrlrange="-3.1416 3.1416"/>
+      </default>
+      <default class="steer_damping">
         <velocity kv="4" ctrlrange="-2 2"/>
       </default>
       <default class="visual">
@@ -72,11 +81,11 @@
   </worldbody>
 
   <actuator>
-    <position name="x" class="planar" joint="x"/>
-    <position name="y" class="planar" joint="y"/>
-    <position name="yaw" class="heading" joint="yaw"/>
-    <velocity name="x_vel" class="planar" joint="x"/>
-    <velocity name="y_vel" class="planar" joint="y"/>
-    <velocity name="yaw_vel" class="heading" joint="yaw"/>
+    <position name="x" class="drive" joint="x"/>
+    <position name="y" class="drive" joint="y"/>
+    <position name="yaw" class="steer" joint="yaw"/>
+    <velocity name="x_vel" class="drive_damping" joint="x"/>
+    <velocity name="y_vel" class="drive_damping" joint="y"/>
+    <velocity name="yaw_vel" class="steer_damping" joint="yaw"/>
   </actuator>
 </mujoco>

@@ -36,7 +36,7 @@ ESTIMATORS = ("laplace", "pgpe")
 ALGORITHMS = ("single", "update", "multi", "batch")
 BACKENDS = ("discrete", "physics")
 BONUSES = ("thesis", "info", "variance")
-SECTIONS = ("floor", "robot2", "robot1", "inference", "loop")
+SECTIONS = ("floor", "robot2", "robot1", "inference", "loop", "physics")
 """The scenario's tables, in file (and validation) order; only ``floor`` is required."""
 
 
@@ -202,6 +202,36 @@ class Loop:
     """Independent trials (sweeps), >= 1."""
 
 
+@dataclass(frozen=True)
+class Physics:
+    """The MuJoCo backend (loop.backend = "physics" and ``calibrate``); see sim/physics.py."""
+
+    move_time: float = 1.0
+    """Seconds one grid move takes (departure, drive, settling), > 0."""
+    timestep: float = 0.005
+    """Physics step in seconds, > 0 and at most move_time / 20."""
+    frame_rate: float = 20.0
+    """Rate (Hz) at which robot poses are recorded for replays, > 0 and at most 1 / timestep."""
+    max_force: float = 100.0
+    """Force limit (N) of each drive axis of a robot, > 0."""
+    disturbance: float = 1.0
+    """Scale of the slip shove, >= 0: 1 is the shove sized to carry a robot into the
+    perpendicular neighbour cell (it happens with probability floor.slip); 0 turns slips off."""
+    noise: float = 0.05
+    """Standard deviation of the small random force on every robot, as a fraction of
+    max_force, >= 0."""
+    calibration_samples: int = 800
+    """Physics moves per (cell class, action) when calibrating T, >= 1 (800 gives +-0.03 on
+    interior rates at 95%)."""
+    threads: int = 0
+    """Simulation threads (one MjData each), >= 0; 0 uses one per CPU core."""
+    cache: str = "~/.cache/proactive/calibration"
+    """Folder of cached calibrations (keyed by a hash of floor and physics); "" disables."""
+    robot_xml: str = ""
+    """The robot MJCF (a path; relative paths start at the working directory); "" is the
+    bundled models/robot.xml."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class Scenario:
     """One fully resolved scenario."""
@@ -220,6 +250,8 @@ class Scenario:
     """Inference settings."""
     loop: Loop = Loop()
     """Loop settings."""
+    physics: Physics = Physics()
+    """Physics backend settings."""
     source: str = field(default="", compare=False)
     """The path the scenario was read from ("" for a dict); not part of equality."""
 
@@ -331,6 +363,12 @@ def _name(v, env):
     if v in (".", "..") or any(c in v for c in "/\\") or not v.isprintable():
         raise _Bad(f"must be usable as a folder name (no '/', '\\' or control characters), "
                    f"got {_show(v)}")
+    return v
+
+
+def _text(v, env):
+    if not isinstance(v, str) or not v.isprintable():
+        raise _Bad(f"must be a string without control characters, got {_show(v)}")
     return v
 
 
@@ -459,11 +497,18 @@ _SPECS: dict[type, dict[str, Parser]] = {
         "length": _COUNT, "active": _boolean, "bonus": _choice(*BONUSES),
         "bonus_weight": _NONNEG, "backend": _choice(*BACKENDS), "trials": _COUNT,
     },
+    Physics: {
+        "move_time": _POSITIVE, "timestep": _POSITIVE, "frame_rate": _POSITIVE,
+        "max_force": _POSITIVE, "disturbance": _NONNEG, "noise": _NONNEG,
+        "calibration_samples": _COUNT, "threads": _integer(ge=0), "cache": _text,
+        "robot_xml": _text,
+    },
 }
 """Per dataclass: its file keys, in validation order, and their parsers."""
 
 _SECTION_TYPES: dict[str, type] = {
     "floor": Floor, "robot2": Robot2, "robot1": Robot1, "inference": Inference, "loop": Loop,
+    "physics": Physics,
 }
 
 _FLOOR_DEFAULTS: dict[str, Callable[[Mapping[str, Any]], Any]] = {
@@ -580,6 +625,14 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
                             f"({inf.min_iterations}), got {inf.max_iterations}")
     if loop.algorithm == "multi" and r1 is None:
         raise ScenarioError(file, "loop.algorithm", '"multi" needs a [robot1] section')
+    ph = s.physics
+    if ph.timestep > ph.move_time / 20:
+        raise ScenarioError(file, "physics.timestep", f"must be at most move_time / 20 = "
+                            f"{ph.move_time / 20!r} (a move needs 20 steps), got {ph.timestep!r}")
+    if ph.frame_rate * ph.timestep > 1:
+        raise ScenarioError(file, "physics.frame_rate", f"must be at most 1 / timestep = "
+                            f"{1 / ph.timestep!r} Hz (one frame per physics step), "
+                            f"got {ph.frame_rate!r}")
 
 
 def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario:

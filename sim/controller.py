@@ -30,7 +30,7 @@ DRIVE_END = 0.85
 """End of the path (start of settling), as a fraction of the move time."""
 ABORT = 0.15
 """Tracking error (cells) in the departure window above which a move is aborted."""
-SHOVE_REACH = 0.7
+SHOVE_REACH = 0.85
 """Lateral displacement (cells) a nominal slip shove gives by the end of the departure."""
 
 

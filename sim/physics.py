@@ -1,0 +1,768 @@
+"""The physics backend: a MuJoCo factory floor on which grid actions are driven moves.
+
+``PhysicsFloor`` composes a floor with ``mujoco.MjSpec``: a plane textured one square per
+cell, border walls, shelves as solid boxes, hazard (sink) cells and goal cells as flat
+non-colliding markers, and the robot of ``models/robot.xml`` attached once per robot with
+the prefixes ``robot1/`` and ``robot2/`` (a single-robot floor has only ``robot2/``, the
+robot whose cells the single-robot scenarios observe).
+
+A grid action becomes a target cell (``Floor.neighbours``: a move into a wall or a shelf
+targets the robot's own cell) and the controller of :mod:`sim.controller` drives the
+robot there within ``move_time`` and settles it at a cell centre.  Slips come from
+physics: with probability ``floor.slip`` a moving robot gets a lateral shove at
+break-away, to its left or right with equal chance, big enough to carry it into the
+perpendicular neighbour cell; walls, shelves and the other robot stop it physically, and
+the controller settles the robot in whatever cell it ends up in.  A small random force
+acts on every robot all the time.  Both robots move in the same physics steps.
+
+Outcomes are read by :mod:`sim.abstraction`: pose -> cell, checks that raise
+:class:`~sim.abstraction.PhysicsBlowUp`; a contact between robot1's and robot2's geoms at
+any physics step of a move (a MuJoCo contact sensor) is a collision; a robot that ends
+a move in a hazard cell is sunk and stays there.
+
+Physics runs in ``mujoco.rollout`` (C, no Python per step, one MjData per thread, the
+GIL released) on batches of independent simulations: one rollout call per phase of a
+move, for all trajectories at once.  Randomness comes only from the generator passed in;
+the same seed gives the same cells and poses bit for bit (with any number of threads).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from sim.abstraction import PhysicsBlowUp, read_cells
+from sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
+from sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid
+from sim.motion import Floor
+from sim.rollout import sample_categorical
+
+__all__ = ["LEFT", "RIGHT", "ROBOT_XML", "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError",
+           "PhysicsParams", "StepResult", "action_directions", "compose", "home_cells",
+           "load_robot"]
+
+MODELS = Path(__file__).resolve().parent.parent / "models"
+ROBOT_XML = MODELS / "robot.xml"
+"""The bundled robot model."""
+
+LEFT = np.array([STAY, WEST, EAST, NORTH, SOUTH])
+"""The action to the left of each action (facing the move); Stay for Stay."""
+RIGHT = np.array([STAY, EAST, WEST, SOUTH, NORTH])
+"""The action to the right of each action; Stay for Stay."""
+
+_CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
+_FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
+_SLICE = 512
+"""Simulations per rollout call (bounds the memory of the per-step outputs)."""
+_SHOVE_JITTER = 0.1
+"""Relative spread (uniform, +-) of a slip shove's force."""
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    """Physics settings; the same fields as the scenario's ``[physics]`` section
+    (scenarios.config.Physics), which documents and validates them."""
+
+    move_time: float = 1.0
+    timestep: float = 0.005
+    frame_rate: float = 20.0
+    max_force: float = 100.0
+    disturbance: float = 1.0
+    noise: float = 0.05
+    calibration_samples: int = 800
+    threads: int = 0
+    cache: str = "~/.cache/proactive/calibration"
+    robot_xml: str = ""
+
+    @classmethod
+    def of(cls, cfg=None) -> PhysicsParams:
+        """PhysicsParams from None (defaults), a PhysicsParams, or any object with these
+        attributes (a scenario's ``physics`` section)."""
+        if cfg is None or isinstance(cfg, cls):
+            return cfg or cls()
+        return cls(**{f.name: getattr(cfg, f.name) for f in fields(cls) if hasattr(cfg, f.name)})
+
+
+class PhysicsModelError(ValueError):
+    """The physics model cannot be built: an MJCF that fails to load or compile, or a
+    floor beyond the robot model's limits.  ``key`` names the setting at fault
+    (``"physics.robot_xml"``, ``"floor.cols"``, ...); ``str(err)`` is one line
+    ``"<key>: <problem>"``, so a CLI can wrap it as ScenarioError(file, key, problem)."""
+
+    def __init__(self, key: str, problem: str):
+        self.key = key
+        self.problem = " ".join(str(problem).split())
+        super().__init__(f"{key}: {self.problem}")
+
+    def __reduce__(self):
+        return type(self), (self.key, self.problem)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """One simultaneous grid move of all robots."""
+
+    cells: np.ndarray
+    """(R,) each robot's cell after the move."""
+    collided: bool
+    """The robots touched during the move (or had collided before: they stay frozen)."""
+    sunk: np.ndarray
+    """(R,) bool: the robot is in a hazard cell (a sink)."""
+    nominal: np.ndarray
+    """(R,) the nominal action that explains each robot's move (Floor.nominal_action)."""
+
+
+def action_directions() -> np.ndarray:
+    """(5, 2) unit world vectors (x east, y north) of each action, from Grid.to_xy."""
+    g = Grid(3, 3, 1.0)
+    return g.to_xy(g.to_cell(1 + MOVES[:, 0], 1 + MOVES[:, 1])) - g.to_xy(4)
+
+
+# ----------------------------------------------------------------------------- composition
+
+
+def _first_line(err: BaseException, limit: int = 300) -> str:
+    """An exception's message on one line (MuJoCo's span several), at most limit chars."""
+    text = " ".join(str(err).split()) or type(err).__name__
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def load_robot(path: str | os.PathLike | None = None, key: str = "physics.robot_xml"
+               ) -> mujoco.MjSpec:
+    """The robot MJCF as a spec (the bundled one when path is None or "").
+
+    A file that cannot be read or parsed raises PhysicsModelError(key, ...).
+    """
+    path = Path(path) if path else ROBOT_XML
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except Exception as err:  # mujoco raises ValueError with the parser's message
+        raise PhysicsModelError(key, f"cannot load robot MJCF {path}: {_first_line(err)}"
+                                ) from None
+
+
+def _scale_robot(robot: mujoco.MjSpec, scale: float) -> None:
+    """Scale a robot's geometry (bodies, geoms, sites) by ``scale`` in place."""
+    if scale == 1.0:
+        return
+    for body in robot.bodies[1:]:
+        body.pos = np.asarray(body.pos) * scale
+    for geom in robot.geoms:
+        geom.pos = np.asarray(geom.pos) * scale
+        geom.size = np.asarray(geom.size) * scale
+    for site in robot.sites:
+        site.pos = np.asarray(site.pos) * scale
+        site.size = np.asarray(site.size) * scale
+
+
+def _footprint(robot: mujoco.MjSpec) -> float:
+    """Radius (m) in the floor plane of the robot's colliding geoms around its base."""
+    r = 0.0
+    for g in robot.geoms:
+        if not (g.contype or g.conaffinity):
+            continue
+        size = np.asarray(g.size)
+        if g.type == mujoco.mjtGeom.mjGEOM_BOX:
+            extent = math.hypot(size[0], size[1])
+        elif g.type in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
+                        mujoco.mjtGeom.mjGEOM_CYLINDER):
+            extent = size[0]
+        else:
+            extent = float(np.max(size[:2]))
+        r = max(r, math.hypot(*np.asarray(g.pos)[:2]) + extent)
+    return r
+
+
+def home_cells(floor: Floor, n_robots: int) -> tuple[int, ...]:
+    """Where each robot is attached (its qpos = 0 pose): distinct cells that are not shelves,
+    robot1 first and robot2 last in row-major order."""
+    free = np.flatnonzero(~floor.shelf)
+    if len(free) < n_robots:
+        raise PhysicsModelError("floor.shelves", f"{n_robots} robots need {n_robots} cells "
+                                f"that are not shelves, the floor has {len(free)}")
+    return (int(free[-1]),) if n_robots == 1 else (int(free[0]), int(free[-1]))
+
+
+def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int = 2,
+            goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None
+            ) -> tuple[mujoco.MjSpec, tuple[str, ...]]:
+    """The floor's MjSpec and its robots' names ("robot1", "robot2"; one robot: "robot2").
+
+    Raises PhysicsModelError when the robot cannot be loaded or does not fit the floor.
+    """
+    p = PhysicsParams.of(params)
+    grid, h = floor.grid, floor.grid.cell_size
+    width, depth = grid.cols * h, grid.rows * h
+    xml = robot_xml if robot_xml else p.robot_xml
+    key = "physics.robot_xml" if xml else "models/robot.xml"
+    robot = load_robot(xml, key)
+    try:  # on its own first: copy and attach silently drop elements that do not resolve
+        robot.compile()
+    except Exception as err:
+        raise PhysicsModelError(key, f"robot MJCF {xml or ROBOT_XML} does not compile: "
+                                f"{_first_line(err)}") from None
+    names = ("robot2",) if n_robots == 1 else ("robot1", "robot2")
+    if n_robots not in (1, 2):
+        raise ValueError(f"n_robots must be 1 or 2, got {n_robots}")
+    roots = list(robot.worldbody.bodies)
+    if len(roots) != 1:
+        raise PhysicsModelError(key, f"the robot MJCF must have one body under <worldbody>, "
+                                f"got {len(roots)}")
+    base = roots[0].name or "base"
+    roots[0].name = base
+    design = next((float(nu.data[0]) for nu in robot.numerics if nu.name == "cell_size"
+                   and len(nu.data)), h)
+    _scale_robot(robot, h / design)
+    for j in robot.joints:
+        if j.type == mujoco.mjtJoint.mjJNT_SLIDE:
+            j.actfrcrange = [-p.max_force, p.max_force]
+            j.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    radius = _footprint(robot)
+    if not 0 < radius < 0.5 * h:
+        raise PhysicsModelError(key, f"the robot's footprint radius {radius:.3g} m must be "
+                                f"positive and below half a cell ({0.5 * h:.3g} m): robots in "
+                                "neighbouring cells would touch")
+    reach = min((float(a.ctrlrange[1] - a.ctrlrange[0]) / 2 for a in robot.actuators
+                 if a.trntype == mujoco.mjtTrn.mjTRN_JOINT and a.target in ("x", "y")
+                 and a.gaintype == mujoco.mjtGain.mjGAIN_FIXED and a.biasprm[1] != 0),
+                default=math.inf)
+    if max(width, depth) > reach:
+        key_f = "floor.cols" if width >= depth else "floor.rows"
+        raise PhysicsModelError(key_f, f"the floor is {width:g} x {depth:g} m but the robot's "
+                                f"drive reaches only +-{reach:g} m from its home cell "
+                                f"(position ctrlrange in {xml or ROBOT_XML})")
+
+    spec = mujoco.MjSpec()
+    spec.modelname = "factory_floor"
+    spec.compiler.degree = False
+    spec.option.timestep = p.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.stat.center = [width / 2, depth / 2, 0.0]
+    spec.stat.extent = max(width, depth)
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+    world = spec.worldbody
+    # one square per cell: a 2x2 checker repeated every 2 cells; the plane is centred on
+    # the floor's south-west corner (a cell corner) and spans a whole number of 2x2 tiles
+    tile = 2 * h
+    half = tile * math.ceil(max(width, depth) / tile)
+    spec.add_texture(name="cells", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, mark=mujoco.mjtMark.mjMARK_EDGE,
+                     rgb1=[0.62, 0.62, 0.6], rgb2=[0.52, 0.52, 0.5], markrgb=[0.3, 0.3, 0.3],
+                     width=256, height=256)
+    spec.add_material(name="cells", textures=["", "cells"], texuniform=True,
+                      texrepeat=[1 / tile, 1 / tile])
+    spec.add_material(name="wall", rgba=[0.35, 0.38, 0.42, 1])
+    spec.add_material(name="shelf", rgba=[0.55, 0.38, 0.2, 1])
+    spec.add_material(name="hazard", rgba=[0.85, 0.1, 0.1, 1])
+    spec.add_material(name="goal", rgba=[0.1, 0.7, 0.25, 1])
+    world.add_light(name="sun", pos=[width / 2, depth / 2, 3 + max(width, depth)],
+                    dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
+                   material="cells", contype=0, conaffinity=0)
+    wall_h, thick = 0.5 * h * 2, 0.2 * h
+    for name, pos, size in (
+            ("wall_north", [width / 2, depth + thick, wall_h / 2], [width / 2 + 2 * thick, thick]),
+            ("wall_south", [width / 2, -thick, wall_h / 2], [width / 2 + 2 * thick, thick]),
+            ("wall_east", [width + thick, depth / 2, wall_h / 2], [thick, depth / 2]),
+            ("wall_west", [-thick, depth / 2, wall_h / 2], [thick, depth / 2])):
+        world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos,
+                       size=[size[0], size[1], wall_h / 2], material="wall",
+                       friction=[0.5, 0.005, 0.0001])
+    for c in floor.shelves:
+        x, y = grid.to_xy(c)
+        world.add_geom(name=f"shelf_{c}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                       pos=[x, y, 0.7 * h], size=[h / 2, h / 2, 0.7 * h], material="shelf",
+                       friction=[0.5, 0.005, 0.0001])
+    for c in floor.obstacles:
+        x, y = grid.to_xy(c)
+        world.add_geom(name=f"hazard_{c}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[x, y, 0.002],
+                       size=[0.46 * h, 0.46 * h, 0.002], material="hazard", contype=0,
+                       conaffinity=0, group=1)
+    for i, c in enumerate(goals):
+        x, y = grid.to_xy(c)
+        world.add_geom(name=f"goal_{i}_{c}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                       pos=[x, y, 0.003], size=[0.3 * h, 0.003, 0], material="goal",
+                       contype=0, conaffinity=0, group=1)
+    for name, home in zip(names, home_cells(floor, n_robots), strict=True):
+        x, y = grid.to_xy(home)
+        frame = world.add_frame(name=f"{name}_home", pos=[x, y, 0.0])
+        spec.attach(robot.copy(), prefix=f"{name}/", frame=frame)
+    xbody = mujoco.mjtObj.mjOBJ_XBODY
+    for name in names:
+        for kind, tag in ((mujoco.mjtSensor.mjSENS_FRAMEPOS, "pos"),
+                          (mujoco.mjtSensor.mjSENS_FRAMEXAXIS, "xaxis"),
+                          (mujoco.mjtSensor.mjSENS_FRAMEZAXIS, "zaxis")):
+            spec.add_sensor(name=f"{name}/{tag}", type=kind, objtype=xbody,
+                            objname=f"{name}/{base}")
+    if n_robots == 2:
+        spec.add_sensor(name="robots_contact", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=xbody, objname=f"robot1/{base}", reftype=xbody,
+                        refname=f"robot2/{base}", intprm=[1, 0, 1])
+    return spec, names
+
+
+# ----------------------------------------------------------------------------- the floor
+
+
+class PhysicsFloor:
+    """A MuJoCo floor for ``floor`` with one or two robots that execute grid actions.
+
+    physics: PhysicsParams, a scenario's [physics] section, or None (defaults).
+    seed: seed or numpy Generator for ``step`` (rollouts take their own generator).
+    goals: cells to mark as goals.  robot_xml: overrides ``physics.robot_xml``.
+
+    Attributes: ``model`` (MjModel), ``spec`` (MjSpec), ``robots`` (names), ``timeline``,
+    ``frame_rate`` (Hz of recorded poses), ``shove`` (N, the nominal slip shove).
+    """
+
+    def __init__(self, floor: Floor, physics=None, seed=None, *, n_robots: int = 2,
+                 goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None):
+        self.floor, self.grid = floor, floor.grid
+        self.params = p = PhysicsParams.of(physics)
+        self.n_robots = n_robots
+        self.rng = np.random.default_rng(seed)
+        self._goals, self._robot_xml = tuple(goals), robot_xml
+        self.spec, self.robots = compose(floor, p, n_robots=n_robots, goals=goals,
+                                         robot_xml=robot_xml)
+        try:
+            self.model = self.spec.compile()
+        except Exception as err:
+            key = "physics.robot_xml" if (robot_xml or p.robot_xml) else "models/robot.xml"
+            raise PhysicsModelError(key, f"the composed floor does not compile: "
+                                    f"{_first_line(err)}") from None
+        m = self.model
+        self.timeline: Timeline = timeline(p.move_time, p.timestep)
+        self.frame_every = max(1, round(1.0 / (p.frame_rate * p.timestep)))
+        self.frame_rate = 1.0 / (self.frame_every * p.timestep)
+        self.nstate = mujoco.mj_stateSize(m, _FULL)
+        self.ncontrol = mujoco.mj_stateSize(m, _CONTROL_SPEC)
+        self._qpos0 = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_TIME)
+        self._qvel0 = self._qpos0 + m.nq
+        jid = {j: [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{r}/{j}")
+                   for r in self.robots] for j in ("x", "y")}
+        if min(min(v) for v in jid.values()) < 0:
+            raise PhysicsModelError("physics.robot_xml", "the robot needs slide joints named "
+                                    "x and y")
+        self._qx = np.array([m.jnt_qposadr[i] for i in jid["x"]])
+        self._qy = np.array([m.jnt_qposadr[i] for i in jid["y"]])
+        self._act = {}
+        for kind in ("x", "y", "x_vel", "y_vel"):
+            ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{r}/{kind}")
+                   for r in self.robots]
+            if min(ids) < 0:
+                raise PhysicsModelError("physics.robot_xml", "the robot needs actuators named "
+                                        "x, y (position) and x_vel, y_vel (velocity)")
+            self._act[kind] = np.array(ids)
+        bodies = np.array([m.sensor_objid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR,
+                                                             f"{r}/pos")] for r in self.robots])
+        self._xfrc = m.nu + 6 * bodies  # fx column of each robot's base in the control vector
+        self._sens = {tag: np.array([m.sensor_adr[mujoco.mj_name2id(
+            m, mujoco.mjtObj.mjOBJ_SENSOR, f"{r}/{tag}")] for r in self.robots])
+            for tag in ("pos", "xaxis", "zaxis")}
+        self._contact = (m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR,
+                                                        "robots_contact")]
+                         if n_robots == 2 else None)
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        self.home = np.stack([d.sensordata[a:a + 2] for a in self._sens["pos"]])  # (R, 2)
+        self._rest_z = np.array([d.sensordata[a + 2] for a in self._sens["pos"]])
+        mass = float(m.body_subtreemass[bodies[0]])
+        self.shove = p.disturbance * shove_force(mass, p.max_force, self.grid.cell_size,
+                                                 self.timeline)
+        self._dirs = action_directions()
+        nthread = p.threads if p.threads > 0 else (os.cpu_count() or 1)
+        self.nthread = max(1, nthread)
+        self._datas = [mujoco.MjData(m) for _ in range(self.nthread)]
+        self._roll = mujoco.rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
+        self._single: PhysicsFloor | None = None
+        self.reset(np.array(home_cells(floor, n_robots)))
+
+    # ------------------------------------------------------------------ state <-> cells
+
+    def initial_state(self, cells: np.ndarray) -> np.ndarray:
+        """Full physics states (B, nstate) with each robot at rest on its cell's centre.
+
+        cells: (B, R) (or (R,) for one state, giving (nstate,)).
+        """
+        cells = np.asarray(cells, dtype=np.int64)
+        single = cells.ndim == 1
+        cells = np.atleast_2d(cells)
+        xy = self.grid.to_xy(cells) - self.home  # displacements from the home poses
+        state = np.zeros((len(cells), self.nstate))
+        state[:, self.qpos] = self.model.qpos0
+        state[:, self._qpos0 + self._qx] += xy[..., 0]
+        state[:, self._qpos0 + self._qy] += xy[..., 1]
+        return state[0] if single else state
+
+    def check_cells(self, cells: np.ndarray) -> np.ndarray:
+        """cells (..., R) as int64, or ValueError if one is off the floor, a shelf, or two
+        robots share a cell."""
+        cells = np.asarray(cells, dtype=np.int64)
+        if cells.shape[-1:] != (self.n_robots,):
+            raise ValueError(f"expected {self.n_robots} cells per row, got shape {cells.shape}")
+        if ((cells < 0) | (cells >= self.floor.n)).any():
+            raise ValueError(f"start cells must be on the floor (0..{self.floor.n - 1})")
+        if self.floor.shelf[cells].any():
+            bad = sorted(set(cells[self.floor.shelf[cells]].tolist()))
+            raise ValueError(f"a start cell is a shelf: {bad}")
+        if self.n_robots == 2 and (cells[..., 0] == cells[..., 1]).any():
+            raise ValueError("the two robots cannot start on the same cell")
+        return cells
+
+    @property
+    def qpos(self) -> slice:
+        """Where qpos lies in a full physics state vector."""
+        return slice(self._qpos0, self._qvel0)
+
+    def reset(self, cells) -> None:
+        """Put every robot at rest on the centre of its cell; clears poses and collisions."""
+        cells = self.check_cells(np.asarray(cells).reshape(self.n_robots))
+        self.state = self.initial_state(cells)
+        self._cells = cells.copy()
+        self._collided = False
+        self._steps = 0
+        self._frames = [self._still_pose(cells)[None]]
+
+    @property
+    def cells(self) -> np.ndarray:
+        """(R,) the robots' current cells."""
+        return self._cells.copy()
+
+    @property
+    def poses(self) -> np.ndarray:
+        """(frames, R, 3) recorded poses (x, y, yaw) since the last reset, at frame_rate."""
+        return np.concatenate(self._frames)
+
+    def _still_pose(self, cells: np.ndarray) -> np.ndarray:
+        xy = self.grid.to_xy(cells)
+        return np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1)
+
+    # ------------------------------------------------------------------ moves
+
+    def draw(self, rng: np.random.Generator, actions: np.ndarray, held: np.ndarray,
+             slip: float | None = None) -> dict[str, np.ndarray]:
+        """Disturbances of one move for actions (B, R): a fixed number of draws per call.
+
+        Returns side (B, R) in {-1, 0, +1} (shove to the right, none, to the left), scale
+        (B, R) of the shove, and noise (B, R, 3, 2) force (N) per phase.  Held robots
+        (sunk, or frozen after a collision) get no disturbance at all.
+        """
+        slip = self.floor.slip if slip is None else slip
+        shape = actions.shape
+        u, left = rng.random(shape), rng.random(shape) < 0.5
+        scale = 1.0 + _SHOVE_JITTER * (2.0 * rng.random(shape) - 1.0)
+        noise = rng.normal(size=shape + (3, 2)) * (self.params.noise * self.params.max_force)
+        slips = (u < slip) & (actions != STAY) & ~held
+        side = np.where(slips, np.where(left, 1, -1), 0)
+        noise[held] = 0.0
+        return {"side": side, "scale": scale, "noise": noise}
+
+    def _rollout(self, state: np.ndarray, control: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        B, n = control.shape[:2]
+        out = np.empty((B, n, self.nstate))
+        sens = np.empty((B, n, self.model.nsensordata))
+        self._roll.rollout(self.model, self._datas, state, control, control_spec=_CONTROL_SPEC,
+                           state=out, sensordata=sens)
+        return out, sens
+
+    def _control(self, B: int, n: int, ref: np.ndarray, vel: np.ndarray | None,
+                 force: np.ndarray) -> np.ndarray:
+        """Controls (B, n, ncontrol): reference positions ref (B, [n,] R, 2) in world
+        coordinates, reference velocities vel (B, n, R, 2) or None, forces (B, n, R, 2)."""
+        c = np.zeros((B, n, self.ncontrol))
+        ref = (ref if ref.ndim == 4 else ref[:, None]) - self.home
+        c[..., self._act["x"]] = ref[..., 0]
+        c[..., self._act["y"]] = ref[..., 1]
+        if vel is not None:
+            c[..., self._act["x_vel"]] = vel[..., 0]
+            c[..., self._act["y_vel"]] = vel[..., 1]
+        c[..., self._xfrc] = force[..., 0]
+        c[..., self._xfrc + 1] = force[..., 1]
+        return c
+
+    def _xy(self, sens: np.ndarray) -> np.ndarray:
+        """Positions (..., R, 2) from sensor data (..., nsensordata)."""
+        a = self._sens["pos"]
+        return np.stack([sens[..., a], sens[..., a + 1]], axis=-1)
+
+    def _pose(self, sens: np.ndarray) -> np.ndarray:
+        """Poses (..., R, 3) = (x, y, yaw) from sensor data (..., nsensordata)."""
+        a = self._sens["xaxis"]
+        yaw = np.arctan2(sens[..., a + 1], sens[..., a])
+        return np.concatenate([self._xy(sens), yaw[..., None]], axis=-1)
+
+    def _cell_of(self, xy: np.ndarray) -> np.ndarray:
+        """Cells of mid-move positions; a robot off the floor or NaN is a blow-up."""
+        finite = np.isfinite(xy).all(axis=-1)
+        cells = self.grid.from_xy(np.where(finite[..., None], xy, -1.0))
+        if (cells < 0).any():
+            bad = np.argwhere(cells < 0)[0]
+            what = "has a NaN position" if not finite[tuple(bad)] else "left the floor"
+            raise PhysicsBlowUp(f"physics blow-up: {self.robots[bad[-1]]} (trajectory "
+                                f"{bad[0]}) {what} during a move")
+        return cells
+
+    def moves(self, state: np.ndarray, cells: np.ndarray, actions: np.ndarray,
+              rng: np.random.Generator, *, held: np.ndarray | None = None,
+              side: np.ndarray | None = None, force: np.ndarray | None = None,
+              step0: int = 0) -> dict[str, np.ndarray]:
+        """One simultaneous grid move in each of B independent simulations.
+
+        state: (B, nstate) full physics states; cells: (B, R) the robots' cells;
+        actions: (B, R); held: (B, R) robots that stay put without disturbance (sunk);
+        side: (B, R) forces the slip choice (-1 right, 0 none, +1 left) instead of drawing
+        it; force: (B, R, 2) an extra force (N) for the whole move (tests).  step0: the
+        global physics step count before the move (frames fall on multiples of
+        ``frame_every``).  Returns ``state`` (B, nstate), ``cells`` (B, R), ``contact`` (B,)
+        robot-robot contact during the move, ``aborted`` (B, R) slipped moves, and
+        ``frames`` (B, F, R, 3) the poses at this move's frame times.
+        """
+        cells = np.asarray(cells, dtype=np.int64)
+        actions = np.asarray(actions, dtype=np.int64)
+        B, R = cells.shape
+        if not np.isfinite(state).all():
+            b = int(np.argwhere(~np.isfinite(state))[0, 0])
+            raise PhysicsBlowUp(f"physics blow-up: NaN or infinite state before a move "
+                                f"(trajectory {b})")
+        held = np.zeros((B, R), bool) if held is None else np.asarray(held, bool)
+        draws = self.draw(rng, actions, held)
+        if side is not None:
+            draws["side"] = np.where(held, 0, np.asarray(side, dtype=np.int64))
+        target = np.where(held, cells, self.floor.neighbours[cells, np.where(held, 0, actions)])
+        out = {k: [] for k in ("state", "cells", "contact", "aborted", "frames")}
+        for lo in range(0, B, _SLICE):
+            sl = slice(lo, min(B, lo + _SLICE))
+            res = self._moves(state[sl], cells[sl], target[sl], actions[sl], held[sl],
+                              {k: v[sl] for k, v in draws.items()},
+                              None if force is None else np.asarray(force, float)[sl], step0)
+            for k in out:
+                out[k].append(res[k])
+        return {k: np.concatenate(v) for k, v in out.items()}
+
+    def _moves(self, state, cells, target, actions, held, draws, force, step0):
+        tl, h = self.timeline, self.grid.cell_size
+        B, R = cells.shape
+        t0 = state[:, 0].copy()
+        p0, p1 = self.grid.to_xy(cells), self.grid.to_xy(target)
+        extra = np.zeros((B, R, 2)) if force is None else force
+        perp = np.where((draws["side"] > 0)[..., None], self._dirs[LEFT[actions]],
+                        self._dirs[RIGHT[actions]])
+        shove = perp * (self.shove * draws["scale"] * (draws["side"] != 0))[..., None]
+        noise = draws["noise"]
+
+        # departure: hold the start centre; slipping robots are shoved sideways
+        f = np.broadcast_to((noise[:, :, 0] + extra)[:, None], (B, tl.depart, R, 2)).copy()
+        f[:, :tl.push] += shove[:, None]
+        st, sens_d = self._rollout(state, self._control(B, tl.depart, p0, None, f))
+        dev = np.linalg.norm(self._xy(sens_d) - p0[:, None], axis=-1).max(axis=1) / h
+        aborted = dev > ABORT
+        here = self._cell_of(self._xy(sens_d[:, -1]))
+
+        # drive: the path to the target, or (aborted) to the centre of the cell it is in
+        s, ds = min_jerk(tl.drive, tl.timestep)
+        goal = np.where(aborted[..., None], self.grid.to_xy(here), p1)
+        delta = np.where(aborted[..., None], 0.0, p1 - p0)
+        start = np.where(aborted[..., None], goal, p0)
+        ref = start[:, None] + s[None, :, None, None] * delta[:, None]
+        vel = ds[None, :, None, None] * delta[:, None]
+        f = np.broadcast_to((noise[:, :, 1] + extra)[:, None], (B, tl.drive, R, 2))
+        st, sens_r = self._rollout(st[:, -1], self._control(B, tl.drive, ref, vel, f))
+
+        # settle: every robot targets the centre of the cell it is in
+        here = self._cell_of(self._xy(sens_r[:, -1]))
+        f = np.broadcast_to((noise[:, :, 2] + extra)[:, None], (B, tl.settle, R, 2))
+        st, sens_s = self._rollout(st[:, -1], self._control(B, tl.settle, self.grid.to_xy(here),
+                                                            None, f))
+        final = st[:, -1]
+        sens = np.concatenate([sens_d, sens_r, sens_s], axis=1)
+        if self._contact is not None:
+            contact = (sens[..., self._contact] > 0).any(axis=1)
+        else:
+            contact = np.zeros(B, bool)
+
+        # abstraction: NaN, solver warnings (the rollout stops a simulation at its first
+        # warning, and mj_step resets one that diverges), then pose -> cell checks
+        if not np.isfinite(final).all():
+            b = int(np.argwhere(~np.isfinite(final))[0, 0])
+            raise PhysicsBlowUp(f"physics blow-up: NaN or infinite state (trajectory {b})")
+        lag = np.abs(final[:, 0] - (t0 + tl.total * tl.timestep))
+        if (lag > 0.5 * tl.timestep).any():
+            b = int(np.argmax(lag))
+            raise PhysicsBlowUp(f"physics blow-up: the solver stopped (a MuJoCo warning: bad "
+                                f"accelerations or a full contact buffer; trajectory {b})")
+        last = sens[:, -1]
+        zaxis = np.stack([last[:, a:a + 3] for a in self._sens["zaxis"]], axis=1)
+        z = np.stack([last[:, a + 2] for a in self._sens["pos"]], axis=1)
+        new = read_cells(self.grid, self._xy(last), check=~contact[:, None], z=z,
+                         z0=self._rest_z, up=zaxis, what="robot")
+        new = np.where(held, cells, new)  # a sunk robot stays in its sink, even when hit
+        steps = step0 + 1 + np.arange(tl.total)
+        frames = self._pose(sens[:, steps % self.frame_every == 0])
+        return {"state": final, "cells": new, "contact": contact, "aborted": aborted,
+                "frames": frames}
+
+    # ------------------------------------------------------------------ one robot team
+
+    def step(self, actions, *, slip=None, force=None) -> StepResult:
+        """One simultaneous grid move of all robots from their current poses.
+
+        actions: (R,) action ids.  Robots in a sink stay put; after a collision both
+        robots stay frozen until ``reset``.  slip (R,) forces the slip choice (-1 right,
+        0 none, +1 left); force (R, 2) adds a constant force (N) for the whole move.
+        """
+        actions = np.asarray(actions, dtype=np.int64).reshape(self.n_robots)
+        if ((actions < 0) | (actions >= N_ACTIONS)).any():
+            raise ValueError(f"actions must be in 0..{N_ACTIONS - 1}, got {actions.tolist()}")
+        before = self._cells
+        tl = self.timeline
+        if self._collided:
+            nframes = ((self._steps + tl.total) // self.frame_every
+                       - self._steps // self.frame_every)
+            self._frames.append(np.repeat(self._frames[-1][-1:], nframes, axis=0))
+            self._steps += tl.total
+            return StepResult(before.copy(), True, self.floor.sink[before],
+                              np.zeros(self.n_robots, np.int64))
+        res = self.moves(self.state[None], before[None], actions[None], self.rng,
+                         held=self.floor.sink[before][None],
+                         side=None if slip is None else np.asarray(slip)[None],
+                         force=None if force is None else np.asarray(force, float)[None],
+                         step0=self._steps)
+        self.state = res["state"][0]
+        self._cells = res["cells"][0]
+        self._collided = bool(res["contact"][0]) or _same_or_swap(before, self._cells)
+        self._steps += tl.total
+        self._frames.append(res["frames"][0])
+        return StepResult(self._cells.copy(), self._collided, self.floor.sink[self._cells],
+                          self.floor.nominal_action(before, self._cells))
+
+    # ------------------------------------------------------------------ rollouts
+
+    def _frame_slots(self, length: int) -> tuple[int, np.ndarray]:
+        total = self.timeline.total
+        nframes = 1 + (length * total) // self.frame_every
+        # the move (0-based) whose steps each frame 1..nframes-1 falls in
+        owner = (np.arange(1, nframes) * self.frame_every - 1) // total
+        return nframes, owner
+
+    def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
+                      rng: np.random.Generator, *, poses: bool = True) -> dict[str, np.ndarray]:
+        """Roll out both robots on the physics floor, like ``sim.joint.joint_rollout``.
+
+        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused);
+        pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells (robot1, robot2).
+        Returns ``states`` (D, T+1, 2), ``actions1`` (D, T), ``actions2`` (D, T) (0 after a
+        collision), ``collision_step`` (D,) (the move in which the robots touched, -1 if
+        never; they stay put afterwards), and ``poses`` (D, frames, 2, 3) (x, y, yaw) at
+        ``frame_rate`` (omitted when poses=False).
+        """
+        if self.n_robots != 2:
+            raise ValueError("rollout_joint needs a floor built with n_robots=2")
+        n = self.floor.n
+        starts = self.check_cells(np.asarray(starts).reshape(-1, 2))
+        D = len(starts)
+        states = np.empty((D, length + 1, 2), dtype=np.int64)
+        acts = np.zeros((D, length, 2), dtype=np.int64)
+        states[:, 0] = starts
+        hit_at = np.full(D, -1)
+        state = self.initial_state(starts)
+        nframes, owner = self._frame_slots(length)
+        out_poses = np.empty((D, nframes, 2, 3)) if poses else None
+        if poses:
+            out_poses[:, 0] = self._still_pose(starts)
+        sink = self.floor.sink
+        for t in range(length):
+            c = states[:, t]
+            s = c[:, 0] * n + c[:, 1]
+            a = np.stack([sample_categorical(pi1[s], rng), sample_categorical(pi2[s], rng)], 1)
+            alive = hit_at < 0
+            idx = np.flatnonzero(alive)
+            res = self.moves(state[idx], c[idx], a[idx], rng, held=sink[c[idx]],
+                             step0=t * self.timeline.total)
+            state[idx] = res["state"]
+            hit = res["contact"] | _same_or_swap(c[idx], res["cells"])
+            hit_at[idx[hit]] = t
+            states[:, t + 1] = c
+            states[idx, t + 1] = res["cells"]
+            acts[idx, t] = a[idx]
+            if poses:
+                slots = np.flatnonzero(owner == t) + 1
+                frozen = np.flatnonzero(~alive)
+                out_poses[np.ix_(idx, slots)] = res["frames"]
+                if len(frozen) and len(slots):
+                    out_poses[np.ix_(frozen, slots)] = out_poses[frozen, slots[0] - 1][:, None]
+        out = {"states": states, "actions1": acts[..., 0], "actions2": acts[..., 1],
+               "collision_step": hit_at}
+        if poses:
+            out["poses"] = out_poses
+        return out
+
+    def single(self) -> PhysicsFloor:
+        """The same floor with one robot (robot2), for single-robot rollouts."""
+        if self.n_robots == 1:
+            return self
+        if self._single is None:
+            self._single = PhysicsFloor(self.floor, self.params, self.rng, n_robots=1,
+                                        goals=self._goals, robot_xml=self._robot_xml)
+        return self._single
+
+    def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
+                       rng: np.random.Generator, *, poses: bool = True
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Roll out one robot, like ``sim.rollout.rollout``, on a one-robot floor.
+
+        pi: (n, 5); starts: (D,) cells.  Returns states (D, T+1), the hidden actions
+        (D, T), and poses (D, frames, 3) (None when poses=False).
+        """
+        pf = self.single()
+        starts = pf.check_cells(np.asarray(starts).reshape(-1, 1))[:, 0]
+        D = len(starts)
+        states = np.empty((D, length + 1), dtype=np.int64)
+        actions = np.empty((D, length), dtype=np.int64)
+        states[:, 0] = starts
+        state = pf.initial_state(starts[:, None])
+        nframes, owner = pf._frame_slots(length)
+        out_poses = np.empty((D, nframes, 3)) if poses else None
+        if poses:
+            out_poses[:, 0] = pf._still_pose(starts)
+        for t in range(length):
+            c = states[:, t]
+            a = sample_categorical(pi[c], rng)
+            res = pf.moves(state, c[:, None], a[:, None], rng, held=pf.floor.sink[c][:, None],
+                           step0=t * pf.timeline.total)
+            state = res["state"]
+            actions[:, t] = a
+            states[:, t + 1] = res["cells"][:, 0]
+            if poses:
+                out_poses[:, np.flatnonzero(owner == t) + 1] = res["frames"][:, :, 0]
+        return states, actions, out_poses
+
+    def sample_moves(self, cells: np.ndarray, actions: np.ndarray, rng: np.random.Generator
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """One move from rest in each of B fresh simulations (calibration).
+
+        cells, actions: (B, R).  Returns the end cells (B, R) and contact (B,).
+        """
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, self.n_robots)
+        res = self.moves(self.initial_state(cells), cells, actions.reshape(cells.shape), rng,
+                         held=self.floor.sink[cells])
+        return res["cells"], res["contact"]
+
+
+def _same_or_swap(before: np.ndarray, after: np.ndarray) -> np.ndarray | bool:
+    """Robots in the same cell, or swapped, after a move (..., 2); False for one robot."""
+    if before.shape[-1] != 2:
+        return np.zeros(before.shape[:-1], bool) if before.ndim > 1 else False
+    same = after[..., 0] == after[..., 1]
+    swap = (after[..., 0] == before[..., 1]) & (after[..., 1] == before[..., 0])
+    out = same | swap
+    return bool(out) if out.ndim == 0 else out
+
