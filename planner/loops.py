@@ -16,7 +16,7 @@ from inference.metrics import error_fraction, l1, outcome_l1
 from inference.policy import softmax_policy
 from inference.result import FitResult
 from planner.world import SingleWorld, single_world, start_weights
-from sim.rollout import rollout, sample_starts
+from sim.rollout import sample_starts
 
 
 @dataclass
@@ -38,6 +38,15 @@ class RunOutput:
     l1_path: np.ndarray
     timings: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+
+
+def poses_extra(world, rolls: list[dict]) -> dict:
+    """``poses`` (D, frames, R, 3) and ``frame_rate`` of physics rollouts, for the
+    trajectory file; nothing for the discrete backend."""
+    if not rolls or "poses" not in rolls[0]:
+        return {}
+    return {"poses": np.concatenate([r["poses"] for r in rolls]),
+            "frame_rate": np.array(world.backend.frame_rate)}
 
 
 def streams(seed: int, count: int) -> list[np.random.Generator]:
@@ -89,14 +98,16 @@ def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,
 
 
 def run_batch(sc, progress=None) -> RunOutput:
-    """Roll out one data set of robot2 on the discrete backend, infer, evaluate."""
+    """Roll out one data set of robot2 on the scenario's backend, infer, evaluate."""
     t0 = time.perf_counter()
     world = single_world(sc)
     r_roll, r_fit = streams(sc.seed, 2)
     starts = sample_starts(start_weights(world, sc.robot2.start), sc.loop.trajectories, r_roll)
-    states, hidden = rollout(world.floor, world.pi2, starts, sc.loop.length, r_roll)
+    roll = world.backend.rollout_single(world.pi2, starts, sc.loop.length, r_roll)
     timings = {"rollout": time.perf_counter() - t0}
-    return _evaluate(world, states, hidden, sc, r_fit, progress, timings)
+    out = _evaluate(world, roll["states"], roll["actions"], sc, r_fit, progress, timings)
+    out.extra.update(poses_extra(world, [roll]))
+    return out
 
 
 def infer_batch(sc, states: np.ndarray, progress=None) -> RunOutput:

@@ -19,10 +19,9 @@ from inference.data import joint_transitions
 from inference.fit import fit
 from inference.policy import softmax_policy
 from planner.em import em_plan
-from planner.loops import RunOutput, _l1_path, batch_record, streams
+from planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
 from planner.vi import sparse_value_iteration
 from planner.world import MultiWorld, multi_world
-from sim.joint import joint_rollout
 from sim.rollout import sample_starts
 
 
@@ -97,8 +96,9 @@ def run_multi(sc, progress=None) -> RunOutput:
         pi1, _, pinfo = plan(world, pi2_hat, sc.robot1, bonus)
         timings["planning"] += pinfo["seconds"]
         t0 = time.perf_counter()
-        roll = joint_rollout(world.joint, pi1, world.pi2,
-                             _starts(world, sc.loop.trajectories, r_roll), sc.loop.length, r_roll)
+        roll = world.backend.rollout_joint(pi1, world.pi2,
+                                           _starts(world, sc.loop.trajectories, r_roll),
+                                           sc.loop.length, r_roll)
         chunks.append(roll)
         timings["rollout"] += time.perf_counter() - t0
         states = np.concatenate([c["states"] for c in chunks])
@@ -121,7 +121,7 @@ def run_multi(sc, progress=None) -> RunOutput:
     out = RunOutput(world, states, np.concatenate([c["actions2"] for c in chunks]), batches, res,
                     pi2_hat, _l1_path(world, res, kappa), timings)
     out.extra = {"actions1": np.concatenate([c["actions1"] for c in chunks]),
-                 "collision_step": hits, "pi1": pi1, "omega": om}
+                 "collision_step": hits, "pi1": pi1, "omega": om, **poses_extra(world, chunks)}
     return out
 
 
@@ -132,8 +132,9 @@ def run_joint_batch(sc, progress=None) -> RunOutput:
     r_roll, r_fit = streams(sc.seed, 2)
     pi1, _, pinfo = plan(world, world.pi2, sc.robot1)
     t0 = time.perf_counter()
-    roll = joint_rollout(world.joint, pi1, world.pi2, _starts(world, sc.loop.trajectories, r_roll),
-                         sc.loop.length, r_roll)
+    roll = world.backend.rollout_joint(pi1, world.pi2,
+                                       _starts(world, sc.loop.trajectories, r_roll),
+                                       sc.loop.length, r_roll)
     t_roll = time.perf_counter() - t0
     data = joint_transitions(world.floor, world.F, roll["states"], roll["collision_step"])
     res = fit(data, sc.inference, r_fit, progress=progress)
@@ -148,5 +149,5 @@ def run_joint_batch(sc, progress=None) -> RunOutput:
     out = RunOutput(world, roll["states"], roll["actions2"], [batch], res, pi2_hat,
                     _l1_path(world, res, kappa), timings)
     out.extra = {"actions1": roll["actions1"], "collision_step": roll["collision_step"],
-                 "pi1": pi1}
+                 "pi1": pi1, **poses_extra(world, [roll])}
     return out

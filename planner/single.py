@@ -49,9 +49,9 @@ from inference.activity import omega, start_distribution
 from inference.data import single_transitions
 from inference.fit import fit
 from inference.policy import softmax_policy
-from planner.loops import RunOutput, _l1_path, batch_record, streams
+from planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
 from planner.world import SingleWorld, single_world, start_weights
-from sim.rollout import rollout, sample_starts
+from sim.rollout import sample_starts
 
 
 def entropy(p: np.ndarray) -> float:
@@ -84,13 +84,15 @@ def _loop(sc, batches: int, progress=None) -> RunOutput:
     timings = {"rollout": 0.0, "inference": 0.0}
     mu = nu = None  # batch 1 starts from the prior
     res = None
+    rolls: list[dict] = []
     for b in range(batches):
         r_roll, r_fit = gens[2 * b], gens[2 * b + 1]
         t0 = time.perf_counter()
         starts = sample_starts(dist, loop.trajectories, r_roll)
-        s, h = rollout(world.floor, world.pi2, starts, loop.length, r_roll)
-        states_parts.append(s)
-        hidden_parts.append(h)
+        roll = world.backend.rollout_single(world.pi2, starts, loop.length, r_roll)
+        rolls.append(roll)
+        states_parts.append(roll["states"])
+        hidden_parts.append(roll["actions"])
         states = np.concatenate(states_parts)
         data = single_transitions(world.floor, world.F, states)
         timings["rollout"] += time.perf_counter() - t0
@@ -112,7 +114,7 @@ def _loop(sc, batches: int, progress=None) -> RunOutput:
     states = np.concatenate(states_parts)
     hidden = np.concatenate(hidden_parts)
     return RunOutput(world, states, hidden, records, res, pi_hat,
-                     _l1_path(world, res, kappa), timings)
+                     _l1_path(world, res, kappa), timings, poses_extra(world, rolls))
 
 
 def run_single(sc, progress=None) -> RunOutput:

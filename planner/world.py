@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from inference.features import fixed_features, joint_features, kernel_centres
+from planner.backend import make_backend
 from planner.robot2 import joint_robot_policy, single_robot_policy
 from sim.grid import STAY, Grid
 from sim.joint import JointFloor
@@ -29,6 +30,8 @@ class SingleWorld:
     pi2: np.ndarray
     scored: np.ndarray
     start_cells: np.ndarray
+    backend: object = None
+    """Where rollouts come from (planner.backend); its model is ``floor``."""
 
 
 def make_floor(cfg) -> Floor:
@@ -39,11 +42,11 @@ def make_floor(cfg) -> Floor:
 
 def single_world(sc) -> SingleWorld:
     """Build the single-robot world of scenario ``sc`` (scenarios.config.Scenario)."""
-    floor = make_floor(sc.floor)
+    backend, floor = make_backend(sc, make_floor(sc.floor))
     centres = kernel_centres(floor, sc.inference.kernels)
     F = fixed_features(floor, centres, sc.inference.sigma)
     return SingleWorld(floor=floor, centres=centres, F=F, pi2=single_robot_policy(floor, sc.robot2),
-                       scored=floor.free, start_cells=~floor.shelf)
+                       scored=floor.free, start_cells=~floor.shelf, backend=backend)
 
 
 def start_weights(world: SingleWorld, start) -> np.ndarray:
@@ -74,6 +77,8 @@ class MultiWorld:
     scored: np.ndarray
     R: np.ndarray
     starts: np.ndarray
+    backend: object = None
+    """Where rollouts come from (planner.backend); its model is ``joint``."""
 
     @property
     def floor(self) -> Floor:
@@ -88,7 +93,7 @@ class MultiWorld:
 
 def multi_world(sc) -> MultiWorld:
     """Build the two-robot world of scenario ``sc`` (which has a [robot1] section)."""
-    floor = make_floor(sc.floor)
+    backend, floor = make_backend(sc, make_floor(sc.floor))
     jf = JointFloor(floor, floor)
     centres = kernel_centres(floor, sc.inference.kernels)
     F = joint_features(floor, centres, sc.inference.sigma,
@@ -101,7 +106,7 @@ def multi_world(sc) -> MultiWorld:
     w2 = _cell_weights(floor, sc.robot2.start)
     starts = (w1[:, None] * w2[None, :]).ravel() * jf.occupiable
     return MultiWorld(joint=jf, centres=centres, F=F, pi2=joint_robot_policy(floor, sc.robot2),
-                      scored=scored, R=R, starts=starts / starts.sum())
+                      scored=scored, R=R, starts=starts / starts.sum(), backend=backend)
 
 
 def _cell_weights(floor: Floor, start) -> np.ndarray:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from inference.result import FitError
 from scenarios.config import Scenario, ScenarioError, load_scenario
+from sim.abstraction import PhysicsBlowUp, PhysicsModelError
 
 USAGE_ERROR = 2
 
@@ -45,6 +46,10 @@ def build_parser() -> argparse.ArgumentParser:
     _scenario_args(inf)
     inf.add_argument("--data", required=True, help="trajectory file (.npz with 'states')")
     inf.add_argument("--out", required=True, help="run folder to write")
+    cal = sub.add_parser("calibrate", help="measure the motion model on the physics floor "
+                         "(calibration.npz) and print it against the nominal model")
+    _scenario_args(cal)
+    cal.add_argument("--out", required=True, help="folder to write calibration.npz into")
     pl = sub.add_parser("plan", help="robot1's plan against robot2's true policy (plan.npz)")
     _scenario_args(pl)
     pl.add_argument("--out", required=True, help="folder to write plan.npz into")
@@ -93,7 +98,6 @@ def _run(args, sc: Scenario) -> Path:
     from scenarios.report import write_run
     from scenarios.runfolder import atomic_folder
 
-    _check_backend(sc)
     t0 = time.perf_counter()
     if args.command == "infer":
         if sc.robot1 is not None:
@@ -120,10 +124,26 @@ def _run(args, sc: Scenario) -> Path:
     return out_dir
 
 
-def _check_backend(sc: Scenario) -> None:
-    if sc.loop.backend != "discrete":
-        raise ScenarioError(sc.source, "loop.backend", f"{sc.loop.backend!r} is not available "
-                            "yet in this version (only \"discrete\")")
+def _calibrate(args, sc: Scenario) -> Path:
+    import numpy as np
+
+    from planner.world import make_floor
+    from scenarios.runfolder import atomic_folder
+    from sim.calibration import calibrate, calibration_table
+
+    floor = make_floor(sc.floor)
+    t0 = time.perf_counter()
+    T, counts = calibrate(floor, sc.physics, progress=not args.quiet)
+    seconds = time.perf_counter() - t0
+    with atomic_folder(args.out, force=args.force) as tmp:
+        np.savez_compressed(tmp / "calibration.npz", T=T, counts=counts)
+        table = calibration_table(floor, counts)
+        (tmp / "calibration.txt").write_text(table + "\n")
+    if not args.quiet:
+        print(table)
+        print(f"{int(counts.sum())} moves in {seconds:.1f} s (cached calibrations load at once)")
+        print(f"calibration: {Path(args.out) / 'calibration.npz'}")
+    return Path(args.out)
 
 
 def _plan(args, sc: Scenario) -> Path:
@@ -152,7 +172,6 @@ def _plan(args, sc: Scenario) -> Path:
 def _sweep(args, sc: Scenario) -> Path:
     from planner.sweep import make_executor, run_sweep
 
-    _check_backend(sc)
     trials = sc.loop.trials if args.trials is None else args.trials
     if trials < 1:
         raise ScenarioError(sc.source, "--trials", f"must be >= 1, got {trials}")
@@ -184,12 +203,20 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         sc = load_scenario(args.scenario, args.overrides, args.seed)
-        {"run": _run, "infer": _run, "plan": _plan, "sweep": _sweep}[args.command](args, sc)
+        handlers = {"run": _run, "infer": _run, "plan": _plan, "calibrate": _calibrate,
+                    "sweep": _sweep}
+        handlers[args.command](args, sc)
     except ScenarioError as err:
         print(f"proactive: error: {err}", file=sys.stderr)
         return USAGE_ERROR
     except FitError as err:
         print(f"proactive: error: {args.scenario}: inference: {err}", file=sys.stderr)
+        return USAGE_ERROR
+    except PhysicsModelError as err:
+        print(f"proactive: error: {args.scenario}: {err}", file=sys.stderr)
+        return USAGE_ERROR
+    except PhysicsBlowUp as err:
+        print(f"proactive: error: {args.scenario}: physics: {err}", file=sys.stderr)
         return USAGE_ERROR
     return 0
 

@@ -71,7 +71,8 @@ def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
     w, fl = out.world, out.world.floor
     multi = isinstance(w, MultiWorld)
     (folder / "scenario.toml").write_text(scenario_to_toml(sc))
-    extra = {k: v for k, v in out.extra.items() if k in ("actions1", "collision_step")}
+    extra = {k: v for k, v in out.extra.items()
+             if k in ("actions1", "collision_step", "poses", "frame_rate")}
     save_trajectories(folder / "trajectories.npz", out.states, hidden_actions2=out.hidden_actions,
                       **extra)
     hist = out.fit.path

@@ -61,3 +61,18 @@ def read_cells(grid: Grid, xy: np.ndarray, *, check: np.ndarray | bool = True,
         upz = np.clip(np.asarray(up)[..., 2], -1.0, 1.0)
         fail(~np.isfinite(upz) | (np.arccos(upz) > MAX_TILT), "tipped over")
     return cells
+
+
+class PhysicsModelError(ValueError):
+    """The physics model cannot be built: an MJCF that fails to load or compile, or a
+    floor beyond the robot model's limits.  ``key`` names the setting at fault
+    (``"physics.robot_xml"``, ``"floor.cols"``, ...); ``str(err)`` is one line
+    ``"<key>: <problem>"``, so a CLI can wrap it as ScenarioError(file, key, problem)."""
+
+    def __init__(self, key: str, problem: str):
+        self.key = key
+        self.problem = " ".join(str(problem).split())
+        super().__init__(f"{key}: {self.problem}")
+
+    def __reduce__(self):
+        return type(self), (self.key, self.problem)

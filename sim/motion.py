@@ -12,7 +12,7 @@ probability (zero-probability slots repeat the cell).  ``dense()`` gives T(s'|s,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -33,6 +33,10 @@ class Floor:
     obstacles: tuple[int, ...] = ()
     shelves: tuple[int, ...] = ()
     slip: float = 0.2
+    model: np.ndarray | None = field(default=None, compare=False, repr=False, hash=False)
+    """Optional measured T (n, 5, n) (e.g. a physics calibration) replacing Table 2.1.
+
+    Its outcomes must be nominal neighbours (or Stay); sinks and shelves stay absorbing."""
 
     @property
     def n(self) -> int:
@@ -72,16 +76,26 @@ class Floor:
 
     @cached_property
     def successors(self) -> tuple[np.ndarray, np.ndarray]:
-        """(succ, prob), each (n, 5, 3): outcome cells and their probabilities."""
+        """(succ, prob), each (n, 5, k): outcome cells and their probabilities.
+
+        k = 3 for Table 2.1 (intended move, two perpendicular slips); with a measured
+        ``model``, k = 5: the five nominal neighbour slots.
+        """
         n, nb = self.n, self.neighbours
         cells = np.arange(n)
-        succ = np.broadcast_to(cells[:, None, None], (n, N_ACTIONS, SLOTS)).copy()
-        prob = np.zeros((n, N_ACTIONS, SLOTS))
-        prob[:, STAY, 0] = 1.0
-        for a in (NORTH, SOUTH, EAST, WEST):
-            p1, p2 = PERPENDICULAR[a]
-            succ[:, a] = np.stack([nb[:, a], nb[:, p1], nb[:, p2]], axis=1)
-            prob[:, a] = [1.0 - self.slip, self.slip / 2, self.slip / 2]
+        if self.model is not None:
+            succ = np.broadcast_to(nb[:, None, :], (n, N_ACTIONS, N_ACTIONS)).copy()
+            first = _first_slots(nb)[:, None, :]
+            prob = np.where(first, self.model[cells[:, None, None],
+                                              np.arange(N_ACTIONS)[None, :, None], succ], 0.0)
+        else:
+            succ = np.broadcast_to(cells[:, None, None], (n, N_ACTIONS, SLOTS)).copy()
+            prob = np.zeros((n, N_ACTIONS, SLOTS))
+            prob[:, STAY, 0] = 1.0
+            for a in (NORTH, SOUTH, EAST, WEST):
+                p1, p2 = PERPENDICULAR[a]
+                succ[:, a] = np.stack([nb[:, a], nb[:, p1], nb[:, p2]], axis=1)
+                prob[:, a] = [1.0 - self.slip, self.slip / 2, self.slip / 2]
         # sinks absorb; shelves are never occupied but get a self-loop to keep rows stochastic
         absorbing = self.sink | self.shelf
         succ[absorbing] = cells[absorbing, None, None]
@@ -98,9 +112,7 @@ class Floor:
         """
         succ, prob = self.successors
         nb = self.neighbours
-        same = nb[:, :, None] == nb[:, None, :]  # (n, c, c')
-        first = ~np.tril(same, -1).any(axis=2)
-        hit = (succ[:, :, :, None] == nb[:, None, None, :]) & first[:, None, None, :]
+        hit = (succ[:, :, :, None] == nb[:, None, None, :]) & _first_slots(nb)[:, None, None, :]
         return (prob[..., None] * hit).sum(axis=2)
 
     def dense(self) -> np.ndarray:
@@ -139,3 +151,9 @@ class Floor:
         adj = csr_matrix((np.ones(keep.sum()), (src[keep], dst[keep])), shape=(self.n, self.n))
         d = shortest_path(adj, method="D", directed=True, unweighted=True)
         return np.minimum(d, d.T)
+
+
+def _first_slots(nb: np.ndarray) -> np.ndarray:
+    """(n, 5) True for the first of the neighbour slots that share a cell."""
+    same = nb[:, :, None] == nb[:, None, :]  # (n, c, c')
+    return ~np.tril(same, -1).any(axis=2)

@@ -38,7 +38,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from sim.abstraction import PhysicsBlowUp, read_cells
+from sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
 from sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
 from sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid
 from sim.motion import Floor
@@ -88,21 +88,6 @@ class PhysicsParams:
         if cfg is None or isinstance(cfg, cls):
             return cfg or cls()
         return cls(**{f.name: getattr(cfg, f.name) for f in fields(cls) if hasattr(cfg, f.name)})
-
-
-class PhysicsModelError(ValueError):
-    """The physics model cannot be built: an MJCF that fails to load or compile, or a
-    floor beyond the robot model's limits.  ``key`` names the setting at fault
-    (``"physics.robot_xml"``, ``"floor.cols"``, ...); ``str(err)`` is one line
-    ``"<key>: <problem>"``, so a CLI can wrap it as ScenarioError(file, key, problem)."""
-
-    def __init__(self, key: str, problem: str):
-        self.key = key
-        self.problem = " ".join(str(problem).split())
-        super().__init__(f"{key}: {self.problem}")
-
-    def __reduce__(self):
-        return type(self), (self.key, self.problem)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,71 @@
+"""Where trajectories come from: the discrete model or MuJoCo physics.
+
+Both backends roll out with the same signatures; the physics one also records
+poses.  With ``loop.backend = "physics"`` the inference and the planner use the
+motion model *measured* on the physics floor (sim.calibration), not Table 2.1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.joint import JointFloor, joint_rollout
+from sim.motion import Floor
+from sim.rollout import rollout
+
+
+@dataclass
+class DiscreteBackend:
+    """Samples the discrete model T of ``floor``."""
+
+    floor: Floor
+    name: str = "discrete"
+
+    def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
+                       rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """One robot (robot2): ``states`` (D, T+1), ``actions`` (D, T)."""
+        states, actions = rollout(self.floor, pi, starts, length, rng)
+        return {"states": states, "actions": actions}
+
+    def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
+                      rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Both robots: the keys of sim.joint.joint_rollout."""
+        return joint_rollout(JointFloor(self.floor, self.floor), pi1, pi2, starts, length, rng)
+
+
+class PhysicsBackend:
+    """Both robots as MuJoCo bodies executing grid actions (sim.physics.PhysicsFloor)."""
+
+    name = "physics"
+
+    def __init__(self, floor: Floor, physics, goals=()):
+        from sim.physics import PhysicsFloor
+
+        self.pf = PhysicsFloor(floor, physics, n_robots=2, goals=goals)
+
+    @property
+    def frame_rate(self) -> float:
+        return self.pf.frame_rate
+
+    def rollout_single(self, pi, starts, length, rng) -> dict[str, np.ndarray]:
+        states, actions, poses = self.pf.rollout_single(pi, starts, length, rng)
+        return {"states": states, "actions": actions, "poses": poses}
+
+    def rollout_joint(self, pi1, pi2, starts, length, rng) -> dict[str, np.ndarray]:
+        return self.pf.rollout_joint(pi1, pi2, starts, length, rng)
+
+
+def make_backend(sc, nominal: Floor) -> tuple[DiscreteBackend | PhysicsBackend, Floor]:
+    """The scenario's backend and the floor model that inference and planning use:
+    the nominal floor for "discrete", the physics-calibrated one for "physics"."""
+    if sc.loop.backend == "discrete":
+        return DiscreteBackend(nominal), nominal
+    from sim.calibration import calibrate
+
+    T, _ = calibrate(nominal, sc.physics)
+    goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)
+                  if g is not None)
+    model = Floor(nominal.grid, nominal.obstacles, nominal.shelves, nominal.slip, model=T)
+    return PhysicsBackend(nominal, sc.physics, goals), model

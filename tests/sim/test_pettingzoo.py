@@ -1,0 +1,153 @@
+"""The PettingZoo ParallelEnv over the physics floor: PettingZoo's API test, seeded
+episodes, collisions and sinks terminate, rewards, truncation, scenarios."""
+
+import importlib.util
+import os
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import sim.pettingzoo_env as pz_env  # noqa: E402
+from scenarios.config import scenario_from_dict  # noqa: E402
+from sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
+from sim.motion import Floor  # noqa: E402
+from sim.pettingzoo_env import FloorParallelEnv  # noqa: E402
+from sim.physics import PhysicsParams  # noqa: E402
+
+HAVE_PETTINGZOO = all(importlib.util.find_spec(m) for m in ("pettingzoo", "gymnasium"))
+needs_pettingzoo = pytest.mark.skipif(
+    not HAVE_PETTINGZOO, reason="pettingzoo/gymnasium not installed (pip install .[pettingzoo])")
+
+# 4 x 4:  0  1  2  3      shelf 5, hazard 10
+#         4 [5] 6  7
+#         8  9 (10) 11
+#        12 13 14 15
+SMALL = Floor(Grid(4, 4, 0.5), obstacles=(10,), shelves=(5,), slip=0.0)
+SLIPPY = Floor(Grid(4, 4, 0.5), obstacles=(10,), shelves=(5,), slip=0.3)
+OPEN = Floor(Grid(3, 3, 0.5), slip=0.2)
+FAST = PhysicsParams(threads=1)
+
+
+@needs_pettingzoo
+@pytest.mark.parametrize("floor, max_steps", [(SLIPPY, 50), (OPEN, 6)])
+def test_passes_pettingzoos_parallel_api_test(floor, max_steps):
+    from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+    env = FloorParallelEnv(floor, FAST, max_steps=max_steps, seed=0)
+    assert env.metadata["name"] == "proactive_floor_v0"
+    assert env.possible_agents == ["robot1", "robot2"]
+    assert env.observation_space("robot1").nvec.tolist() == [floor.n, floor.n]
+    assert env.action_space("robot2").n == 5
+    parallel_api_test(env, num_cycles=40)
+    parallel_seed_test(lambda: FloorParallelEnv(floor, FAST, max_steps=max_steps), num_cycles=40)
+
+
+@needs_pettingzoo
+def test_same_seed_same_episode():
+    env = FloorParallelEnv(SLIPPY, FAST, goals=(0, 15), max_steps=12)
+
+    def episode(seed):
+        obs, _ = env.reset(seed=seed)
+        trace = [obs["robot1"].tolist()]
+        while env.agents:
+            acts = {a: env.action_space(a).sample() for a in env.agents}
+            obs, rew, term, trunc, _ = env.step(acts)
+            trace.append((sorted(acts.items()), {a: o.tolist() for a, o in obs.items()},
+                          rew, term, trunc))
+        return trace, env.poses
+
+    (t1, p1), (t2, p2) = episode(11), episode(11)
+    assert t1 == t2
+    np.testing.assert_array_equal(p1, p2)
+    others = [episode(s) for s in (12, 13, 14)]
+    assert any(t != t1 or not np.array_equal(p, p1) for t, p in others)
+    # the constructor's seed seeds the first unseeded reset the same way
+    a = FloorParallelEnv(SLIPPY, FAST, seed=4)
+    b = FloorParallelEnv(SLIPPY, FAST, seed=4)
+    assert a.reset()[0]["robot1"].tolist() == b.reset()[0]["robot1"].tolist()
+
+
+@needs_pettingzoo
+@pytest.mark.parametrize("starts, actions", [((12, 14), (EAST, WEST)),   # into the same cell
+                                             ((13, 14), (EAST, WEST))])  # swap
+def test_a_collision_terminates_both_robots(starts, actions):
+    env = FloorParallelEnv(SMALL, FAST, starts=starts, seed=0)
+    env.reset()
+    obs, rew, term, trunc, info = env.step(dict(zip(env.possible_agents, actions, strict=True)))
+    assert term == {"robot1": True, "robot2": True}
+    assert trunc == {"robot1": False, "robot2": False}
+    assert info["robot1"]["collided"] and info["robot2"]["collided"]
+    assert env.agents == []
+    assert env.step({}) == ({}, {}, {}, {}, {})
+
+
+@needs_pettingzoo
+def test_a_sunk_robot_terminates_and_the_other_plays_on():
+    env = FloorParallelEnv(SMALL, FAST, starts=(6, 15), seed=0)
+    env.reset()
+    obs, _, term, _, info = env.step({"robot1": SOUTH, "robot2": NORTH})  # robot1 into 10
+    assert obs["robot1"].tolist() == [10, 11] and term == {"robot1": True, "robot2": False}
+    assert info["robot1"]["sunk"] and info["robot2"]["nominal"] == NORTH
+    assert env.agents == ["robot2"]
+    obs, _, term, _, _ = env.step({"robot2": NORTH, "robot1": EAST})  # robot1's is ignored
+    assert set(obs) == {"robot2"} and obs["robot2"].tolist() == [10, 7]
+    with pytest.raises(KeyError, match="robot2"):
+        env.step({"robot1": STAY})
+
+
+@needs_pettingzoo
+def test_reward_for_stay_on_the_goal_and_truncation():
+    env = FloorParallelEnv(SMALL, FAST, goals=(0, 3), starts=(4, 3), max_steps=3, seed=0)
+    env.reset()
+    _, rew, _, trunc, _ = env.step({"robot1": NORTH, "robot2": STAY})   # robot1 reaches 0
+    assert rew == {"robot1": 0.0, "robot2": 1.0} and not any(trunc.values())
+    _, rew, _, _, _ = env.step({"robot1": STAY, "robot2": WEST})
+    assert rew == {"robot1": 1.0, "robot2": 0.0}  # robot2 moved off its goal: no reward
+    _, rew, term, trunc, _ = env.step({"robot1": STAY, "robot2": STAY})
+    assert rew == {"robot1": 1.0, "robot2": 0.0}
+    assert trunc == {"robot1": True, "robot2": True} and not any(term.values())
+    assert env.agents == []
+
+
+@needs_pettingzoo
+def test_from_scenario_uses_goals_starts_and_draws_uniform_starts():
+    sc = scenario_from_dict({
+        "floor": {"rows": 3, "cols": 3, "obstacles": [4], "slip": 0.0},
+        "robot2": {"goal": 2, "start": "uniform"},
+        "robot1": {"start": 8, "goal": 0},
+        "physics": {"threads": 0},
+        "seed": 5,
+    })
+    env = FloorParallelEnv.from_scenario(sc, max_steps=7)
+    assert env.goals == (0, 2) and env.max_steps == 7 and env.physics.nthread == 1
+    seen = set()
+    for seed in range(12):
+        obs, _ = env.reset(seed=seed)
+        r1, r2 = obs["robot2"].tolist()
+        assert r1 == 8 and r2 not in (4, 8)  # uniform over free cells, not robot1's
+        seen.add(r2)
+    assert len(seen) > 2
+    with pytest.raises(ValueError, match="robot1"):
+        FloorParallelEnv.from_scenario(scenario_from_dict({"floor": {"rows": 2, "cols": 2}}))
+
+
+@needs_pettingzoo
+def test_bad_arguments_are_refused():
+    with pytest.raises(ValueError, match="render_mode"):
+        FloorParallelEnv(SMALL, FAST, render_mode="human")
+    with pytest.raises(ValueError, match="shelf"):
+        FloorParallelEnv(SMALL, FAST, goals=(5, 0))
+    with pytest.raises(ValueError, match="same cell"):
+        FloorParallelEnv(SMALL, FAST, starts=(3, 3))
+    env = FloorParallelEnv(SMALL, FAST, starts=(0, 15))
+    env.reset()
+    with pytest.raises(ValueError, match="action"):
+        env.step({"robot1": 5, "robot2": 0})
+
+
+def test_without_pettingzoo_the_error_says_how_to_install(monkeypatch):
+    monkeypatch.setattr(pz_env, "_MISSING", ImportError("No module named 'pettingzoo'"))
+    with pytest.raises(ImportError, match=r"pip install \.\[pettingzoo\]"):
+        FloorParallelEnv(SMALL, FAST)
