@@ -150,7 +150,7 @@ def scenario_rows(args) -> list[str]:
                 f"{sc.robot1.planner if sc.robot1 else '-'}, active {L.active}, physics "
                 f"threads {sc.physics.threads or os.cpu_count()}\n")
     rows.append("| backend | calibration s (fresh cache) | trial s (cached calibration) | "
-                "planning s | rollout s | inference s | rollout joint moves/s |")
+                "planning s | rollout s | inference s | rollout moves/s (at most) |")
     rows.append("|---|---|---|---|---|---|---|")
     for name, o, tot, c in (("physics", out, total, f"{cal:.2f}"),
                             ("discrete", ref, total_d, "—")):

@@ -132,14 +132,14 @@ class FloorParallelEnv(ParallelEnv):
         if int(max_steps) < 1:
             raise ValueError(f"max_steps must be >= 1, got {max_steps}")
         self.max_steps = int(max_steps)
-        params = dataclasses.replace(PhysicsParams.of(physics), threads=1)
-        self.physics = PhysicsFloor(floor, params, seed=None, n_robots=2, goals=goals)
         for name, c in zip(AGENTS, self.starts, strict=True):
             if c is not None and (not 0 <= c < n or floor.shelf[c]):
                 raise ValueError(f"{name}'s start {c} must be a cell of the floor "
                                  f"(0..{n - 1}) that is not a shelf")
         if None not in self.starts and self.starts[0] == self.starts[1]:
             raise ValueError("the two robots cannot start on the same cell")
+        params = dataclasses.replace(PhysicsParams.of(physics), threads=1)
+        self.physics = PhysicsFloor(floor, params, seed=None, n_robots=2, goals=goals)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         obs_space = gymnasium.spaces.MultiDiscrete(np.array([n, n]), dtype=np.int64)

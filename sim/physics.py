@@ -670,12 +670,17 @@ class PhysicsFloor:
             a = np.stack([sample_categorical(pi1[s], rng), sample_categorical(pi2[s], rng)], 1)
             alive = hit_at < 0
             idx = np.flatnonzero(alive)
+            states[:, t + 1] = c
+            if len(idx) == 0:  # every trajectory has collided: all stay put
+                if poses:
+                    slots = np.flatnonzero(owner == t) + 1
+                    out_poses[:, slots] = out_poses[:, slots[0] - 1][:, None]
+                continue
             res = self.moves(state[idx], c[idx], a[idx], rng, held=sink[c[idx]],
                              step0=t * self.timeline.total)
             state[idx] = res["state"]
             hit = res["contact"] | _same_or_swap(c[idx], res["cells"])
             hit_at[idx[hit]] = t
-            states[:, t + 1] = c
             states[idx, t + 1] = res["cells"]
             acts[idx, t] = a[idx]
             if poses:

@@ -325,3 +325,24 @@ def test_a_cell_too_small_for_the_robot_is_refused(tmp_path):
                             '<geom name="bumper" class="collision" size="0.3 0.05"/>'))
     with pytest.raises(PhysicsModelError, match="footprint"):
         PhysicsFloor(SMALL, PhysicsParams(robot_xml=str(fat)))
+
+
+def test_rollout_joint_continues_after_every_trajectory_collided():
+    """A batch whose every trajectory collided early keeps both robots put."""
+    import numpy as np
+
+    from sim.grid import EAST, WEST, Grid
+    from sim.motion import Floor
+    from sim.physics import PhysicsFloor
+
+    f = Floor(Grid(1, 3), (), (), 0.0)
+    pf = PhysicsFloor(f, None, seed=0)
+    n = f.n
+    pi1 = np.zeros((n * n + 1, 5))
+    pi1[:, EAST] = 1
+    pi2 = np.zeros((n * n, 5))
+    pi2[:, WEST] = 1
+    out = pf.rollout_joint(pi1, pi2, np.array([[0, 2]]), 4, np.random.default_rng(0))
+    assert out["collision_step"][0] == 0
+    assert (out["states"][0, 1:] == out["states"][0, 1]).all()
+    assert np.isfinite(out["poses"]).all()

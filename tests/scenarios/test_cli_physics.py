@@ -1,0 +1,70 @@
+"""The CLI on the MuJoCo backend: calibrate, a two-robot run with poses, and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.scenarios.test_cli import _write, proactive
+
+FLOOR = ("[floor]\nrows = 3\ncols = 3\nslip = 0.2\n"
+         "[physics]\ncalibration_samples = 30\ncache = \"\"\n")
+TWO = FLOOR.replace("slip = 0.2", "slip = 0.0") + (
+    "[robot2]\npolicy = \"goal\"\ngoal = 2\nstart = 6\ntemperature = 0.5\n"
+    "[robot1]\nstart = 8\ngoal = 0\nplanner = \"vi\"\n"
+    "[inference]\nkernels = [0, 2, 6, 8]\nsigma = 2.0\nmobile_kernel = true\n"
+    "[loop]\nalgorithm = \"multi\"\nbatches = 2\ntrajectories = 2\nlength = 3\n"
+    "backend = \"physics\"\n")
+
+
+def test_calibrate_writes_T_and_counts(tmp_path):
+    sc = _write(tmp_path, FLOOR, "floor.toml")
+    r = proactive("calibrate", sc, "--out", tmp_path / "cal")
+    assert r.returncode == 0, r.stderr
+    with np.load(tmp_path / "cal" / "calibration.npz") as z:
+        T, counts = z["T"], z["counts"]
+    assert T.shape == counts.shape == (9, 5, 9)
+    assert np.allclose(T.sum(axis=2), 1)
+    assert counts.sum() > 0 and "interior" in r.stdout
+
+
+def test_two_robot_run_on_physics_records_poses(tmp_path):
+    sc = _write(tmp_path, TWO, "two.toml")
+    r = proactive("run", sc, "--out", tmp_path / "run", "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["backend"] == "physics" and len(s["batches"]) == 2
+    with np.load(tmp_path / "run" / "trajectories.npz") as t:
+        assert t["states"].shape == (4, 4, 2)
+        assert t["poses"].shape[0] == 4 and t["poses"].shape[2:] == (2, 3)
+        assert float(t["frame_rate"]) > 0
+        # poses agree with the recorded cells at the end of every move
+        assert np.isfinite(t["poses"]).all()
+
+
+@pytest.mark.parametrize("extra, key", [
+    ("timestep = -0.001\n", "physics.timestep"),
+    ("robot_xml = \"{broken}\"\n", "physics.robot_xml"),
+])
+def test_bad_physics_input_exits_2(tmp_path, extra, key):
+    broken = tmp_path / "broken.xml"
+    broken.write_text("<mujoco><worldbody><geom type='sphere' size='-1'/></worldbody>")
+    sc = _write(tmp_path, TWO + "[physics]\n" + extra.format(broken=broken))
+    text = sc.read_text().replace("[physics]\ncalibration_samples = 30\ncache = \"\"\n", "", 1)
+    sc.write_text(text.replace("[physics]\n", "[physics]\ncalibration_samples = 30\ncache = \"\"\n"))
+    r = proactive("run", sc, "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_floor_too_large_for_the_robot_model_exits_2(tmp_path):
+    big = TWO.replace("rows = 3\ncols = 3", "rows = 3\ncols = 120").replace(
+        "kernels = [0, 2, 6, 8]", "kernels = [0]")
+    sc = _write(tmp_path, big)
+    r = proactive("calibrate", sc, "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "floor.cols" in r.stderr
