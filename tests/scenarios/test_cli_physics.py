@@ -51,9 +51,8 @@ def test_two_robot_run_on_physics_records_poses(tmp_path):
 def test_bad_physics_input_exits_2(tmp_path, extra, key):
     broken = tmp_path / "broken.xml"
     broken.write_text("<mujoco><worldbody><geom type='sphere' size='-1'/></worldbody>")
-    sc = _write(tmp_path, TWO + "[physics]\n" + extra.format(broken=broken))
-    text = sc.read_text().replace("[physics]\ncalibration_samples = 30\ncache = \"\"\n", "", 1)
-    sc.write_text(text.replace("[physics]\n", "[physics]\ncalibration_samples = 30\ncache = \"\"\n"))
+    physics = '[physics]\ncalibration_samples = 30\ncache = ""\n'
+    sc = _write(tmp_path, TWO.replace(physics, physics + extra.format(broken=broken)))
     r = proactive("run", sc, "--out", tmp_path / "out")
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
