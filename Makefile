@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-DEMO_OUT ?= runs/demo-ch2
+DEMO_OUT ?= runs/demo
 
 .PHONY: demo test test-all bench clean
 
@@ -12,8 +12,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# the main job: ch4-multi (Algorithm 4) with both robots as MuJoCo bodies
 demo: $(STAMP)
-	$(BIN)/proactive run scenarios/ch2.toml --out $(DEMO_OUT) --force
+	$(BIN)/proactive run scenarios/ch4-multi.toml --out $(DEMO_OUT) --force \
+	  --set 'loop.backend="physics"'
 	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/"
 
 test: $(STAMP)

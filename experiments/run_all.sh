@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every experiment behind EXPERIMENTS.md, resumable (a rerun reuses finished trials).
-# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3
+# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits
 # Sweeps go to runs/experiments/<name>/ (sweep.json + plots/); then
 #   .venv/bin/python experiments/summarize.py  prints the tables of EXPERIMENTS.md.
 set -euo pipefail
@@ -9,7 +9,7 @@ P=.venv/bin/proactive
 OUT=runs/experiments
 W=${WORKERS:-2}
 sweep() { local name=$1; shift; $P sweep "$@" --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
-groups=${*:-ch2 single multi pgpe future ch3}
+groups=${*:-ch2 single multi pgpe future ch3 limits}
 for g in $groups; do case $g in
 ch2)
   .venv/bin/python bench/inference.py --scenario scenarios/ch2.toml > "$OUT/../bench-ch2.md"
@@ -39,5 +39,12 @@ ch3)
   $P run scenarios/ch3.toml --out "$OUT/ch3-pgpe" --force --quiet --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"'
   $P plan scenarios/ch3-plan.toml --out "$OUT/ch3-plan-em" --force
   $P plan scenarios/ch3-plan.toml --out "$OUT/ch3-plan-vi" --force --set 'robot1.planner="vi"' ;;
+limits)
+  # what a richer data stream would buy: robot2 and robot1 start anywhere (not ch4-multi's
+  # fixed corners), and trajectories twice as long
+  sweep ch4-multi-vi-uniform-starts scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"' --set 'robot2.start="uniform"' --set 'robot1.start="uniform"'
+  sweep ch4-multi-vi-length20 scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"' --set loop.length=20
+  .venv/bin/python experiments/limits.py --trials 10 > "$OUT/../limits.md"
+  .venv/bin/python experiments/em_vs_vi.py > "$OUT/../em_vs_vi.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

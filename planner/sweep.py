@@ -21,7 +21,9 @@ scenario fingerprint (``scenario_to_toml`` with seed, ``loop.active`` and
 that were in flight.
 
 Runs are farmed out through an :class:`Executor` (``map_unordered``); a new backend is
-one class plus one branch in :func:`make_executor`.
+one class plus one branch in :func:`make_executor`.  Backends: ``local`` (this process,
+or a spawned process pool) and ``ray`` (:class:`RayExecutor`: a local Ray instance or
+a Ray cluster; needs the ``ray`` extra).
 """
 
 from __future__ import annotations
@@ -30,7 +32,9 @@ import concurrent.futures as cf
 import contextlib
 import dataclasses
 import hashlib
+import itertools
 import json
+import logging
 import math
 import multiprocessing
 import os
@@ -53,7 +57,7 @@ from scenarios.config import Scenario, ScenarioError, scenario_to_toml
 ARMS = ("active", "passive")
 """The two arms of a sweep, in the order entries are sorted."""
 
-EXECUTORS = ("local",)
+EXECUTORS = ("local", "ray")
 """Executor kinds :func:`make_executor` knows."""
 
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -211,10 +215,113 @@ class LocalExecutor:
             pool.shutdown(wait=ok, cancel_futures=True)
 
 
-def make_executor(kind: str = "local", workers: int = 1) -> Executor:
-    """The executor for ``--executor kind --workers workers``."""
+RAY_MISSING = "Ray is not installed: pip install '.[ray]'"
+
+
+def _import_ray():
+    """``import ray``, or ScenarioError("--executor", "ray", RAY_MISSING)."""
+    try:
+        import ray
+    except ImportError as err:
+        raise ScenarioError("--executor", "ray", RAY_MISSING) from err
+    return ray
+
+
+@contextlib.contextmanager
+def _loopback_only():
+    """While a local Ray instance starts: its node address (and so every server it
+    starts) is 127.0.0.1 rather than this machine's network address.  Ray offers no
+    public switch for this; the constant below is the one its own single-machine mode
+    (macOS, Windows) uses.  Best effort: without it the instance binds the node address."""
+    try:
+        from ray._private import ray_constants
+    except ImportError:
+        yield
+        return
+    old = getattr(ray_constants, "ENABLE_RAY_CLUSTER", None)
+    ray_constants.ENABLE_RAY_CLUSTER = False
+    try:
+        yield
+    finally:
+        if old is not None:
+            ray_constants.ENABLE_RAY_CLUSTER = old
+
+
+class RayExecutor:
+    """Runs as Ray tasks (one CPU each, one BLAS / OpenMP thread) on a Ray cluster.
+
+    ``address`` None: a fresh local instance of ``workers`` CPUs on 127.0.0.1 (no
+    dashboard, worker output not forwarded), started when a sweep has runs to do and shut
+    down when they are done, failed or interrupted.  ``address`` given ("auto" from a
+    node of a cluster, "host:6379", or "ray://host:10001" for Ray Client): connects there
+    and disconnects afterwards, leaving the cluster up; ``workers`` caps the runs in
+    flight (so pass the CPUs to use).  Where Ray is already initialised in this process
+    (``ray.init`` by the caller) that instance is used and left running.
+
+    Results come back as they finish (``ray.wait``); a new run is submitted as each one
+    finishes, so at most ``workers`` runs are in flight and none is lost but those.
+    Without Ray installed the constructor raises ScenarioError (``--executor``)."""
+
+    def __init__(self, workers: int, address: str | None = None):
+        if workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers}")
+        self.workers = int(workers)
+        self.address = address or None
+        self._ray = _import_ray()
+
+    def _connect(self) -> bool:
+        """ray.init unless Ray is initialised already; True when we called it."""
+        ray = self._ray
+        if ray.is_initialized():
+            return False
+        if self.address is not None:
+            try:
+                ray.init(address=self.address)
+            except (ConnectionError, ValueError, RuntimeError, ImportError) as err:
+                raise ScenarioError("--address", self.address,
+                                    f"cannot connect to the Ray cluster: {err}") from err
+            return True
+        with _loopback_only():
+            ray.init(address="local", num_cpus=self.workers, num_gpus=0,
+                     include_dashboard=False, log_to_driver=False,
+                     logging_level=logging.WARNING)
+        return True
+
+    def map_unordered(self, fn, tasks):
+        tasks = list(tasks)
+        if not tasks:
+            return
+        ray = self._ray
+        started = self._connect()
+        pending: list = []
+        try:
+            remote = ray.remote(fn).options(
+                num_cpus=1, runtime_env={"env_vars": {k: "1" for k in THREAD_VARS}})
+            todo = iter(tasks)
+            pending = [remote.remote(t) for t in itertools.islice(todo, self.workers)]
+            while pending:
+                ready, pending = ray.wait(pending, num_returns=1, timeout=1.0)
+                for ref in ready:
+                    pending.extend(remote.remote(t) for t in itertools.islice(todo, 1))
+                    yield ray.get(ref)
+        finally:
+            for ref in pending:  # an error or interrupt: stop what is still in flight
+                with contextlib.suppress(Exception):
+                    ray.cancel(ref, force=True)
+            if started:
+                ray.shutdown()
+
+
+def make_executor(kind: str = "local", workers: int = 1, address: str | None = None
+                  ) -> Executor:
+    """The executor for ``--executor kind --workers workers [--address address]``
+    (``address`` only for ``ray``)."""
     if kind == "local":
+        if address is not None:
+            raise ScenarioError("--address", address, "needs --executor ray")
         return SerialExecutor() if workers == 1 else LocalExecutor(workers)
+    if kind == "ray":
+        return RayExecutor(workers, address)
     raise ValueError(f"unknown executor {kind!r} (known: {', '.join(EXECUTORS)})")
 
 

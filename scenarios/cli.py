@@ -60,8 +60,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="number of trials (default: the scenario's loop.trials)")
     sw.add_argument("--out", required=True, help="sweep folder (resumed when it holds this sweep)")
     sw.add_argument("--workers", type=int, default=1, help="parallel runs (default 1: in-process)")
-    sw.add_argument("--executor", choices=["local"], default="local",
-                    help="where runs execute (local: a process pool on this machine)")
+    sw.add_argument("--executor", choices=["local", "ray"], default="local",
+                    help="where runs execute (local: a process pool on this machine; ray: "
+                    "Ray tasks, on a local Ray instance or the cluster at --address)")
+    sw.add_argument("--address", default=None,
+                    help="Ray cluster to run on with --executor ray: auto (from a node of "
+                    "the cluster), host:6379, or ray://host:10001 (Ray Client); default a "
+                    "local instance of --workers CPUs")
     return ap
 
 
@@ -178,8 +183,9 @@ def _sweep(args, sc: Scenario) -> Path:
     if args.workers < 1:
         raise ScenarioError(sc.source, "--workers", f"must be >= 1, got {args.workers}")
     out = Path(args.out)
-    doc = run_sweep(sc, trials, out, executor=make_executor(args.executor, args.workers),
-                    progress=not args.quiet, force=args.force)
+    executor = make_executor(args.executor, args.workers, args.address)
+    doc = run_sweep(sc, trials, out, executor=executor, progress=not args.quiet,
+                    force=args.force)
     if not args.quiet:
         print(f"sweep {doc['scenario']}: {trials} trials x 2 arms, {doc['reused']} runs reused, "
               f"{doc['timings']['total']:.1f} s")
@@ -206,17 +212,10 @@ def main(argv: list[str] | None = None) -> int:
         handlers = {"run": _run, "infer": _run, "plan": _plan, "calibrate": _calibrate,
                     "sweep": _sweep}
         handlers[args.command](args, sc)
-    except ScenarioError as err:
-        print(f"proactive: error: {err}", file=sys.stderr)
-        return USAGE_ERROR
-    except FitError as err:
-        print(f"proactive: error: {args.scenario}: inference: {err}", file=sys.stderr)
-        return USAGE_ERROR
-    except PhysicsModelError as err:
-        print(f"proactive: error: {args.scenario}: {err}", file=sys.stderr)
-        return USAGE_ERROR
-    except PhysicsBlowUp as err:
-        print(f"proactive: error: {args.scenario}: physics: {err}", file=sys.stderr)
+    except (ScenarioError, FitError, PhysicsModelError, PhysicsBlowUp) as err:
+        where = {FitError: "inference: ", PhysicsBlowUp: "physics: "}.get(type(err), "")
+        prefix = "" if isinstance(err, ScenarioError) else f"{args.scenario}: {where}"
+        print(f"proactive: error: {prefix}{err}", file=sys.stderr)
         return USAGE_ERROR
     return 0
 

@@ -346,3 +346,16 @@ def test_rollout_joint_continues_after_every_trajectory_collided():
     assert out["collision_step"][0] == 0
     assert (out["states"][0, 1:] == out["states"][0, 1]).all()
     assert np.isfinite(out["poses"]).all()
+
+
+def test_physics_params_mirror_the_scenario_section():
+    """sim must not import scenarios, so PhysicsParams repeats config.Physics: keep the
+    two in step (same fields, same defaults)."""
+    import dataclasses
+
+    from scenarios.config import Physics
+    from sim.physics import PhysicsParams
+
+    ours = {f.name: f.default for f in dataclasses.fields(PhysicsParams)}
+    theirs = {f.name: f.default for f in dataclasses.fields(Physics)}
+    assert ours == theirs
