@@ -8,6 +8,7 @@ the file, the key and the problem; no run folder is left behind.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -42,6 +43,8 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a scenario's loop end to end and write a run folder")
     _scenario_args(run)
     run.add_argument("--out", default=None, help="run folder (default runs/<name>-<time>)")
+    run.add_argument("--video", action="store_true", help="physics runs: also write video.mp4 "
+                     "(MuJoCo offscreen rendering; replay.html is always written)")
     inf = sub.add_parser("infer", help="fit robot2's policy to given trajectories")
     _scenario_args(inf)
     inf.add_argument("--data", required=True, help="trajectory file (.npz with 'states')")
@@ -67,6 +70,29 @@ def build_parser() -> argparse.ArgumentParser:
                     help="Ray cluster to run on with --executor ray: auto (from a node of "
                     "the cluster), host:6379, or ray://host:10001 (Ray Client); default a "
                     "local instance of --workers CPUs")
+    rp = sub.add_parser("replay", help="a physics run folder's replay in MeshCat: one "
+                        "self-contained HTML file (default), or served live on 127.0.0.1")
+    rp.add_argument("run_dir", metavar="RUN_DIR", help="run folder of proactive run (physics)")
+    where = rp.add_mutually_exclusive_group()
+    where.add_argument("--html", default=None, metavar="FILE",
+                       help="HTML file to write (default RUN_DIR/replay.html)")
+    where.add_argument("--serve", action="store_true",
+                       help="serve the replay live on 127.0.0.1 and print its URL; Ctrl-C stops")
+    rp.add_argument("--quiet", action="store_true", help="print nothing on success")
+    vd = sub.add_parser("video", help="an MP4 of a physics run folder's recorded poses "
+                        "(MuJoCo offscreen rendering, MUJOCO_GL=egl)")
+    vd.add_argument("run_dir", metavar="RUN_DIR", help="run folder of proactive run (physics)")
+    vd.add_argument("--out", default=None, metavar="FILE.mp4",
+                    help="MP4 file to write (default RUN_DIR/video.mp4)")
+    vd.add_argument("--width", type=int, default=640, help="pixels, a multiple of 16 (640)")
+    vd.add_argument("--height", type=int, default=480, help="pixels, a multiple of 16 (480)")
+    vd.add_argument("--fps", type=float, default=None,
+                    help="frames per second (default the poses' frame rate: real time)")
+    vd.add_argument("--camera", choices=["top", "oblique", "track"], default="top",
+                    help="top: the floor from above; oblique: from the south; track: robot2")
+    vd.add_argument("--batches", type=int, nargs="+", default=None, metavar="B",
+                    help="only these batches (1-based; default all)")
+    vd.add_argument("--quiet", action="store_true", help="no progress bar")
     return ap
 
 
@@ -104,6 +130,13 @@ def _run(args, sc: Scenario) -> Path:
     from scenarios.runfolder import atomic_folder
 
     t0 = time.perf_counter()
+    if getattr(args, "video", False):  # fail before the run, not after it
+        from sim.video import check_rendering
+
+        if sc.loop.backend != "physics":
+            raise ScenarioError(sc.source, "loop.backend", "--video needs recorded poses: set "
+                                "loop.backend = \"physics\"")
+        check_rendering("--video")
     if args.command == "infer":
         if sc.robot1 is not None:
             raise ScenarioError(sc.source, "robot1", "infer fits single-robot data; remove the "
@@ -124,6 +157,14 @@ def _run(args, sc: Scenario) -> Path:
                 raise ScenarioError(args.data, "states", str(err)) from None
         out.timings["total"] = time.perf_counter() - t0
         summary = write_run(tmp, sc, out)
+        if "poses" in out.extra:  # a physics run: its replay (and video) join the folder
+            from sim.replay import write_replay_html
+
+            write_replay_html(tmp, tmp / "replay.html")
+            if getattr(args, "video", False):
+                from sim.video import write_video
+
+                write_video(tmp, tmp / "video.mp4", quiet=args.quiet)
     if not args.quiet:
         _print_table(summary, out_dir)
     return out_dir
@@ -205,13 +246,44 @@ def _sweep(args, sc: Scenario) -> Path:
     return out
 
 
+def _replay(args, sc: Scenario | None = None) -> Path:
+    from sim.replay import serve_replay, write_replay_html
+
+    if args.serve:
+        serve_replay(args.run_dir)
+        return Path(args.run_dir)
+    out = write_replay_html(args.run_dir, args.html)
+    if not args.quiet:
+        print(f"replay: {out} ({out.stat().st_size / 1e6:.1f} MB, opens with no server)")
+    return out
+
+
+def _video(args, sc: Scenario | None = None) -> Path:
+    from sim.video import write_video
+
+    out = write_video(args.run_dir, args.out, width=args.width, height=args.height,
+                      fps=args.fps, camera=args.camera, batches=args.batches, quiet=args.quiet)
+    if not args.quiet:
+        print(f"video: {out}")
+    return out
+
+
+RUN_FOLDER_COMMANDS = ("replay", "video")
+"""Subcommands that read a run folder, not a scenario."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command == "video" or getattr(args, "video", False):
+        os.environ.setdefault("MUJOCO_GL", "egl")  # read once, when mujoco is first imported
     try:
-        sc = load_scenario(args.scenario, args.overrides, args.seed)
         handlers = {"run": _run, "infer": _run, "plan": _plan, "calibrate": _calibrate,
-                    "sweep": _sweep}
-        handlers[args.command](args, sc)
+                    "sweep": _sweep, "replay": _replay, "video": _video}
+        if args.command in RUN_FOLDER_COMMANDS:
+            handlers[args.command](args, None)
+        else:
+            sc = load_scenario(args.scenario, args.overrides, args.seed)
+            handlers[args.command](args, sc)
     except (ScenarioError, FitError, PhysicsModelError, PhysicsBlowUp) as err:
         where = {FitError: "inference: ", PhysicsBlowUp: "physics: "}.get(type(err), "")
         prefix = "" if isinstance(err, ScenarioError) else f"{args.scenario}: {where}"

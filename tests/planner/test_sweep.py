@@ -270,5 +270,5 @@ def test_cli_smoke(tmp_path):
     assert "±" in lines["active"] and "goal reach" in lines["passive"]
     d = json.loads((out / "sweep.json").read_text())
     assert d["trials"] == 2 and len(d["entries"]) == 4 and d["scenario"] == "tiny2"
-    r = proactive("sweep", f, "--trials", 2, "--out", out, "--executor", "ray")
+    r = proactive("sweep", f, "--trials", 2, "--out", out, "--executor", "dask")
     assert r.returncode == 2 and "--executor" in r.stderr and r.stderr.count("\n") == 1

@@ -1,0 +1,175 @@
+"""MP4 videos of a physics run folder, rendered offscreen by MuJoCo (DESIGN.md §8).
+
+The recorded poses (trajectories.npz ``poses``, at ``frame_rate`` Hz) are replayed on the
+run's floor model: per frame each robot's x, y and yaw joints are set from its pose and
+``mj_forward`` places the bodies; one ``mujoco.Renderer`` renders every frame and
+imageio-ffmpeg writes them.  Trajectories follow one another (batch by batch), one frame
+per recorded pose, so a video has ``D * frames`` frames and plays in real time at the
+default fps (the frame rate of the poses).
+
+``MUJOCO_GL`` is read once, when mujoco is imported: this module sets it to ``egl``
+unless it is set already, so import it (or set ``MUJOCO_GL=egl``) before anything else
+imports mujoco.  Where no offscreen context can be made (no EGL, or mujoco imported
+before with ``MUJOCO_GL=disable`` or with the default GLFW and no display),
+:class:`RenderUnavailable` says so in one line.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import math  # noqa: E402
+import sys  # noqa: E402
+from collections.abc import Sequence  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from scenarios.config import ScenarioError  # noqa: E402
+
+try:
+    import mujoco
+except Exception as _err:  # the EGL (or OSMesa) library is missing: the import fails
+    mujoco = None
+    _IMPORT_ERROR: Exception | None = _err
+else:
+    _IMPORT_ERROR = None
+
+__all__ = ["CAMERAS", "RenderUnavailable", "check_rendering", "write_video"]
+
+CAMERAS = ("top", "oblique", "track")
+"""top: straight down on the whole floor, north up; oblique: the whole floor from the
+south, 55 degrees up; track: follows robot2 from the south-east."""
+
+
+class RenderUnavailable(ScenarioError):
+    """No offscreen OpenGL context (MuJoCo's Renderer cannot run here)."""
+
+
+def _gl() -> str:
+    return os.environ.get("MUJOCO_GL", "") or "glfw"
+
+
+def check_rendering(where: str = "video") -> None:
+    """Raise RenderUnavailable unless mujoco.Renderer works (a 16 x 16 test render)."""
+    hint = "set MUJOCO_GL=egl (with EGL installed) before mujoco is imported"
+    if mujoco is None:
+        raise RenderUnavailable(where, "MUJOCO_GL", f"cannot import mujoco with MUJOCO_GL="
+                                f"{_gl()}: {_IMPORT_ERROR}; {hint}")
+    try:
+        model = mujoco.MjModel.from_xml_string("<mujoco/>")
+        r = mujoco.Renderer(model, 16, 16)
+        r.close()
+    except Exception as err:
+        raise RenderUnavailable(where, "MUJOCO_GL", f"no offscreen OpenGL context with "
+                                f"MUJOCO_GL={_gl()} ({type(err).__name__}: {err}); {hint}"
+                                ) from None
+
+
+def _camera(kind: str, model, run) -> mujoco.MjvCamera:
+    """A free camera on the floor's centre (track: on robot2); sets the model's
+    projection (orthographic for top) and tones its headlight down, since the floor's
+    own light already shines straight down."""
+    grid = run.physics.grid
+    h = grid.cell_size
+    width, depth = grid.cols * h, grid.rows * h
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = [width / 2, depth / 2, 0.0]
+    cam.azimuth = 90.0  # looking north: north is up in the frame
+    model.vis.headlight.ambient[:] = 0.25
+    model.vis.headlight.diffuse[:] = 0.1
+    model.vis.headlight.specular[:] = 0.05
+    aspect = model.vis.global_.offwidth / model.vis.global_.offheight  # set by the caller
+    half = 1.04 * max(depth / 2 + 0.4 * h, (width / 2 + 0.4 * h) / aspect)  # walls included
+    if kind == "top":
+        model.vis.global_.orthographic = 1
+        model.vis.global_.fovy = 2 * half  # orthographic: the view's height in metres
+        cam.elevation, cam.distance = -90.0, 4 * max(width, depth)
+        return cam
+    model.vis.global_.orthographic = 0
+    model.vis.global_.fovy = 45.0
+    fovy = math.radians(45.0)
+    if kind == "oblique":
+        cam.elevation, cam.distance = -55.0, 1.15 * half / math.tan(fovy / 2)
+    else:  # track
+        cam.azimuth, cam.elevation, cam.distance = 120.0, -40.0, 5.0 * h
+    return cam
+
+
+def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None = None, *,
+                width: int = 640, height: int = 480, fps: float | None = None,
+                camera: str = "top", batches: Sequence[int] | None = None,
+                quiet: bool = False) -> Path:
+    """Render a physics run folder's recorded poses to an MP4 (default RUN_DIR/video.mp4).
+
+    width, height: frame sides in pixels, positive multiples of 16 (imageio-ffmpeg's macro
+    block; other sizes would be rescaled).  fps: default the poses' frame rate (real time).
+    camera: one of CAMERAS.  batches: 1-based batch numbers to include (default all).
+    Bad input raises ScenarioError; no offscreen GL raises RenderUnavailable.  The file is
+    written under a temporary name and renamed when complete.
+    """
+    import imageio.v2 as imageio
+    from tqdm import tqdm
+
+    from sim.replay import load_run
+
+    for key, v in (("--width", width), ("--height", height)):
+        if not (isinstance(v, int) and v > 0 and v % 16 == 0):
+            raise ScenarioError(str(run_dir), key, f"must be a positive multiple of 16, got {v}")
+    if camera not in CAMERAS:
+        raise ScenarioError(str(run_dir), "--camera", f"must be one of {', '.join(CAMERAS)}, "
+                            f"got {camera!r}")
+    if fps is not None and not fps > 0:
+        raise ScenarioError(str(run_dir), "--fps", f"must be > 0, got {fps}")
+    run = load_run(run_dir)
+    nb = len(run.bounds) - 1
+    chosen = list(range(1, nb + 1)) if batches is None else list(batches)
+    bad = [b for b in chosen if not 1 <= b <= nb]
+    if bad or not chosen:
+        raise ScenarioError(str(run_dir), "--batches", f"batches are 1..{nb}, got {bad or 'none'}")
+    trajs = np.concatenate([np.arange(run.bounds[b - 1], run.bounds[b]) for b in chosen])
+    out = Path(mp4_path) if mp4_path is not None else run.folder / "video.mp4"
+    check_rendering(str(run.folder))
+
+    model, pf = run.physics.model, run.physics
+    model.vis.global_.offwidth, model.vis.global_.offheight = width, height
+    # a 4096-pixel shadow map costs 3x the frame on a software GL; 2048 looks the same here
+    model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), 2048)
+    data = mujoco.MjData(model)
+    ids = {j: np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{r}/{j}")
+                        for r in run.robots]) for j in ("x", "y", "yaw")}
+    adr = {j: model.jnt_qposadr[i[i >= 0]] for j, i in ids.items()}  # a robot may lack yaw
+    has_yaw = ids["yaw"] >= 0
+    home = pf.home  # (R, 2) the robots' positions at qpos0: joints are displacements
+    cam = _camera(camera, model, run)
+    poses = run.poses[trajs]  # (D', F, R, 3)
+    frames = poses.reshape(-1, *poses.shape[2:])
+    tmp = out.with_name(f".{out.stem}.tmp{out.suffix or '.mp4'}")
+    renderer = mujoco.Renderer(model, height, width)
+    writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps or run.frame_rate,
+                                codec="libx264", macro_block_size=16, quality=7)
+    try:
+        bar = tqdm(frames, desc="video frames", unit="frame", disable=quiet, file=sys.stderr,
+                   leave=False, delay=1.0)
+        for pose in bar:
+            data.qpos[:] = model.qpos0
+            data.qpos[adr["x"]] = pose[:, 0] - home[:, 0]
+            data.qpos[adr["y"]] = pose[:, 1] - home[:, 1]
+            data.qpos[adr["yaw"]] = pose[has_yaw, 2]
+            mujoco.mj_forward(model, data)
+            if camera == "track":
+                cam.lookat[:2] = pose[-1, :2]  # robot2 (the last robot)
+            renderer.update_scene(data, camera=cam)
+            writer.append_data(renderer.render())
+    except BaseException:
+        writer.close()
+        tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        renderer.close()
+    writer.close()
+    tmp.replace(out)
+    return out
