@@ -15,6 +15,10 @@ of sweeps.  hiive is a bench-only dependency
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads (see sim/__init__.py)
+
 import argparse
 import multiprocessing as mp
 import resource

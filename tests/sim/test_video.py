@@ -1,0 +1,84 @@
+"""Videos (DESIGN.md §8): MuJoCo's offscreen renderer replays a physics run's poses into
+an MP4 that reads back with one frame per recorded pose; no GL and bad input exit 2."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tests.sim.test_replay import ROOT, make_physics_run, proactive
+
+EGL = {"MUJOCO_GL": "egl"}  # the CLI sets it too; explicit, as pytest's process may differ
+
+
+def _probe() -> str | None:
+    """Why offscreen rendering cannot run here (None when it can)."""
+    r = subprocess.run([sys.executable, "-c", "from sim.video import check_rendering; "
+                        "check_rendering()"], capture_output=True, text=True, cwd=ROOT,
+                       env={**os.environ, "PYTHONPATH": str(ROOT), **EGL},
+                       timeout=120)
+    return None if r.returncode == 0 else (r.stderr.strip().splitlines() or ["?"])[-1]
+
+
+@pytest.fixture(scope="module")
+def gl():
+    why = _probe()
+    if why is not None:
+        pytest.skip(f"no offscreen OpenGL here: {why}")
+
+
+@pytest.fixture(scope="module")
+def physics_run(tmp_path_factory):
+    return make_physics_run(tmp_path_factory.mktemp("video"))
+
+
+def test_video_has_one_frame_per_recorded_pose(gl, physics_run, tmp_path):
+    import imageio.v2 as imageio
+
+    with np.load(physics_run / "trajectories.npz") as z:
+        D1, F = 2, z["poses"].shape[1]  # batch 1 holds the first 2 trajectories
+        rate = float(z["frame_rate"])
+    out = tmp_path / "v.mp4"
+    r = proactive("video", physics_run, "--out", out, "--width", "160", "--height", "128",
+                  "--batches", "1", "--quiet", env=EGL)
+    assert r.returncode == 0, r.stderr
+    reader = imageio.get_reader(out)
+    try:
+        assert reader.count_frames() == D1 * F
+        meta = reader.get_meta_data()
+        assert meta["fps"] == pytest.approx(rate) and tuple(meta["size"]) == (160, 128)
+        frame = reader.get_data(0)
+    finally:
+        reader.close()
+    assert frame.shape == (128, 160, 3) and frame.std() > 10  # a picture, not a blank
+    assert not list(tmp_path.glob(".*tmp*"))  # written under a temporary name, renamed
+
+
+@pytest.mark.parametrize("args, key", [(["--width", "100"], "--width"),
+                                       (["--batches", "3"], "--batches")])
+def test_bad_video_options_exit_2_with_one_line(physics_run, args, key):
+    r = proactive("video", physics_run, *args, env=EGL)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and "Traceback" not in r.stderr
+    assert not (physics_run / "video.mp4").exists()
+
+
+def test_no_gl_is_one_clear_line(physics_run):
+    r = proactive("video", physics_run, env={"MUJOCO_GL": "disable"})
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "MUJOCO_GL" in lines[0] and "Traceback" not in r.stderr
+    assert not (physics_run / "video.mp4").exists()
+
+
+def test_run_video_on_a_discrete_scenario_fails_before_running(tmp_path):
+    sc = tmp_path / "d.toml"
+    sc.write_text("[floor]\nrows = 3\ncols = 3\n[loop]\ntrajectories = 5\n")
+    r = proactive("run", sc, "--out", tmp_path / "run", "--video", "--quiet", env=EGL)
+    assert r.returncode == 2 and "loop.backend" in r.stderr, r.stderr
+    assert not (tmp_path / "run").exists()
