@@ -16,7 +16,8 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/proactive run scenarios/ch4-multi.toml --out $(DEMO_OUT) --force \
 	  --set 'loop.backend="physics"'
-	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/"
+	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/, replay $(DEMO_OUT)/replay.html"
+	@echo "a video of the last batch: $(BIN)/proactive video $(DEMO_OUT) --batches 30 (minutes on a CPU renderer)"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -47,6 +47,10 @@ def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
     return pi1, V, {"planner": r1.planner, "iterations": it, "seconds": time.perf_counter() - t0}
 
 
+PER_BATCH_LIMIT = 10_000
+"""Joint floors up to this many states keep each batch's pi2_hat and Omega (float32)."""
+
+
 def make_bonus(world: MultiWorld, res, sc) -> np.ndarray:
     """The active arm's bonus (n*n,) after a fit, by ``loop.bonus``; 0 off scored states."""
     kind, eps = sc.loop.bonus, sc.loop.bonus_weight
@@ -89,6 +93,7 @@ def run_multi(sc, progress=None) -> RunOutput:
     mu = nu = None
     chunks: list[dict] = []
     batches = []
+    per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
     timings = {"planning": 0.0, "rollout": 0.0, "inference": 0.0}
     if progress is not None:
         progress.total = sc.loop.batches
@@ -109,6 +114,9 @@ def run_multi(sc, progress=None) -> RunOutput:
         mu, nu = res.mu, res.nu
         pi2_hat = softmax_policy(world.F, mu, kappa)
         om = omega(world.F, nu, sc.inference.known_threshold)
+        if n2 <= PER_BATCH_LIMIT:  # for the replay's per-batch overlays
+            per_batch["pi_hat_batches"].append(pi2_hat.astype(np.float32))
+            per_batch["omega_batches"].append(om.astype(np.float32))
         bonus = make_bonus(world, res, sc) if sc.loop.active else None
         reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
         batches.append(batch_record(
@@ -121,7 +129,8 @@ def run_multi(sc, progress=None) -> RunOutput:
     out = RunOutput(world, states, np.concatenate([c["actions2"] for c in chunks]), batches, res,
                     pi2_hat, _l1_path(world, res, kappa), timings)
     out.extra = {"actions1": np.concatenate([c["actions1"] for c in chunks]),
-                 "collision_step": hits, "pi1": pi1, "omega": om, **poses_extra(world, chunks)}
+                 "collision_step": hits, "pi1": pi1, "omega": om, **poses_extra(world, chunks),
+                 **{k: np.stack(v) for k, v in per_batch.items() if v}}
     return out
 
 

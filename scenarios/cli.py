@@ -167,6 +167,9 @@ def _run(args, sc: Scenario) -> Path:
                 write_video(tmp, tmp / "video.mp4", quiet=args.quiet)
     if not args.quiet:
         _print_table(summary, out_dir)
+        for name, label in (("replay.html", "replay:"), ("video.mp4", "video:")):
+            if (out_dir / name).exists():
+                print(f"{label:<8} {out_dir / name}")
     return out_dir
 
 

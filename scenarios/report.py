@@ -80,7 +80,8 @@ def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
     np.savez_compressed(
         folder / "posterior.npz", mu=out.fit.mu, nu=out.fit.nu, pi_hat=out.pi_hat, pi_true=w.pi2,
         kernels=w.centres, omega=om, history_mu=hist["mu"], history_nu=hist["nu"],
-        history_loglik=hist["loglik"], history_l1=out.l1_path)
+        history_loglik=hist["loglik"], history_l1=out.l1_path,
+        **{k: v for k, v in out.extra.items() if k in ("pi_hat_batches", "omega_batches")})
     R, C = fl.grid.rows, fl.grid.cols
     geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
     p = folder / "plots"

@@ -42,6 +42,9 @@ def atomic_folder(out: str | os.PathLike, force: bool = False):
         raise ScenarioError(str(out), "--out", "already exists (pass --force to replace it)")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private; a run folder is not
     try:
         yield tmp
     except BaseException:

@@ -18,7 +18,9 @@ seconds, holds its last pose for ``HOLD`` seconds, then the robots jump to the n
 The robots' poses are keyframes of ONE ``meshcat.animation.Animation`` (set once), with
 redundant keyframes dropped: a key is kept only where linear interpolation between the
 kept keys would be off by more than ``POSITION_TOLERANCE`` cells or ``YAW_TOLERANCE``
-radians (Ramer-Douglas-Peucker on time), which keeps a 30-batch run around a megabyte.
+radians (Ramer-Douglas-Peucker on time): a 30-batch ch4-multi run (300 trajectories,
+60300 frames per robot) keeps about 26000 position and 900 orientation keys per robot, and
+its page is about 2 MB, 0.85 MB of which is MeshCat's viewer script.
 Tracks are written as typed arrays (three.js's ``times``/``values`` form of a keyframe
 track) rather than MeshCat's per-key dictionaries.
 
@@ -32,6 +34,11 @@ overlays: when posterior.npz holds per-batch arrays ``pi_hat_batches`` (B, S, 5)
 track in the same Animation shows batch b's overlay exactly while batch b's trajectories
 play.  Run folders that hold only the final posterior (``pi_hat``, ``omega``) get one
 overlay, labelled "final posterior", shown throughout.
+
+MeshCat's ``Visualizer.static_html()`` asks a running server for its scene; here the
+commands are recorded in-process (``_Recorder``, no server, no port) and written into the
+page that server would write (its viewer script inline), except that they are decoded
+synchronously, in order (the server's page fetch()es data: URLs, which may resolve late).
 
 The page adds a caption (batch, trajectory, time, the batch's metrics) and accepts a URL
 hash ``#t=SECONDS`` that pauses the animation at that time (``replay.html#t=12.5``).
@@ -50,6 +57,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -57,7 +65,8 @@ import numpy as np
 
 from scenarios.config import Scenario, ScenarioError
 
-__all__ = ["HOLD", "Run", "build_scene", "load_run", "serve_replay", "write_replay_html"]
+__all__ = ["HOLD", "Run", "build_scene", "load_run", "replay_html", "serve_replay", "simplify",
+           "write_replay_html"]
 
 HOLD = 0.5
 """Seconds each trajectory's last pose is held before the next trajectory starts."""
@@ -74,6 +83,15 @@ _MOVES = np.array([[0.0, 0.0], [0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]]
 
 
 # ----------------------------------------------------------------------------- the run
+
+
+def _meshcat():
+    """meshcat, imported with its server module's pyzmq deprecation warning silenced."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated",
+                                DeprecationWarning)
+        import meshcat
+    return meshcat
 
 
 @dataclass
@@ -181,7 +199,8 @@ def load_run(run_dir: str | os.PathLike) -> Run:
             policy, omega = post["pi_hat"][None], post["omega"][None]
             want = (1, S, 5)
         if policy is not None:
-            for key, arr in (("pi_hat", policy), ("omega", omega)):
+            names = ("pi_hat_batches", "omega_batches") if per_batch else ("pi_hat", "omega")
+            for key, arr in zip(names, (policy, omega), strict=True):
                 if arr.shape != want or not np.isfinite(arr).all():
                     raise ScenarioError(pfile, key, f"expected finite values of shape "
                                         f"{want[1:]}, got {tuple(arr.shape[1:])}")
@@ -310,9 +329,13 @@ def _material(model, g: int):
             Image.fromarray(img[..., :3] if c >= 3 else img[..., 0]).save(buf, "PNG",
                                                                           optimize=True)
             rep = np.asarray(model.mat_texrepeat[mat], float)
-            if model.mat_texuniform[mat]:
-                size = model.geom_size[g]
-                rep = rep * 2 * np.where(size[:2] > 0, size[:2], model.stat.extent)
+            if model.mat_texuniform[mat]:  # texrepeat per metre: repeats over the extent
+                size = np.where(model.geom_size[g][:2] > 0, model.geom_size[g][:2],
+                                model.stat.extent)
+                # MuJoCo draws a plane's uniform texture once per 2 / texrepeat metres
+                # (measured on its offscreen render), other geoms once per 1 / texrepeat
+                plane = int(model.geom_type[g]) == int(mujoco.mjtGeom.mjGEOM_PLANE)
+                rep = rep * size * (1 if plane else 2)
             opts["map"] = mg.ImageTexture(mg.PngImage(buf.getvalue()), wrap=[1000, 1000],
                                           repeat=[float(rep[0]), float(rep[1])])
     color = int(np.clip(rgba[0] * 255, 0, 255)) << 16 | int(np.clip(rgba[1] * 255, 0, 255)) \
@@ -481,6 +504,7 @@ def build_scene(vis, run: Run) -> dict:
 
     Returns the caption data of the HTML page (timeline, batches, overlay notes).
     """
+    _meshcat()
     import meshcat.animation as ma
     import mujoco
 
@@ -682,7 +706,7 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
 
 def _viewer_js() -> str:
-    import meshcat
+    meshcat = _meshcat()
 
     path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
     return path.read_text(encoding="utf-8").replace("</script", "<\\/script")
@@ -690,7 +714,7 @@ def _viewer_js() -> str:
 
 def replay_html(run: Run) -> str:
     """The replay page of a loaded run, as text."""
-    import meshcat
+    meshcat = _meshcat()
 
     rec = _Recorder()
     info = build_scene(meshcat.Visualizer(window=rec), run)
@@ -718,6 +742,7 @@ def write_replay_html(run_dir: str | os.PathLike, html_path: str | os.PathLike |
 def _bridge_main() -> None:
     """A MeshCat server whose web server, like its ZMQ socket, listens on 127.0.0.1 only
     (meshcat's own server listens on every interface)."""
+    _meshcat()
     import tornado.web
     from meshcat.servers import zmqserver as zs
 
@@ -778,7 +803,7 @@ def serve_replay(run_dir: str | os.PathLike, *, ready=None) -> None:
     """Show a run's replay live in MeshCat on 127.0.0.1: prints the URL and blocks until
     Ctrl-C, then stops the server.  ``ready(url)``, if given, is called once the scene is
     loaded instead of blocking (tests)."""
-    import meshcat
+    meshcat = _meshcat()
     from meshcat.visualizer import ViewerWindow
 
     run = load_run(run_dir)

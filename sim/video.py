@@ -22,6 +22,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import math  # noqa: E402
 import sys  # noqa: E402
+import warnings  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -48,24 +49,29 @@ class RenderUnavailable(ScenarioError):
     """No offscreen OpenGL context (MuJoCo's Renderer cannot run here)."""
 
 
-def _gl() -> str:
-    return os.environ.get("MUJOCO_GL", "") or "glfw"
+def _backend() -> str:
+    """The GL backend mujoco chose when it was first imported (egl, osmesa, glfw, ...)."""
+    from mujoco import gl_context
+
+    cls = getattr(gl_context, "GLContext", None)
+    return "none (MUJOCO_GL=disable)" if cls is None else cls.__module__.rsplit(".", 1)[-1]
 
 
 def check_rendering(where: str = "video") -> None:
     """Raise RenderUnavailable unless mujoco.Renderer works (a 16 x 16 test render)."""
-    hint = "set MUJOCO_GL=egl (with EGL installed) before mujoco is imported"
+    hint = "set MUJOCO_GL=egl (with EGL installed) before mujoco is first imported"
     if mujoco is None:
-        raise RenderUnavailable(where, "MUJOCO_GL", f"cannot import mujoco with MUJOCO_GL="
-                                f"{_gl()}: {_IMPORT_ERROR}; {hint}")
+        raise RenderUnavailable(where, "MUJOCO_GL", "cannot import mujoco with MUJOCO_GL="
+                                f"{os.environ.get('MUJOCO_GL')}: {_IMPORT_ERROR}; {hint}")
     try:
-        model = mujoco.MjModel.from_xml_string("<mujoco/>")
-        r = mujoco.Renderer(model, 16, 16)
-        r.close()
+        with warnings.catch_warnings():  # GLFW warns on stderr before it fails
+            warnings.simplefilter("ignore")
+            model = mujoco.MjModel.from_xml_string("<mujoco/>")
+            mujoco.Renderer(model, 16, 16).close()
     except Exception as err:
         raise RenderUnavailable(where, "MUJOCO_GL", f"no offscreen OpenGL context with "
-                                f"MUJOCO_GL={_gl()} ({type(err).__name__}: {err}); {hint}"
-                                ) from None
+                                f"mujoco's GL backend {_backend()} ({type(err).__name__}: "
+                                f"{err}); {hint}") from None
 
 
 def _camera(kind: str, model, run) -> mujoco.MjvCamera:
