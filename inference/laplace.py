@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from inference.data import Transitions
 from inference.likelihood import derivatives
@@ -37,13 +38,11 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
         if np.max(np.abs(g)) <= gtol:
             return x, f, it - 1, True, path
         for _ in range(60):
-            A = H + lam * eye
-            try:
-                np.linalg.cholesky(A)  # positive definite?
-            except np.linalg.LinAlgError:
+            c, info = dpotrf(H + lam * eye, lower=1, clean=0)  # Cholesky: positive definite?
+            if info != 0:
                 lam = max(10.0 * lam, 1e-6 * (1.0 + np.abs(np.diag(H)).max()))
                 continue
-            step = -np.linalg.solve(A, g)
+            step = -dpotrs(c, g, lower=1)[0]
             f_new, g_new, H_new = fgh(x + step)
             if np.isfinite(f_new) and f_new <= f + 1e-4 * (g @ step):
                 break
