@@ -17,8 +17,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.linalg.lapack import dpotrf, dpotrs
-
 from inference.data import Transitions
 from inference.likelihood import derivatives
 from inference.result import FitError, FitResult
@@ -38,11 +36,16 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
         if np.max(np.abs(g)) <= gtol:
             return x, f, it - 1, True, path
         for _ in range(60):
-            c, info = dpotrf(H + lam * eye, lower=1, clean=0)  # Cholesky: positive definite?
-            if info != 0:
+            A = H + lam * eye
+            try:
+                np.linalg.cholesky(A)  # positive definite?
+            except np.linalg.LinAlgError:
                 lam = max(10.0 * lam, 1e-6 * (1.0 + np.abs(np.diag(H)).max()))
                 continue
-            step = -dpotrs(c, g, lower=1)[0]
+            step = -np.linalg.solve(A, g)
+            if lam == 0.0 and -(g @ step) <= 1e-12 * (1.0 + abs(f)):
+                # the Newton decrement: f cannot fall further than rounding at a maximum
+                return x, f, it - 1, True, path
             f_new, g_new, H_new = fgh(x + step)
             if np.isfinite(f_new) and f_new <= f + 1e-4 * (g @ step):
                 break
@@ -52,8 +55,6 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
         x, f, g, H = x + step, f_new, g_new, H_new
         lam /= 10.0
         path.append(x.copy())
-        if np.max(np.abs(step)) < 1e-12:
-            break
     return x, f, max_iterations, bool(np.max(np.abs(g)) <= gtol), path
 
 
