@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from inference.data import Transitions
 from inference.likelihood import derivatives
 from inference.result import FitError, FitResult
