@@ -8,7 +8,9 @@ cd "$(dirname "$0")/.."
 P=.venv/bin/proactive
 OUT=runs/experiments
 W=${WORKERS:-2}
-sweep() { local name=$1; shift; $P sweep "$@" --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
+# The sweeps were run with the Laplace fit also started from theta = 0 (inference.prior_start),
+# which was the default then.
+sweep() { local name=$1; shift; $P sweep "$@" --set inference.prior_start=true --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
 groups=${*:-ch2 single multi pgpe future ch3 limits}
 for g in $groups; do case $g in
 ch2)

@@ -17,13 +17,16 @@ def fit(data: Transitions, settings, rng: np.random.Generator, *,
 
     ``mu``/``nu`` warm-start the fit (the last batch's posterior); by default the
     prior N(mu0, nu0^2).  For laplace the prior stays N(mu0, nu0^2) and ``mu`` is an
-    extra starting point; for pgpe (mu, nu) is the initial search distribution.
+    extra starting point besides the outcome fit; for pgpe (mu, nu) is the initial
+    search distribution.
     """
     W = data.F.shape[1] * data.F.shape[2]
     mu0 = np.full(W, float(settings.mu0))
     kappa = settings.temperature
     if settings.estimator == "laplace":
-        starts = [mu0] if mu is None else [np.asarray(mu, dtype=float), mu0]
+        starts = None if mu is None else [np.asarray(mu, dtype=float)]
+        if getattr(settings, "prior_start", False):
+            starts = (starts or []) + [mu0]
         return fit_laplace(data, kappa, settings.likelihood, mu0=mu0, nu0=settings.nu0,
                            starts=starts, progress=progress)
     step = (auto_step(data, settings.step_scale) if settings.step == "auto"

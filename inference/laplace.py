@@ -8,8 +8,8 @@ nu = sqrt(diag(H^-1)), H the Hessian of the negative log posterior at the MAP
 (Eq. 4.1) can use.
 
 The ``exact`` likelihood is a log of a mixture and has local optima, so for it we
-start from every candidate in ``starts`` and from the concave ``outcome`` fit, and
-keep the highest posterior.
+start from the concave ``outcome`` fit and from every candidate in ``starts`` (the
+last batch's posterior in the loops), and keep the highest posterior.
 """
 
 from __future__ import annotations
@@ -76,13 +76,20 @@ def _map(data: Transitions, start: np.ndarray, kappa: float, kind: str, mu0: np.
 def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, nu0: float,
                 starts: list[np.ndarray] | None = None, max_iterations: int = 500,
                 tol: float = 1e-6, progress=None) -> FitResult:
-    """MAP + Laplace fit; ``starts`` are initial points (default: mu0)."""
+    """MAP + Laplace fit from each of ``starts`` (default: the prior mean mu0).
+
+    For ``exact`` the candidates are the concave ``outcome`` fit (from mu0) and the
+    given starts (e.g. the last batch's posterior); theta = mu0 itself is not one, since
+    from there Newton on the mixture likelihood often ends in a poor mode.
+    """
     t0 = time.perf_counter()
     W = data.F.shape[2] * data.F.shape[1]
     mu0 = np.broadcast_to(np.asarray(mu0, dtype=float), (W,)).copy()
-    starts = [np.array(s, dtype=float) for s in (starts or [mu0])]
+    starts = [np.array(s, dtype=float) for s in (starts or [])]
     if kind == "exact":
-        starts.append(_map(data, starts[0], kappa, "outcome", mu0, nu0, max_iterations, tol)[0])
+        starts.insert(0, _map(data, mu0, kappa, "outcome", mu0, nu0, max_iterations, tol)[0])
+    elif not starts:
+        starts = [mu0]
     best = None
     for s in starts:
         x, f, nit, ok, path = _map(data, s, kappa, kind, mu0, nu0, max_iterations, tol)

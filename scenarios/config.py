@@ -174,6 +174,9 @@ class Inference:
     """Hard cap on iterations, >= min_iterations."""
     known_threshold: float = 0.4
     """vartheta of Eq. 4.2: a parameter is unknown when nu_w > vartheta, >= 0."""
+    prior_start: bool = False
+    """laplace + exact: also start Newton from the prior mean (theta = mu0), besides the
+    outcome fit and the last posterior; slower, and theta = 0 often leads to a poor mode."""
 
 
 @dataclass(frozen=True)
@@ -491,6 +494,7 @@ _SPECS: dict[type, dict[str, Parser]] = {
         "momentum": _number(ge=0, lt=1), "mu0": _number(), "nu0": _POSITIVE,
         "nu_min": _NONNEG, "history": _COUNT, "tolerance": _NONNEG,
         "min_iterations": _COUNT, "max_iterations": _COUNT, "known_threshold": _NONNEG,
+        "prior_start": _boolean,
     },
     Loop: {
         "algorithm": _choice(*ALGORITHMS), "batches": _COUNT, "trajectories": _COUNT,
