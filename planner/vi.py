@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import csr_matrix, vstack
 
 
 def value_iteration(T: np.ndarray, R: np.ndarray, gamma: float, tol: float = 1e-10,
@@ -21,29 +22,33 @@ def value_iteration(T: np.ndarray, R: np.ndarray, gamma: float, tol: float = 1e-
     return V, Q, max_iterations
 
 
+def stack_actions(P) -> csr_matrix:
+    """One (A*S, S) CSR of the actions' (S, S) matrices, action-major."""
+    return vstack(P, format="csr")
+
+
 def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
                            max_iterations: int = 100_000
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """VI on one CSR matrix (S, S) per action, P[a]; R (S, A).
+    """VI on one CSR matrix (S, S) per action, P[a] (or their stack_actions); R (S, A).
 
-    The actions' matrices are stacked into one (A*S, S) CSR scaled by gamma, so a
-    sweep is one sparse mat-vec and one max.  Stops when the sup-norm change of V is
-    below ``tol``.  Returns V (S,), Q (S, A), the greedy policy (S, A) (ties to the
-    earlier action) and the number of sweeps.
+    A sweep is one sparse mat-vec with the stacked (A*S, S) matrix and one max.  Stops
+    when the sup-norm change of V is below ``tol``.  Returns V (S,), Q (S, A), the
+    greedy policy (S, A) (ties to the earlier action) and the number of sweeps.
     """
-    from scipy.sparse import vstack
-
     from inference.policy import greedy_policy
 
     S, A = R.shape
-    M = vstack(P, format="csr")
-    M.data *= gamma
+    M = P if getattr(P, "shape", None) == (A * S, S) else stack_actions(P)
     r = np.ascontiguousarray(R.T).ravel()  # (A*S,) action-major like M's rows
     V = np.zeros(S)
     Q = r.reshape(A, S)
     sweeps, change = 0, np.inf
     while change >= tol and sweeps < max_iterations:
-        Q = (r + M @ V).reshape(A, S)
+        q = M @ V
+        q *= gamma
+        q += r
+        Q = q.reshape(A, S)
         V_new = Q.max(axis=0)
         change = np.max(np.abs(V_new - V))
         V, sweeps = V_new, sweeps + 1
