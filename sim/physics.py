@@ -234,7 +234,7 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
     world = spec.worldbody
-    # one square per cell: a 2x2 checker repeated every 2 cells; the plane is centred on
+    # one checker square per cell (texrepeat 1/h, as the renderer shows); the plane is centred on
     # the floor's south-west corner (a cell corner) and spans a whole number of 2x2 tiles
     tile = 2 * h
     half = tile * math.ceil(max(width, depth) / tile)
@@ -243,7 +243,7 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
                      rgb1=[0.62, 0.62, 0.6], rgb2=[0.52, 0.52, 0.5], markrgb=[0.3, 0.3, 0.3],
                      width=256, height=256)
     spec.add_material(name="cells", textures=["", "cells"], texuniform=True,
-                      texrepeat=[1 / tile, 1 / tile])
+                      texrepeat=[2 / tile, 2 / tile])
     spec.add_material(name="wall", rgba=[0.35, 0.38, 0.42, 1])
     spec.add_material(name="shelf", rgba=[0.55, 0.38, 0.2, 1])
     spec.add_material(name="hazard", rgba=[0.85, 0.1, 0.1, 1])
