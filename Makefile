@@ -16,8 +16,11 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/proactive run scenarios/ch4-multi.toml --out $(DEMO_OUT) --force \
 	  --set 'loop.backend="physics"'
-	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/, replay $(DEMO_OUT)/replay.html"
-	@echo "a video of the last batch: $(BIN)/proactive video $(DEMO_OUT) --batches 30 (minutes on a CPU renderer)"
+	@$(BIN)/proactive video $(DEMO_OUT) --batches 30 --stride 5 --camera oblique \
+	  --width 480 --height 368 --quiet \
+	  || echo "no video.mp4: offscreen rendering (MUJOCO_GL=egl) is not available here"
+	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/,"
+	@echo "           replay $(DEMO_OUT)/replay.html, video (last batch) $(DEMO_OUT)/video.mp4"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

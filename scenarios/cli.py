@@ -92,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="top: the floor from above; oblique: from the south; track: robot2")
     vd.add_argument("--batches", type=int, nargs="+", default=None, metavar="B",
                     help="only these batches (1-based; default all)")
+    vd.add_argument("--stride", type=int, default=1, metavar="K",
+                    help="render every K-th recorded frame (still real time; K=4: 4x faster)")
     vd.add_argument("--quiet", action="store_true", help="no progress bar")
     return ap
 
@@ -265,7 +267,8 @@ def _video(args, sc: Scenario | None = None) -> Path:
     from sim.video import write_video
 
     out = write_video(args.run_dir, args.out, width=args.width, height=args.height,
-                      fps=args.fps, camera=args.camera, batches=args.batches, quiet=args.quiet)
+                      fps=args.fps, camera=args.camera, batches=args.batches,
+                      stride=args.stride, quiet=args.quiet)
     if not args.quiet:
         print(f"video: {out}")
     return out

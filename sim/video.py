@@ -108,7 +108,7 @@ def _camera(kind: str, model, run) -> mujoco.MjvCamera:
 def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None = None, *,
                 width: int = 640, height: int = 480, fps: float | None = None,
                 camera: str = "top", batches: Sequence[int] | None = None,
-                quiet: bool = False) -> Path:
+                stride: int = 1, quiet: bool = False) -> Path:
     """Render a physics run folder's recorded poses to an MP4 (default RUN_DIR/video.mp4).
 
     width, height: frame sides in pixels, positive multiples of 16 (imageio-ffmpeg's macro
@@ -152,10 +152,12 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     home = pf.home  # (R, 2) the robots' positions at qpos0: joints are displacements
     cam = _camera(camera, model, run)
     poses = run.poses[trajs]  # (D', F, R, 3)
-    frames = poses.reshape(-1, *poses.shape[2:])
+    if stride < 1:
+        raise ScenarioError(str(run_dir), "--stride", f"must be >= 1, got {stride}")
+    frames = poses.reshape(-1, *poses.shape[2:])[::stride]  # every stride-th recorded frame
     tmp = out.with_name(f".{out.stem}.tmp{out.suffix or '.mp4'}")
     renderer = mujoco.Renderer(model, height, width)
-    writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps or run.frame_rate,
+    writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps or run.frame_rate / stride,
                                 codec="libx264", macro_block_size=16, quality=7)
     try:
         bar = tqdm(frames, desc="video frames", unit="frame", disable=quiet, file=sys.stderr,

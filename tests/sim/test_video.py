@@ -58,8 +58,26 @@ def test_video_has_one_frame_per_recorded_pose(gl, physics_run, tmp_path):
     assert not list(tmp_path.glob(".*tmp*"))  # written under a temporary name, renamed
 
 
+def test_stride_renders_every_kth_frame_in_real_time(gl, physics_run, tmp_path):
+    import imageio.v2 as imageio
+
+    with np.load(physics_run / "trajectories.npz") as z:
+        n, rate = 2 * z["poses"].shape[1], float(z["frame_rate"])
+    out = tmp_path / "s.mp4"
+    r = proactive("video", physics_run, "--out", out, "--width", "160", "--height", "128",
+                  "--batches", "1", "--stride", "4", "--quiet", env=EGL)
+    assert r.returncode == 0, r.stderr
+    reader = imageio.get_reader(out)
+    try:
+        assert reader.count_frames() == len(range(0, n, 4))
+        assert reader.get_meta_data()["fps"] == pytest.approx(rate / 4)
+    finally:
+        reader.close()
+
+
 @pytest.mark.parametrize("args, key", [(["--width", "100"], "--width"),
-                                       (["--batches", "3"], "--batches")])
+                                       (["--batches", "3"], "--batches"),
+                                       (["--stride", "0"], "--stride")])
 def test_bad_video_options_exit_2_with_one_line(physics_run, args, key):
     r = proactive("video", physics_run, *args, env=EGL)
     assert r.returncode == 2, r.stderr
