@@ -51,11 +51,7 @@ def single_world(sc) -> SingleWorld:
 
 def start_weights(world: SingleWorld, start) -> np.ndarray:
     """The start distribution (n,) for robot2.start: a fixed cell or "uniform"."""
-    w = np.zeros(world.floor.n)
-    if isinstance(start, str):
-        w[world.start_cells] = 1.0
-    else:
-        w[start] = 1.0
+    w = _cell_weights(world.floor, start)
     return w / w.sum()
 
 
