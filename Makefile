@@ -28,11 +28,13 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
+# every script in bench/, each printing ratios against a baseline run in the same process
 bench: $(STAMP)
 	$(BIN)/pip install --quiet -e '.[test,bench]'
-	$(BIN)/python bench/inference.py
-	$(BIN)/python bench/planner.py
-	$(BIN)/python bench/loop.py
+	@{ echo "# Benchmarks ($$(date -u +%F), $$(nproc) CPUs; written by make bench)"; \
+	  for s in bench/*.py; do echo; echo "## $$s"; echo; $(BIN)/python $$s || exit 1; done; \
+	} > bench/results.md
+	@echo "bench results: bench/results.md"
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
