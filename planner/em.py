@@ -72,6 +72,18 @@ def policy_matrix(P: Sequence[csr_matrix], pi: np.ndarray) -> csr_matrix:
     return csr_matrix(out)
 
 
+def _discounted_sum(step, x0: np.ndarray, gamma: float, horizon: int) -> np.ndarray:
+    """sum_{t<H} gamma^t x_t with x_{t+1} = step(x_t)."""
+    x = np.asarray(x0, dtype=float)
+    out = x.copy()
+    g = 1.0
+    for _ in range(horizon - 1):
+        x = step(x)
+        g *= gamma
+        out += g * x
+    return out
+
+
 def forward_messages(P_pi: csr_matrix, start: np.ndarray, gamma: float,
                      horizon: int) -> np.ndarray:
     """alpha_hat (S,) = sum_{t<H} gamma^t alpha_t, alpha_0 = start, alpha_{t+1} = P_pi.T alpha_t.
@@ -80,27 +92,13 @@ def forward_messages(P_pi: csr_matrix, start: np.ndarray, gamma: float,
     rows, alpha_{t+1}(s') = sum_s P_pi[s, s'] alpha_t(s).
     """
     PT = P_pi.T
-    alpha = np.asarray(start, dtype=float)
-    out = alpha.copy()
-    g = 1.0
-    for _ in range(horizon - 1):
-        alpha = PT @ alpha
-        g *= gamma
-        out += g * alpha
-    return out
+    return _discounted_sum(lambda a: PT @ a, start, gamma, horizon)
 
 
 def backward_messages(P_pi: csr_matrix, beta0: np.ndarray, gamma: float,
                       horizon: int) -> np.ndarray:
     """beta_hat (S,) = sum_{tau<H} gamma^tau beta_tau, beta_{tau+1} = P_pi beta_tau."""
-    beta = np.asarray(beta0, dtype=float)
-    out = beta.copy()
-    g = 1.0
-    for _ in range(horizon - 1):
-        beta = P_pi @ beta
-        g *= gamma
-        out += g * beta
-    return out
+    return _discounted_sum(lambda b: P_pi @ b, beta0, gamma, horizon)
 
 
 class _Union:

@@ -10,8 +10,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
-import signal
-import subprocess
 import sys
 import time
 
@@ -20,7 +18,7 @@ import pytest
 from planner.sweep import RAY_MISSING, RayExecutor, SerialExecutor, make_executor, run_sweep
 from scenarios import cli
 from scenarios.config import ScenarioError, load_scenario
-from tests.planner.test_sweep import ROOT, TWO, numbers, proactive
+from tests.planner.test_sweep import TWO, kill_after_first_trial, numbers, proactive
 
 pytestmark = pytest.mark.ray
 
@@ -69,21 +67,9 @@ def test_address_needs_the_ray_executor():
 def test_interrupted_ray_sweep_resumes_with_the_local_numbers(tiny, tmp_path):
     trials = 6
     out = tmp_path / "killed"
-    args = [sys.executable, "-m", "scenarios.cli", "sweep", str(tiny), "--trials", str(trials),
-            "--out", str(out), "--quiet", "--executor", "ray", "--workers", "2"]
-    proc = subprocess.Popen(args, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    try:
-        deadline = time.monotonic() + 90
-        while not list((out / "trials").glob("*.json")) and time.monotonic() < deadline:
-            assert proc.poll() is None, "the sweep ended before writing a trial"
-            time.sleep(0.01)
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the driver and the Ray instance it started
-        proc.wait()
-    assert not (out / "sweep.json").exists()
-    finished = len(list((out / "trials").glob("*.json")))
+    # killing the process group stops the driver and the Ray instance it started
+    finished = kill_after_first_trial(out, tiny, "--trials", trials, "--executor", "ray",
+                                      "--workers", 2, timeout=90)
     assert 1 <= finished < 2 * trials
     r = proactive("sweep", tiny, "--trials", trials, "--out", out, "--quiet",
                   "--executor", "ray", "--workers", 2)
@@ -122,7 +108,6 @@ def test_ray_sweep_equals_the_serial_sweep(ray_local, tiny, tmp_path):
 @needs_ray
 def test_results_stream_as_they_finish_single_threaded(ray_local):
     def job(x):
-        import os
         import time
 
         time.sleep(x)

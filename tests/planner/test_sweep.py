@@ -232,16 +232,17 @@ def test_another_scenario_or_seed_in_the_folder_is_refused(tmp_path, capsys):
     assert "not a sweep folder" in capsys.readouterr().err
 
 
-def test_interrupted_sweep_completes_with_the_same_numbers(tmp_path):
-    f = scenario_file(tmp_path, TWO.replace("length = 5", "length = 8"))
-    out = tmp_path / "killed"
-    args = [sys.executable, "-m", "scenarios.cli", "sweep", str(f), "--trials", "5",
+def kill_after_first_trial(out: Path, *sweep_args, timeout: float = 60.0) -> int:
+    """Run ``proactive sweep ... --out out`` in a subprocess, kill its whole process group
+    (workers, a Ray instance) once the first trial file appears; returns how many runs
+    finished."""
+    args = [sys.executable, "-m", "scenarios.cli", "sweep", *map(str, sweep_args),
             "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + timeout
         while not list((out / "trials").glob("*.json")) and time.monotonic() < deadline:
             assert proc.poll() is None, "the sweep ended before writing a trial"
             time.sleep(0.01)
@@ -249,7 +250,13 @@ def test_interrupted_sweep_completes_with_the_same_numbers(tmp_path):
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     assert not (out / "sweep.json").exists()
-    finished = len(list((out / "trials").glob("*.json")))
+    return len(list((out / "trials").glob("*.json")))
+
+
+def test_interrupted_sweep_completes_with_the_same_numbers(tmp_path):
+    f = scenario_file(tmp_path, TWO.replace("length = 5", "length = 8"))
+    out = tmp_path / "killed"
+    finished = kill_after_first_trial(out, f, "--trials", 5)
     assert 1 <= finished < 10
     r = proactive("sweep", f, "--trials", 5, "--out", out, "--quiet")
     assert r.returncode == 0, r.stderr
