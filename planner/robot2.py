@@ -6,7 +6,7 @@ import numpy as np
 
 from inference.features import fixed_features, kernel_centres
 from inference.policy import greedy_policy, log_softmax_policy, softmax_policy
-from planner.vi import value_iteration
+from planner.vi import sparse_value_iteration
 from sim.grid import STAY
 from sim.motion import Floor
 
@@ -15,7 +15,7 @@ def goal_q(floor: Floor, goal: int, gamma: float) -> np.ndarray:
     """Q (n, 5) of robot2's own MDP: reward 1 for Stay on ``goal``, sinks absorbing."""
     R = np.zeros((floor.n, 5))
     R[goal, STAY] = 1.0
-    _, Q, _ = value_iteration(floor.dense(), R, gamma, tol=1e-12)
+    _, Q, _, _ = sparse_value_iteration(floor.sparse(), R, gamma, tol=1e-12)
     return Q
 
 

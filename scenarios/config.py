@@ -138,8 +138,9 @@ class Inference:
 
     kernels: str | tuple[int, ...] = "all"
     """Centres of the fixed Gaussian kernels: "all" (every cell) or a list of cells."""
-    sigma: float = 1.1
-    """Kernel width sigma_l, > 0 (Table 2.2: 1.1)."""
+    sigma: float | tuple[float, ...] = 1.1
+    """Kernel width sigma_l, > 0 (Table 2.2: 1.1): one number for every kernel, or one per
+    kernel listed in ``kernels`` (kernels of several sizes, App. A.2)."""
     mobile_kernel: bool = False
     """Add the mobile kernel centred on robot1's cell (§3.2.1); needs [robot1]."""
     mobile_sigma: float = 2.0
@@ -464,6 +465,15 @@ def _theta(v, env):
                f"numbers, got {_show(v)}")
 
 
+def _widths(v, env):
+    """A number > 0, or an array of numbers > 0 (one per kernel; length checked later)."""
+    if _is_num(v):
+        return _POSITIVE(v, env)
+    if not _finite_list(v) or not v or any(x <= 0 for x in v):
+        raise _Bad(f"must be a number > 0 or a non-empty array of numbers > 0, got {_show(v)}")
+    return tuple(float(x) for x in v)
+
+
 _UNIT_OPEN = _number(gt=0, lt=1)
 _POSITIVE = _number(gt=0)
 _NONNEG = _number(ge=0)
@@ -487,7 +497,7 @@ _SPECS: dict[type, dict[str, Parser]] = {
         "em_iterations": _COUNT, "horizon": _COUNT,
     },
     Inference: {
-        "kernels": _cells_or("all"), "sigma": _POSITIVE, "mobile_kernel": _boolean,
+        "kernels": _cells_or("all"), "sigma": _widths, "mobile_kernel": _boolean,
         "mobile_sigma": _POSITIVE, "temperature": _POSITIVE,
         "likelihood": _choice(*LIKELIHOODS), "estimator": _choice(*ESTIMATORS),
         "samples": _COUNT, "step": _number_or("auto", gt=0), "step_scale": _POSITIVE,
@@ -621,6 +631,10 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
         if isinstance(r1.start, int) and r1.start == r2.start:
             raise ScenarioError(file, "robot1.start", f"cell {r1.start} is robot2's start "
                                 "(robot1 starts on robot2's cell)")
+    k_inf = len(resolve_kernels(inf.kernels, f.n))
+    if isinstance(inf.sigma, tuple) and len(inf.sigma) != k_inf:
+        raise ScenarioError(file, "inference.sigma", f"must have one width per kernel "
+                            f"({k_inf}), got {len(inf.sigma)}")
     if inf.mobile_kernel and r1 is None:
         raise ScenarioError(file, "inference.mobile_kernel", "true needs a [robot1] section "
                             "(the mobile kernel is centred on robot1)")

@@ -339,15 +339,34 @@ def _draw_heat(fig, ax: Axes, cax: Axes, rows: int, cols: int, values: np.ndarra
         ax.set_title(title, fontsize=10)
 
 
+def _draw_kernel_widths(ax: Axes, rows: int, cols: int, kernels: Sequence[int], sigma,
+                        cell_in: float) -> None:
+    """A blue circle of radius sigma_l (in cells) round each kernel centre (Fig A.3)."""
+    kern = _cells(kernels, rows * cols, "kernel")
+    widths = np.broadcast_to(np.asarray(sigma, dtype=float), (len(kern),))
+    for s, w in zip(kern, widths, strict=True):
+        x0, y0 = _xy(s, rows, cols)
+        ax.add_patch(Circle((x0 + 0.5, y0 + 0.5), w, facecolor="none", edgecolor=KERNEL_COLOR,
+                            linewidth=max(0.8, 1.8 * cell_in), zorder=5))
+        ax.plot(x0 + 0.5, y0 + 0.5, "+", color=KERNEL_COLOR, ms=max(3.0, 8 * cell_in), zorder=5)
+    ax.set_xlim(0, cols)
+    ax.set_ylim(0, rows)
+
+
 def plot_visits(path, rows: int, cols: int, counts: np.ndarray, *, obstacles: Sequence[int] = (),
-                shelves: Sequence[int] = (), title: str = "state visitation count") -> Path:
-    """Visit counts (Fig 2.2): ``counts`` (rows*cols,) as a heat map with the count in each cell."""
+                shelves: Sequence[int] = (), title: str = "state visitation count",
+                kernels: Sequence[int] = (), sigma=None) -> Path:
+    """Visit counts (Figs 2.2, A.3): ``counts`` (rows*cols,) as a heat map with the count in
+    each cell; with ``sigma`` (scalar or one per kernel) a circle of radius sigma round each
+    kernel centre."""
     _check_floor(rows, cols)
     c = np.rint(np.asarray(counts, dtype=float)).astype(int)
     fig, (ax,), cax, lay = _new_grid_figure(rows, cols, colorbar=True)
     try:
         _draw_heat(fig, ax, cax, rows, cols, c, obstacles=obstacles, shelves=shelves,
                    cmap="viridis", label="visits", title=title, text=".0f", cell_in=lay.cell)
+        if sigma is not None:
+            _draw_kernel_widths(ax, rows, cols, kernels, sigma, lay.cell)
     except Exception:
         plt.close(fig)
         raise

@@ -88,7 +88,18 @@ def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
     _policy_plots(p, sc, out, geo)
     cells2 = out.states[..., 1] if multi else out.states
     plots.plot_visits(p / "visits.png", R, C, np.bincount(cells2.ravel(), minlength=fl.n),
-                      title="robot2's state visitation count", **geo)
+                      title="robot2's state visitation count (circles: kernel sigma)",
+                      kernels=tuple(int(c) for c in w.centres), sigma=sc.inference.sigma, **geo)
+    err = np.where(w.scored, np.abs(w.pi2 - out.pi_hat).sum(axis=1), 0.0)  # Eq. 3.6 terms
+    if multi:
+        per = err.reshape(fl.n, fl.n).sum(axis=0) / np.maximum(
+            w.scored.reshape(fl.n, fl.n).sum(axis=0), 1)
+        plots.plot_heatmap(p / "error.png", R, C, per,
+                           label="mean over robot1's cell", cmap="magma",
+                           title="true error sum_a |pi2 - pi2_hat| by robot2's cell", **geo)
+    else:
+        plots.plot_heatmap(p / "error.png", R, C, err, label="sum_a |pi2 - pi2_hat|",
+                           cmap="magma", title="true error ||pi2(s) - pi2_hat(s)||_1", **geo)
     plots.plot_fit_history(p / "fit.png", hist["loglik"], out.l1_path,
                            loglik_best=hist.get("loglik_best"),
                            title=f"last fit: {sc.inference.estimator} + {sc.inference.likelihood}")

@@ -124,6 +124,19 @@ class Floor:
         np.add.at(T, (np.broadcast_to(s, succ.shape), np.broadcast_to(a, succ.shape), succ), prob)
         return T
 
+    def sparse(self) -> list[csr_matrix]:
+        """T(.|., a) as one (n, n) CSR matrix per action (the same numbers as ``dense``)."""
+        succ, prob = self.successors
+        rows = np.broadcast_to(np.arange(self.n)[:, None], succ[:, 0].shape).ravel()
+        out = []
+        for a in range(N_ACTIONS):
+            P = csr_matrix((prob[:, a].ravel(), (rows, succ[:, a].ravel())),
+                           shape=(self.n, self.n))
+            P.sum_duplicates()
+            P.eliminate_zeros()
+            out.append(P)
+        return out
+
     def nominal_action(self, s: np.ndarray, s_next: np.ndarray) -> np.ndarray:
         """The action whose nominal move explains s -> s' (thesis §2.3.1's action-outcome).
 

@@ -1,20 +1,22 @@
 import numpy as np
+import pytest
 
 from inference.features import fixed_features, kernel_values, q_values
 from sim.grid import Grid
 from sim.motion import Floor
 
 
-def test_features_match_equation_2_3_by_loops():
+@pytest.mark.parametrize("sigma", [1.3, (0.7, 1.3, 3.0)], ids=["one width", "per kernel"])
+def test_features_match_equation_2_3_by_loops(sigma):
     f = Floor(Grid(3, 4), (5,), (6,), 0.2)
     centres = np.array([0, 3, 11])
-    sigma = 1.3
     F = fixed_features(f, centres, sigma)
     T, D = f.dense(), f.geodesic
+    widths = np.broadcast_to(sigma, (3,))
     for s in range(f.n):
         for a in range(5):
             for l, c in enumerate(centres):
-                k = sum(T[s, a, s2] * (np.exp(-D[s2, c] ** 2 / (2 * sigma**2))
+                k = sum(T[s, a, s2] * (np.exp(-D[s2, c] ** 2 / (2 * widths[l]**2))
                                        if np.isfinite(D[s2, c]) else 0.0) for s2 in range(f.n))
                 assert np.isclose(F[s, a, l], k)
 

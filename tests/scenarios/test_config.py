@@ -289,6 +289,10 @@ BAD = [
     (MINIMAL + "[loop]\nactive = 1\n", "loop.active", ["true or false", "integer 1"]),
     (MINIMAL + "[inference]\nsigma = 'wide'\n", "inference.sigma", ["number", "string"]),
     (MINIMAL + "[inference]\nsigma = nan\n", "inference.sigma", ["finite"]),
+    (MINIMAL + "[inference]\nkernels = [0, 4]\nsigma = [1.0, 2.0, 3.0]\n", "inference.sigma",
+     ["one width per kernel", "(2)", "got 3"]),
+    (MINIMAL + "[inference]\nkernels = [0, 4]\nsigma = [1.0, 0.0]\n", "inference.sigma",
+     ["numbers > 0"]),
     ("[floor]\nrows = 0\ncols = 5\n", "floor.rows", [">= 1", "0"]),
     ("[floor]\nrows = 1\ncols = 1\n", "floor.cols", ["at least 2 cells"]),
     (MINIMAL + "obstacles = [25]\n", "floor.obstacles", ["off the floor", "25", "0..24"]),
@@ -414,3 +418,11 @@ def test_scenarios_are_frozen():
     s = scenario_from_dict({"floor": {"rows": 2, "cols": 2}})
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.floor.rows = 3  # type: ignore[misc]
+
+
+def test_kernel_widths_one_per_kernel_round_trip(tmp_path):
+    s = load_scenario(write(tmp_path, MINIMAL + "[inference]\nkernels = [0, 4]\n"
+                            "sigma = [1, 2.5]\n"))
+    assert s.inference.sigma == (1.0, 2.5)
+    again = load_scenario(write(tmp_path, scenario_to_toml(s), "again.toml"))
+    assert again.inference == s.inference

@@ -100,3 +100,11 @@ def test_nominal_action(ch2_floor):
     s = np.array([12, 12, 12, 12, 12, 4, 0])
     s2 = np.array([12, 7, 17, 13, 11, 4, 24])
     assert ch2_floor.nominal_action(s, s2).tolist() == [STAY, NORTH, SOUTH, EAST, WEST, STAY, -1]
+
+
+@settings(max_examples=40, deadline=None)
+@given(floors())
+def test_sparse_form_equals_dense(f):
+    T = f.dense()
+    for a, P in enumerate(f.sparse()):
+        assert np.array_equal(P.toarray(), T[:, a])
