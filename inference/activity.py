@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from inference.features import JointFeatures
 from sim.grid import N_ACTIONS
 
 
@@ -16,6 +17,8 @@ def omega(F: np.ndarray, nu: np.ndarray, threshold: float) -> np.ndarray:
     """Eq. 4.1: Omega(s, a) = sum_{w in UK} nu_w^2 phi_w(s, a)^2;  F (S, A, K) -> (S, A)."""
     K = F.shape[-1]
     v = np.where(unknown(nu, threshold), np.asarray(nu) ** 2, 0.0).reshape(K, N_ACTIONS)
+    if isinstance(F, JointFeatures):
+        return F.squared().linear(v)
     return np.einsum("sal,la->sa", F**2, v)
 
 

@@ -42,11 +42,78 @@ def fixed_features(floor: Floor, centres: np.ndarray, sigma) -> np.ndarray:
     return np.einsum("sak,sakl->sal", prob, k[succ])
 
 
-def q_values(F: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Q (..., S, A) from F (S, A, K) and theta (..., K*A)."""
+def q_values(F, theta: np.ndarray) -> np.ndarray:
+    """Q (..., S, A) from F (S, A, K) (an array or JointFeatures) and theta (..., K*A)."""
     K = F.shape[-1]
-    th = np.asarray(theta).reshape(theta.shape[:-1] + (K, N_ACTIONS))
+    theta = np.asarray(theta)
+    th = theta.reshape(theta.shape[:-1] + (K, N_ACTIONS))
+    if isinstance(F, JointFeatures):
+        return F.linear(th)
     return np.einsum("sal,...la->...sa", F, th)
+
+
+class JointFeatures:
+    """F over joint states (n*n, 5, K [+1]) kept factored: the fixed kernels depend on
+    robot2's cell only, ``fixed`` (n, 5, K); the mobile kernel, if any, is one column
+    ``mobile`` (n*n, 5).  Row s = s1 * n + s2 is [fixed[s2], mobile[s]].
+
+    Memory is O(n K + n^2) instead of O(n^2 K): at 32x32 with a kernel on every cell
+    the dense array would hold 5.4e9 numbers (43 GB).  Indexing rows (``F[rows]``, an
+    int or bool index) gives a dense (m, 5, K [+1]) array, as does ``np.asarray(F)``
+    (the whole thing: for small floors only); ``linear`` gives Q-like sums directly."""
+
+    def __init__(self, fixed: np.ndarray, mobile: np.ndarray | None = None):
+        self.fixed = np.ascontiguousarray(fixed, dtype=float)
+        self.n = self.fixed.shape[0]
+        self.mobile = None if mobile is None else np.ascontiguousarray(mobile, dtype=float)
+        if self.mobile is not None and self.mobile.shape != (self.n * self.n, N_ACTIONS):
+            raise ValueError(f"mobile must be ({self.n ** 2}, 5), got {self.mobile.shape}")
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return (self.n * self.n, N_ACTIONS, self.fixed.shape[2] + (self.mobile is not None))
+
+    ndim = 3
+    dtype = np.dtype(float)
+
+    def __len__(self) -> int:
+        return self.n * self.n
+
+    def __getitem__(self, rows) -> np.ndarray:
+        if isinstance(rows, tuple):  # F[rows, a, l]: the rows first, then the rest
+            head = self[rows[0]]
+            lead = (slice(None),) * (head.ndim - 2)
+            return head[lead + rows[1:]]
+        if isinstance(rows, slice):
+            rows = np.arange(self.n * self.n)[rows]
+        rows = np.asarray(rows)
+        if rows.dtype == bool:
+            rows = np.flatnonzero(rows)
+        if not np.issubdtype(rows.dtype, np.integer):
+            raise TypeError("JointFeatures rows: an integer or boolean index")
+        out = self.fixed[rows % self.n]
+        if self.mobile is None:
+            return out
+        return np.concatenate([out, self.mobile[rows][..., None]], axis=-1)
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        out = self[np.arange(self.n * self.n)]
+        return out if dtype is None else out.astype(dtype)
+
+    def linear(self, th: np.ndarray) -> np.ndarray:
+        """(..., n*n, 5): sum_l th[..., l, a] F[s, a, l] for th (..., K [+1], 5)."""
+        K = self.fixed.shape[2]
+        q = np.einsum("cal,...la->...ca", self.fixed, th[..., :K, :])  # (..., n, 5) by s2
+        lead = q.shape[:-2]
+        q = np.broadcast_to(q[..., None, :, :], lead + (self.n, self.n, N_ACTIONS))
+        q = q.reshape(lead + (self.n * self.n, N_ACTIONS))
+        if self.mobile is None:
+            return np.ascontiguousarray(q)
+        return q + self.mobile * th[..., K, :][..., None, :]
+
+    def squared(self) -> JointFeatures:
+        """The features squared elementwise (for Omega, Eq. 4.1)."""
+        return JointFeatures(self.fixed**2, None if self.mobile is None else self.mobile**2)
 
 
 def mobile_features(floor: Floor, sigma: float) -> np.ndarray:
@@ -61,12 +128,10 @@ def mobile_features(floor: Floor, sigma: float) -> np.ndarray:
 
 
 def joint_features(floor: Floor, centres: np.ndarray, sigma, mobile_sigma: float | None
-                   ) -> np.ndarray:
-    """F over joint states (n*n, 5, K [+1]): robot2's fixed kernels (which depend on s2
-    only), plus the mobile kernel as the last column when ``mobile_sigma`` is given."""
-    n = floor.n
+                   ) -> JointFeatures:
+    """F over joint states (n*n, 5, K [+1]), factored (JointFeatures): robot2's fixed
+    kernels (which depend on s2 only), plus the mobile kernel as the last column when
+    ``mobile_sigma`` is given."""
     fixed = fixed_features(floor, centres, sigma)  # (n, 5, K)
-    F = np.broadcast_to(fixed[None], (n, n) + fixed.shape[1:]).reshape(n * n, N_ACTIONS, -1)
-    if mobile_sigma is None:
-        return np.ascontiguousarray(F)
-    return np.concatenate([F, mobile_features(floor, mobile_sigma)[:, :, None]], axis=2)
+    return JointFeatures(fixed, None if mobile_sigma is None
+                         else mobile_features(floor, mobile_sigma))

@@ -159,6 +159,26 @@ class _Union:
         return np.stack([m @ v for m in self.mats], axis=1)
 
 
+class _SlotUnion:
+    """The same interface over a joint floor's SlotModel: P_pi = sum_c diag(W_pi[:, c]) B_c
+    on the union pattern of the five slot blocks B_c, with W_pi = model.weights(pi)."""
+
+    def __init__(self, model):
+        self.model = model
+        self.union = _Union(model.blocks())
+
+    def policy_matrix(self, pi: np.ndarray) -> csr_matrix:
+        return self.union.policy_matrix(self.model.weights(pi))
+
+    def expect(self, v: np.ndarray) -> np.ndarray:
+        return self.model.expect(v)
+
+
+def _union(P):
+    """_Union of per-action matrices, or _SlotUnion of a SlotModel."""
+    return _SlotUnion(P) if hasattr(P, "weights") else _Union(P)
+
+
 def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.ndarray:
     """Solve (I - gamma P_pi) V = r: a sparse direct solve for small S, else fixed-point
     steps V <- r + gamma P_pi V until the sup-norm error bound
@@ -188,7 +208,8 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
     """
     if not 0.0 <= gamma < 1.0:
         raise ValueError("gamma must lie in [0, 1)")
-    return _evaluate(policy_matrix(P, pi), (pi * R).sum(axis=1), gamma, tol)
+    P_pi = _SlotUnion(P).policy_matrix(pi) if hasattr(P, "weights") else policy_matrix(P, pi)
+    return _evaluate(P_pi, (pi * R).sum(axis=1), gamma, tol)
 
 
 def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: int,
@@ -196,14 +217,14 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
             pi0: np.ndarray | None = None) -> EMResult:
     """Z = ``iterations`` EM iterations with message horizon H = ``horizon`` (>= 1).
 
-    P[a] (S, S) is action a's transition matrix (rows sum to 1), A = len(P); R (S, A);
+    P[a] (S, S) is action a's transition matrix (rows sum to 1), A = len(P), or a joint
+    floor's SlotModel (sim.joint); R (S, A);
     start (S,) is alpha_0 (default uniform; normalised); pi0 (S, A) is the initial
     policy (default uniform).  States not reached from ``start`` within H - 1 steps,
     and states with no reward within H steps, keep their policy (see module doc).
     """
     t0 = time.perf_counter()
-    A = len(P)
-    S = P[0].shape[0]
+    A, S = (P.A, P.S) if hasattr(P, "weights") else (len(P), P[0].shape[0])
     R = np.asarray(R, dtype=float)
     if R.shape != (S, A):
         raise ValueError(f"R has shape {R.shape}, expected {(S, A)}")
@@ -220,7 +241,7 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
         raise ValueError("pi0 must be a non-negative (S, A) array with positive rows")
     pi /= pi.sum(axis=1, keepdims=True)
 
-    union = _Union(P)
+    union = _union(P)
     rp = reward_probability(R)
     reached = np.ones(S, dtype=bool)  # alpha_hat > 0
     forward = bool((start <= 0).any())  # else alpha_hat >= alpha_0 > 0 everywhere

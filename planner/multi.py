@@ -32,7 +32,7 @@ def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
     ``r1`` is the scenario's [robot1] section (planner, gamma, horizon, em_iterations);
     bonus (n*n,) is added to every action's reward at each joint state.
     """
-    P = world.joint.transitions(pi2)
+    P = world.joint.slot_model(pi2)
     R = world.R.copy()
     if bonus is not None:
         R[: len(bonus)] += bonus[:, None]

@@ -30,7 +30,8 @@ def stack_actions(P) -> csr_matrix:
 def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
                            max_iterations: int = 100_000
                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """VI on one CSR matrix (S, S) per action, P[a] (or their stack_actions); R (S, A).
+    """VI on one CSR matrix (S, S) per action, P[a] (or their stack_actions), or on a
+    model with ``expect_T(V) -> (A, S)`` (sim.joint.SlotModel); R (S, A).
 
     A sweep is one sparse mat-vec with the stacked (A*S, S) matrix and one max.  Stops
     when the sup-norm change of V is below ``tol``.  Returns V (S,), Q (S, A), the
@@ -39,6 +40,8 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
     from inference.policy import greedy_policy
 
     S, A = R.shape
+    if hasattr(P, "expect_T"):  # a joint floor's SlotModel
+        return _model_value_iteration(P, R, gamma, tol, max_iterations)
     M = P if getattr(P, "shape", None) == (A * S, S) else stack_actions(P)
     r = np.ascontiguousarray(R.T).ravel()  # (A*S,) action-major like M's rows
     V = np.zeros(S)
@@ -49,6 +52,25 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
         q *= gamma
         q += r
         Q = q.reshape(A, S)
+        V_new = Q.max(axis=0)
+        change = np.max(np.abs(V_new - V))
+        V, sweeps = V_new, sweeps + 1
+    return V, np.ascontiguousarray(Q.T), greedy_policy(Q.T), sweeps
+
+
+def _model_value_iteration(model, R: np.ndarray, gamma: float, tol: float,
+                           max_iterations: int):
+    """sparse_value_iteration's sweeps through ``model.expect``."""
+    from inference.policy import greedy_policy
+
+    r = np.ascontiguousarray(R.T)  # (A, S): the action-major layout of model.expect_T
+    V = np.zeros(R.shape[0])
+    Q = r
+    sweeps, change = 0, np.inf
+    while change >= tol and sweeps < max_iterations:
+        Q = model.expect_T(V)
+        Q *= gamma
+        Q += r
         V_new = Q.max(axis=0)
         change = np.max(np.abs(V_new - V))
         V, sweeps = V_new, sweeps + 1

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.sparse import csr_matrix
+from scipy.sparse import csr_matrix, diags
 
 from sim.grid import N_ACTIONS
 from sim.motion import Floor
@@ -70,28 +70,115 @@ class JointFloor:
         s2 = np.arange(self.n * self.n) % self.n
         return np.einsum("sa,sac->sc", pi2, sp2[s2])
 
+    def _destinations(self) -> np.ndarray:
+        """dest (n*n, 5, 5) int32: the joint state that robot1's slot c1 and robot2's slot
+        c2 lead to from each joint state (the collision sink for a collision, a swap, or an
+        unoccupiable state)."""
+        n, C = self.n, self.collision
+        nb1, nb2 = self.floor1.neighbours, self.floor2.neighbours
+        s1, s2 = self.split(np.arange(n * n))
+        t1 = nb1[s1][:, :, None]
+        t2 = nb2[s2][:, None, :]
+        hit = (t1 == t2) | ((t1 == s2[:, None, None]) & (t2 == s1[:, None, None]))
+        hit |= ~self.occupiable[:, None, None]
+        return np.where(hit, C, t1 * n + t2).astype(np.int32)
+
+    def slot_model(self, pi2: np.ndarray) -> SlotModel:
+        """The joint model under robot2's policy pi2 (n*n, 5), factored by robot1's
+        outcome slot (SlotModel): 5 x 5 entries per joint state in all, against 5 x 25
+        for the five per-action matrices of ``transitions``."""
+        n, C = self.n, self.collision
+        S = C + 1
+        q2 = self.robot2_slots(pi2)  # (n*n, 5) over robot2's slot c2
+        dest = self._destinations()  # (n*n, c1, c2)
+        # block c1, row s: entries dest[s, c1, :] with values q2[s, :]; collision row: C
+        cols = np.empty((N_ACTIONS, S, N_ACTIONS), dtype=np.int32)
+        vals = np.empty((N_ACTIONS, S, N_ACTIONS))
+        cols[:, :C] = dest.transpose(1, 0, 2)
+        vals[:, :C] = q2[None]
+        cols[:, C] = C
+        vals[:, C] = (1.0, 0.0, 0.0, 0.0, 0.0)
+        del dest
+        indptr = np.arange(0, N_ACTIONS * S * N_ACTIONS + 1, N_ACTIONS, dtype=np.int64)
+        B = csr_matrix((vals.ravel(), cols.ravel(), indptr), shape=(N_ACTIONS * S, S))
+        del cols, vals
+        B.sum_duplicates()
+        B.eliminate_zeros()
+        return SlotModel(B=B, slots1=self.floor1.outcome_slots, n=n)
+
     def transitions(self, pi2: np.ndarray) -> list[csr_matrix]:
         """P[a1] (S, S) CSR for each robot1 action, robot2's action under pi2 (n*n, 5)."""
-        n, C = self.n, self.collision
-        sp1, _ = self._slots
-        nb1, nb2 = self.floor1.neighbours, self.floor2.neighbours
-        s = np.arange(n * n)
-        s1, s2 = self.split(s)
-        q2 = self.robot2_slots(pi2)  # (n*n, 5)
-        t1 = nb1[s1][:, :, None]  # (n*n, 5 slots1, 1)
-        t2 = nb2[s2][:, None, :]  # (n*n, 1, 5 slots2)
-        hit = (t1 == t2) | ((t1 == s2[:, None, None]) & (t2 == s1[:, None, None]))
-        dest = np.where(hit, C, t1 * n + t2)
-        dest = np.where(self.occupiable[:, None, None], dest, C)
-        rows = np.broadcast_to(s[:, None, None], dest.shape).ravel()
+        return self.slot_model(pi2).transitions()
+
+
+@dataclass(frozen=True, eq=False)
+class SlotModel:
+    """Robot1's view of the joint floor under a fixed pi2, factored by robot1's
+    outcome slot c (the five nominal neighbours of its cell, sim.motion.outcome_slots):
+
+        P[a1] = sum_c diag(W[., a1, c]) B_c,    W[s, a1, c] = slots1[s1, a1, c],
+
+    where B_c (S, S) holds P(robot2's outcome) at the joint state that robot1's slot c
+    and that outcome lead to.  B is the five blocks stacked, (5 S, S) CSR, at most 5
+    entries per row; the collision sink's row is in block 0 (W = 1 for c = 0 there).
+    A Bellman backup or a policy's mat-vec touches each of the 25 entries of a joint
+    state once, where the per-action matrices hold 5 x 25."""
+
+    B: csr_matrix
+    slots1: np.ndarray
+    """(n, 5, 5) P(robot1's outcome slot c | its cell, its action)."""
+    n: int
+
+    @property
+    def S(self) -> int:
+        return self.n * self.n + 1
+
+    A = N_ACTIONS
+
+    def expect_T(self, v: np.ndarray) -> np.ndarray:
+        """(5, S) action-major: sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""
+        n, S = self.n, self.S
+        U = (self.B @ v).reshape(N_ACTIONS, S)
+        out = np.empty((N_ACTIONS, S))
+        # out[a, s1, s2] = sum_c slots1[s1, a, c] U[c, s1, s2]: one small product per s1
+        q = np.matmul(self.slots1, U[:, : n * n].reshape(N_ACTIONS, n, n).transpose(1, 0, 2))
+        out[:, : n * n].reshape(N_ACTIONS, n, n)[...] = q.transpose(1, 0, 2)
+        out[:, n * n] = U[0, n * n]
+        return out
+
+    def expect(self, v: np.ndarray) -> np.ndarray:
+        """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""
+        return np.ascontiguousarray(self.expect_T(v).T)
+
+    def weights(self, pi1: np.ndarray) -> np.ndarray:
+        """(S, 5): W_pi[s, c] = sum_a1 pi1(a1|s) W[s, a1, c] for robot1's policy pi1 (S, 5)."""
+        n = self.n
+        w = np.zeros((self.S, N_ACTIONS))
+        p = np.asarray(pi1, dtype=float)[: n * n].reshape(n, n, N_ACTIONS)
+        np.matmul(p, self.slots1, out=w[: n * n].reshape(n, n, N_ACTIONS))
+        w[n * n, 0] = 1.0
+        return w
+
+    def blocks(self) -> list[csr_matrix]:
+        """The five B_c (S, S)."""
+        S = self.S
+        return [self.B[c * S:(c + 1) * S] for c in range(N_ACTIONS)]
+
+    def transitions(self) -> list[csr_matrix]:
+        """The per-action matrices P[a1] (S, S) CSR."""
+        S = self.S
+        blocks = self.blocks()
         out = []
-        for a1 in range(N_ACTIONS):
-            p = (sp1[s1, a1][:, :, None] * q2[:, None, :]).ravel()
-            keep = p > 0
-            P = csr_matrix((np.append(p[keep], 1.0), (np.append(rows[keep], C),
-                                                       np.append(dest.ravel()[keep], C))),
-                           shape=(C + 1, C + 1))
+        for a in range(N_ACTIONS):
+            pi = np.zeros((S, N_ACTIONS))
+            pi[:, a] = 1.0
+            w = self.weights(pi)
+            P = diags(w[:, 0]) @ blocks[0]
+            for c in range(1, N_ACTIONS):
+                P = P + diags(w[:, c]) @ blocks[c]
+            P = csr_matrix(P)
             P.sum_duplicates()
+            P.eliminate_zeros()
             out.append(P)
         return out
 

@@ -50,3 +50,46 @@ def test_mobile_kernel_is_centred_on_robot1():
     J = joint_features(f, np.array([0, 8]), 2.0, 1.0)
     assert J.shape == (81, 5, 3)
     assert np.allclose(J[3 * 9 + 5, :, :2], fixed_features(f, np.array([0, 8]), 2.0)[5])
+
+
+@pytest.mark.parametrize("mobile", [None, 1.5], ids=["fixed only", "with mobile"])
+def test_factored_joint_features_agree_with_the_dense_array(mobile):
+    from inference.activity import omega
+    from inference.features import JointFeatures, joint_features, mobile_features
+    from inference.policy import softmax_policy
+
+    f = Floor(Grid(3, 4), (5,), (), 0.2)
+    centres = np.array([0, 3, 11])
+    J = joint_features(f, centres, 2.0, mobile)
+    assert isinstance(J, JointFeatures)
+    fixed = fixed_features(f, centres, 2.0)
+    dense = np.broadcast_to(fixed[None], (12, 12, 5, 3)).reshape(144, 5, 3)
+    if mobile is not None:
+        dense = np.concatenate([dense, mobile_features(f, mobile)[:, :, None]], axis=2)
+    assert J.shape == dense.shape and np.array_equal(np.asarray(J), dense)
+    rng = np.random.default_rng(0)
+    rows = rng.integers(0, 144, size=20)
+    assert np.array_equal(J[rows], dense[rows])
+    mask = rng.random(144) < 0.3
+    assert np.array_equal(J[mask], dense[mask]) and np.array_equal(J[7, 2], dense[7, 2])
+    theta = rng.normal(size=(4, dense.shape[2] * 5))  # a batch of parameter vectors
+    assert np.allclose(q_values(J, theta), q_values(dense, theta))
+    assert np.allclose(softmax_policy(J, theta[0], 0.5), softmax_policy(dense, theta[0], 0.5))
+    nu = rng.uniform(0, 1, size=dense.shape[2] * 5)
+    assert np.allclose(omega(J, nu, 0.4), omega(dense, nu, 0.4))
+
+
+def test_joint_features_of_a_large_floor_never_hold_every_state_times_every_kernel():
+    import tracemalloc
+
+    from inference.features import joint_features
+
+    f = Floor(Grid(16, 16), (), (), 0.0)
+    tracemalloc.start()
+    J = joint_features(f, np.arange(256), 2.0, 1.0)  # a kernel on every cell
+    q = q_values(J, np.zeros(257 * 5))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert q.shape == (65536, 5)
+    dense_bytes = 65536 * 5 * 257 * 8  # 674 MB
+    assert peak < dense_bytes / 20, f"peak {peak / 2**20:.0f} MiB"

@@ -96,6 +96,23 @@ def test_em_plan_approaches_vi_on_the_joint_floor():
     assert start @ V_em == pytest.approx(start @ V_vi, rel=0.02)
 
 
+def test_planners_on_the_slot_model_equal_them_on_per_action_matrices():
+    from planner.em import em_plan, policy_value
+
+    sc = scenario(floor={"slip": 0.2, "obstacles": [4]})
+    w = multi_world(sc)
+    m, P = w.joint.slot_model(w.pi2), w.joint.transitions(w.pi2)
+    V1, Q1, pi1, n1 = sparse_value_iteration(m, w.R, 0.9)
+    V2, Q2, pi2, n2 = sparse_value_iteration(P, w.R, 0.9)
+    assert n1 == n2 and np.array_equal(pi1, pi2)
+    assert np.allclose(V1, V2, atol=1e-12) and np.allclose(Q1, Q2, atol=1e-12)
+    start = np.append(w.starts, 0)
+    e1 = em_plan(m, w.R, 0.9, horizon=8, iterations=15, start=start)
+    e2 = em_plan(P, w.R, 0.9, horizon=8, iterations=15, start=start)
+    assert np.allclose(e1.pi, e2.pi, atol=1e-10) and np.allclose(e1.V, e2.V, atol=1e-10)
+    assert np.allclose(policy_value(m, w.R, 0.9, e1.pi), e2.V, atol=1e-10)
+
+
 def test_bonuses_are_non_negative_and_fade_with_data():
     sc = scenario(loop={"batches": 1, "trajectories": 5})
     w = multi_world(sc)

@@ -42,6 +42,23 @@ def test_joint_transitions_match_brute_force_loops():
         assert np.allclose(np.asarray(P[a1].sum(axis=1)).ravel(), 1)
 
 
+def test_slot_model_backups_and_policy_weights_match_brute_force():
+    f1 = Floor(Grid(2, 3), (5,), (1,), 0.2)
+    f2 = Floor(Grid(2, 3), (5,), (1,), 0.3)
+    jf = JointFloor(f1, f2)
+    rng = np.random.default_rng(1)
+    pi2 = rng.dirichlet(np.ones(5), size=36)
+    m = jf.slot_model(pi2)
+    dense = [brute_force(jf, pi2, a1) for a1 in range(5)]
+    v = rng.normal(size=jf.S)
+    assert np.allclose(m.expect(v), np.stack([P @ v for P in dense], axis=1))
+    pi1 = rng.dirichlet(np.ones(5), size=jf.S)
+    P_pi = sum(pi1[:, a, None] * dense[a] for a in range(5))
+    w = m.weights(pi1)
+    assert np.allclose(sum(w[:, c, None] * B.toarray() for c, B in enumerate(m.blocks())), P_pi)
+    assert m.B.nnz <= 25 * jf.S  # 5 x 5 entries per joint state at most
+
+
 def test_swap_is_a_collision():
     f = Floor(Grid(1, 2), (), (), 0.0)
     jf = JointFloor(f, f)
@@ -83,3 +100,23 @@ def test_joint_rollout_frequencies_match_the_matrices():
     freq = np.bincount(nxt, minlength=jf.S) / len(nxt)
     assert np.allclose(freq, jf.transitions(pi2)[EAST][jf.index(0, 2)].toarray().ravel(),
                        atol=0.01)
+
+
+def test_slot_model_of_a_16x16_floor_builds_without_dense_temporaries():
+    import time
+    import tracemalloc
+
+    f = Floor(Grid(16, 16), (40, 41), (100,), 0.2)
+    jf = JointFloor(f, f)
+    pi2 = np.full((256 * 256, 5), 0.2)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    m = jf.slot_model(pi2)
+    seconds = time.perf_counter() - t0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert m.S == 65537 and m.B.nnz <= 25 * m.S
+    # about 12 bytes per entry kept, a few times that while building; dense would be 34 GB
+    assert peak < 40 * 25 * m.S, f"peak {peak / 2**20:.0f} MiB"
+    assert seconds < 5.0
+    assert np.allclose(m.expect(np.ones(m.S)), 1.0)  # rows are distributions
