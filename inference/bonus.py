@@ -44,9 +44,14 @@ def outcome_scores(F: np.ndarray, theta: np.ndarray, kappa: float, slots: np.nda
 
 def information_gain(G: np.ndarray, cov: np.ndarray) -> np.ndarray:
     """(S,) 1/2 log det(I + G_s cov G_s^T)."""
-    A = np.einsum("sow,wv,spv->sop", G, cov, G)
+    A = _sandwich(G, cov)
     A += np.eye(A.shape[1])
     return 0.5 * np.linalg.slogdet(A)[1]
+
+
+def _sandwich(G: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """(S, O, O): G_s C G_s^T for G (S, O, W), C (W, W), as two BLAS products."""
+    return np.matmul(G @ C, G.transpose(0, 2, 1))
 
 
 def policy_jacobian_gram(F: np.ndarray, theta: np.ndarray, kappa: float,
@@ -57,13 +62,12 @@ def policy_jacobian_gram(F: np.ndarray, theta: np.ndarray, kappa: float,
     # J[s, a, (l, b)] = pi_a (delta_ab - pi_b) F[s, b, l] / kappa
     d = (np.eye(A)[None] - pi[:, None, :]) * pi[:, :, None] / kappa  # (S', a, b)
     J = d[:, :, None, :] * np.transpose(F[mask], (0, 2, 1))[:, None, :, :]  # (S', a, l, b)
-    J = J.reshape(J.shape[0], A, K * A)
-    return np.einsum("saw,sav->wv", J, J)
+    J = J.reshape(J.shape[0] * A, K * A)
+    return J.T @ J
 
 
 def variance_reduction(G: np.ndarray, cov: np.ndarray, M: np.ndarray) -> np.ndarray:
     """(S,) expected drop of tr(M cov) after one observation at each state."""
-    A = np.einsum("sow,wv,spv->sop", G, cov, G) + np.eye(G.shape[1])
-    CMC = cov @ M @ cov
-    B = np.einsum("sow,wv,spv->sop", G, CMC, G)
+    A = _sandwich(G, cov) + np.eye(G.shape[1])
+    B = _sandwich(G, cov @ M @ cov)
     return np.einsum("soo->s", np.linalg.solve(A, B))
