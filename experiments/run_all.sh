@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every experiment behind EXPERIMENTS.md, resumable (a rerun reuses finished trials).
-# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits
+# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits large
 # Sweeps go to runs/experiments/<name>/ (sweep.json + plots/); then
 #   .venv/bin/python experiments/summarize.py  prints the tables of EXPERIMENTS.md.
 set -euo pipefail
@@ -11,7 +11,7 @@ W=${WORKERS:-2}
 # The sweeps were run with the Laplace fit also started from theta = 0 (inference.prior_start),
 # which was the default then.
 sweep() { local name=$1; shift; $P sweep "$@" --set inference.prior_start=true --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
-groups=${*:-ch2 single multi pgpe future ch3 limits}
+groups=${*:-ch2 single multi pgpe future ch3 limits large}
 for g in $groups; do case $g in
 ch2)
   .venv/bin/python bench/inference.py --scenario scenarios/ch2.toml > "$OUT/../bench-ch2.md"
@@ -48,5 +48,12 @@ limits)
   sweep ch4-multi-vi-length20 scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"' --set loop.length=20
   .venv/bin/python experiments/limits.py --trials 10 > "$OUT/../limits.md"
   .venv/bin/python experiments/em_vs_vi.py > "$OUT/../em_vs_vi.md" ;;
+large)
+  # App. A.2's 32x32 single-robot world, and two robots on a 32x32 floor
+  $P run scenarios/a2-large.toml --out "$OUT/a2-large" --force --quiet
+  $P run scenarios/a2-large.toml --out "$OUT/a2-large-nu10" --force --quiet --set inference.nu0=10
+  $P run scenarios/a2-large.toml --out "$OUT/a2-large-pgpe" --force --quiet --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"'
+  $P plan scenarios/large-32.toml --out "$OUT/large-32-plan" --force
+  $P run scenarios/large-32.toml --out "$OUT/large-32" --force --quiet ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
