@@ -159,8 +159,10 @@ def plot(rows: list[dict], path: Path) -> None:
                 x, y = zip(*pts, strict=True)
                 a.loglog(x, y, "o" + style, color=colour, label=f"{label}, slip {slip:g}")
         S = [r["S"] for r in sub]
+        b.loglog(S, [r["rss_vi_mib"] for r in sub], "o" + style, color="C2",
+                 label=f"peak RSS up to the VI plan, slip {slip:g}")
         b.loglog(S, [r["rss_peak_mib"] for r in sub], "o" + style, color="C0",
-                 label=f"peak RSS of the process, slip {slip:g}")
+                 label=f"peak RSS with EM, slip {slip:g}")
         b.loglog(S, [r["model_mib"] for r in sub], "s" + style, color="C1",
                  label=f"slot model (CSR), slip {slip:g}")
     for ax, ylabel in ((a, "seconds"), (b, "MiB")):
@@ -223,9 +225,9 @@ def main(argv=None) -> int:
             plan = r["world_s"] + r["build_s"] + r["vi_s"]
             limit = 2.0 if r["N"] == 16 else 60.0
             print(f"- {r['N']}x{r['N']} (slip {r['slip']:g}) two-robot plan (world + model build + "
-                  f"VI): {plan:.2f} s "
-                  f"(target <= {limit:g} s), peak RSS {r['rss_peak_mib'] / 1024:.2f} GiB "
-                  f"(limit 24 GiB)")
+                  f"VI): {plan:.2f} s (target <= {limit:g} s), peak RSS up to the plan "
+                  f"{r['rss_vi_mib'] / 1024:.2f} GiB, with EM {r['rss_peak_mib'] / 1024:.2f} "
+                  f"GiB (limit 24 GiB)")
     fits = a2_fit()
     for k, v in fits.items():
         print(f"- A.2 32x32 single-robot fit, {k}: {v['seconds']:.3f} s "

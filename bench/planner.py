@@ -59,11 +59,17 @@ def ours(size: int, q) -> None:
     t0 = time.perf_counter()
     V, _, _, sweeps = sparse_value_iteration(P, w.R, 0.9, tol=1e-8)
     vi = time.perf_counter() - t0
+    start = np.append(w.starts, 0.0)
     t0 = time.perf_counter()
-    em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=np.append(w.starts, 0.0))
+    full = em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=start)
     em_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    early = em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=start, tolerance=1e-3)
+    em_tol_s = time.perf_counter() - t0
     q.put({"states": w.joint.S, "nnz": sum(p.nnz for p in P), "build": build, "vi": vi,
-           "vi_sweeps": sweeps, "em": em_s, "rss_mb": _rss_mb()})
+           "vi_sweeps": sweeps, "em": em_s, "em_tol": em_tol_s, "em_tol_z": early.iterations,
+           "em_value": float(start @ full.V) / float(start @ V),
+           "em_tol_value": float(start @ early.V) / float(start @ V), "rss_mb": _rss_mb()})
 
 
 def run_hiive(size: int, skip_check: bool, q) -> None:
@@ -127,13 +133,16 @@ def main(argv=None) -> int:
         have_hiive = False
         print("mdptoolbox-hiive is not installed: pip install mdptoolbox-hiive", file=sys.stderr)
     print("| floor | joint states | build s | VI s (sweeps) | EM s (Z 100, H 15) | EM / VI | "
+          "EM value / VI value | EM, tolerance 1e-3: s (Z) | / VI | value / VI value | "
           "build + VI s | peak RSS MB | hiive ctor s (checks / skip_check) | hiive run s (iters) "
           "| our VI, same sweeps, s | hiive run / ours | hiive peak RSS MB |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for size in args.sizes:
         o = _child(ours, (size,), 600)
         row = (f"| {size}x{size} | {o['states']:,} | {o['build']:.3f} | {o['vi']:.3f} "
                f"({o['vi_sweeps']}) | {o['em']:.3f} | {o['em'] / o['vi']:.1f}x | "
+               f"{o['em_value']:.4f} | {o['em_tol']:.3f} ({o['em_tol_z']}) | "
+               f"{o['em_tol'] / o['vi']:.1f}x | {o['em_tol_value']:.4f} | "
                f"{o['build'] + o['vi']:.3f} | {o['rss_mb']:.0f} |")
         if have_hiive:
             checked = _child(run_hiive, (size, False), args.hiive_timeout, args.hiive_mem_gb)

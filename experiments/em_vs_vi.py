@@ -46,12 +46,15 @@ def main(argv=None) -> int:
     print("|---|---|---|---|---|---|---|")
     print(f"| VI | — | — | {start @ V:.4f} | {V[s]:.4f} | 1.000 | {t_vi:.3f} ({sweeps} sweeps) |")
     occ = np.append(w.joint.occupiable, False)
-    for Z, H in ((10, 5), (30, 10), (100, 15), (300, 40)):
+    for Z, H, tol in ((10, 5, 0), (30, 10, 0), (100, 15, 0), (100, 15, 1e-3), (300, 40, 0)):
         t0 = time.perf_counter()
-        res = em_plan(P, w.R, sc.robot1.gamma, horizon=H, iterations=Z, start=start)
+        res = em_plan(P, w.R, sc.robot1.gamma, horizon=H, iterations=Z, start=start,
+                      tolerance=tol)
         dt = time.perf_counter() - t0
         agree = (res.pi.argmax(axis=1) == pi_vi.argmax(axis=1))[occ].mean()
-        print(f"| EM | {Z} | {H} | {start @ res.V:.4f} | {res.V[s]:.4f} | {agree:.3f} | {dt:.3f} |")
+        z = f"{res.iterations} of {Z} (tolerance {tol:g})" if tol else f"{Z}"
+        print(f"| EM | {z} | {H} | {start @ res.V:.4f} | {res.V[s]:.4f} | {agree:.3f} | "
+              f"{dt:.3f} |")
     return 0
 
 

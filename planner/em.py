@@ -214,7 +214,7 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
 
 def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: int,
             iterations: int, start: np.ndarray | None = None,
-            pi0: np.ndarray | None = None) -> EMResult:
+            pi0: np.ndarray | None = None, tolerance: float = 0.0) -> EMResult:
     """Z = ``iterations`` EM iterations with message horizon H = ``horizon`` (>= 1).
 
     P[a] (S, S) is action a's transition matrix (rows sum to 1), A = len(P), or a joint
@@ -222,6 +222,9 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
     start (S,) is alpha_0 (default uniform; normalised); pi0 (S, A) is the initial
     policy (default uniform).  States not reached from ``start`` within H - 1 steps,
     and states with no reward within H steps, keep their policy (see module doc).
+    ``tolerance`` > 0 stops after the first iteration z >= 1 whose policy raised the
+    likelihood by at most ``tolerance`` times its value (EM's likelihood never falls);
+    0 runs all Z iterations.
     """
     t0 = time.perf_counter()
     A, S = (P.A, P.S) if hasattr(P, "weights") else (len(P), P[0].shape[0])
@@ -230,8 +233,8 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
         raise ValueError(f"R has shape {R.shape}, expected {(S, A)}")
     if not 0.0 < gamma < 1.0:
         raise ValueError("gamma must lie in (0, 1)")
-    if horizon < 1 or iterations < 0:
-        raise ValueError("horizon must be >= 1 and iterations >= 0")
+    if horizon < 1 or iterations < 0 or tolerance < 0:
+        raise ValueError("horizon must be >= 1, iterations >= 0 and tolerance >= 0")
     start = np.full(S, 1.0 / S) if start is None else np.asarray(start, dtype=float)
     if start.shape != (S,) or (start < 0).any() or start.sum() <= 0:
         raise ValueError("start must be a non-negative (S,) vector with positive mass")
@@ -247,10 +250,15 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
     forward = bool((start <= 0).any())  # else alpha_hat >= alpha_0 > 0 everywhere
     support = None
     likelihood = np.zeros(iterations)
+    done = iterations
     for z in range(iterations):
         P_pi = union.policy_matrix(pi)
         beta_hat = backward_messages(P_pi, (pi * rp).sum(axis=1), gamma, horizon)
         likelihood[z] = (1.0 - gamma) * np.sum(start * beta_hat)  # no BLAS call
+        if tolerance > 0 and z > 0 and \
+                likelihood[z] - likelihood[z - 1] <= tolerance * likelihood[z]:
+            done = z
+            break
         if forward and (support is None or not np.array_equal(support, pi > 0)):
             # where alpha_hat > 0 depends on the support of pi only
             reached = forward_messages(P_pi, start, gamma, horizon) > 0
@@ -261,4 +269,4 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
         pi[update] = w[update] / norm[update, None]
     seconds = time.perf_counter() - t0
     V = _evaluate(union.policy_matrix(pi), (pi * R).sum(axis=1), gamma, 1e-10)
-    return EMResult(pi=pi, V=V, likelihood=likelihood, iterations=iterations, seconds=seconds)
+    return EMResult(pi=pi, V=V, likelihood=likelihood[:done], iterations=done, seconds=seconds)

@@ -42,7 +42,7 @@ def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
     else:
         start = np.append(world.starts, 0.0)
         res = em_plan(P, R, r1.gamma, horizon=r1.horizon, iterations=r1.em_iterations,
-                      start=start)
+                      start=start, tolerance=r1.em_tolerance)
         pi1, V, it = res.pi, res.V, res.iterations
     return pi1, V, {"planner": r1.planner, "iterations": it, "seconds": time.perf_counter() - t0}
 

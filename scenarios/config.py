@@ -130,6 +130,9 @@ class Robot1:
     """EM iterations Z, >= 1 (Table 3.2: 100)."""
     horizon: int = 15
     """EM planning horizon H, >= 1 (Table 3.2: 15)."""
+    em_tolerance: float = 0.0
+    """EM stops early once an iteration raises the reward likelihood by less than this
+    fraction of it, >= 0 (0: always Z iterations, as the thesis)."""
 
 
 @dataclass(frozen=True)
@@ -494,7 +497,7 @@ _SPECS: dict[type, dict[str, Parser]] = {
     Robot1: {
         "start": _cell_or("uniform"), "goal": _cell, "planner": _choice(*PLANNERS),
         "gamma": _UNIT_OPEN,
-        "em_iterations": _COUNT, "horizon": _COUNT,
+        "em_iterations": _COUNT, "horizon": _COUNT, "em_tolerance": _NONNEG,
     },
     Inference: {
         "kernels": _cells_or("all"), "sigma": _widths, "mobile_kernel": _boolean,

@@ -239,3 +239,18 @@ def test_union_pattern_builds_the_same_policy_matrix(shared):
                                policy_matrix(P, pi).toarray(), atol=1e-15)
     v = rng.random(S)
     np.testing.assert_allclose(union.expect(v), np.stack([p @ v for p in P], axis=1))
+
+
+def test_tolerance_stops_early_at_nearly_the_same_value():
+    T, R = grid_mdp(5, 5)
+    P = to_csr(T)
+    full = em_plan(P, R, GAMMA, horizon=15, iterations=200)
+    early = em_plan(P, R, GAMMA, horizon=15, iterations=200, tolerance=1e-3)
+    assert full.iterations == 200 and len(full.likelihood) == 200
+    assert 1 < early.iterations < 200 and len(early.likelihood) == early.iterations
+    # the first `iterations` steps are the same steps: the early stop only truncates
+    np.testing.assert_array_equal(early.likelihood, full.likelihood[:early.iterations])
+    assert np.all(np.diff(full.likelihood) >= -1e-15)  # EM never lowers the likelihood
+    assert early.V.mean() == pytest.approx(full.V.mean(), rel=0.05)
+    with pytest.raises(ValueError, match="tolerance"):
+        em_plan(P, R, GAMMA, horizon=15, iterations=5, tolerance=-1.0)
