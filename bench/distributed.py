@@ -44,6 +44,7 @@ def main(argv=None) -> int:
             ("Ray, local instance", args.workers, lambda: RayExecutor(args.workers)),
             ("local process pool", args.workers, lambda: LocalExecutor(args.workers))]
     base = base_aggs = None
+    walls = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, workers, make) in enumerate(runs):
             t0 = time.perf_counter()
@@ -52,12 +53,16 @@ def main(argv=None) -> int:
             wall = time.perf_counter() - t0
             if base is None:
                 base, base_aggs = wall, doc["aggregates"]
+            walls.append(wall)
             same = doc["aggregates"] == base_aggs
             print(f"| {name} | {workers} | {wall:.1f} | {base / wall:.2f}x | {same} |",
                   flush=True)
             if not same:
                 print("\nnumbers differ from the Ray-on-1 sweep")
                 return 1
+    print(f"\n- Ray on {args.workers} workers against the local pool on {args.workers}: "
+          f"{walls[2] / walls[1]:.2f}x (above 1: Ray faster); Ray on {args.workers} against "
+          f"Ray on 1: {walls[0] / walls[1]:.2f}x (target >= 1.6x)")
     return 0
 
 

@@ -99,7 +99,8 @@ def main(argv=None) -> int:
         sec = np.array([r["seconds"] for r in rs])
         ratio = base / sec.mean() if np.isfinite(base) else float("nan")
         print(f"| {p} | {lv.mean():.3f} ± {lv.std():.3f} ({lv.min():.3f}–{lv.max():.3f}) | "
-              f"{it.mean():.0f} | {sec.mean():.3f} ± {sec.std():.3f} | {ratio:.0f}× | "
+              f"{it.mean():.0f} | {sec.mean():.3f} ± {sec.std():.3f} | "
+              f"{ratio:{'.0f' if ratio >= 10 else '.2g'}}× | "
               f"{sum(r['converged'] for r in rs)}/{len(rs)} |")
     print(f"\none PGPE iteration at m = {sc.inference.samples} on this data: "
           f"{pgpe_iteration_seconds(sc, data):.3f} s (the thesis's code: 1.3 s)")

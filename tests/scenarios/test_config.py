@@ -293,6 +293,7 @@ BAD = [
      ["one width per kernel", "(2)", "got 3"]),
     (MINIMAL + "[inference]\nkernels = [0, 4]\nsigma = [1.0, 0.0]\n", "inference.sigma",
      ["numbers > 0"]),
+    (MINIMAL + "[robot1]\nem_tolerance = -0.1\n", "robot1.em_tolerance", [">= 0", "-0.1"]),
     ("[floor]\nrows = 0\ncols = 5\n", "floor.rows", [">= 1", "0"]),
     ("[floor]\nrows = 1\ncols = 1\n", "floor.cols", ["at least 2 cells"]),
     (MINIMAL + "obstacles = [25]\n", "floor.obstacles", ["off the floor", "25", "0..24"]),
