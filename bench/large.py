@@ -119,9 +119,9 @@ def one_size(N: int, slip: float, em_iterations: int, per_action: bool) -> dict:
     return out
 
 
-def a2_fit() -> dict:
-    """App. A.2's 32x32 single-robot run (scenarios/a2-large.toml): the fit's own time,
-    with our default estimator and with the thesis's."""
+def a2_fit(pairs=("laplace+exact", "pgpe+outcome")) -> dict:
+    """App. A.2's 32x32 single-robot run (scenarios/a2-large.toml): the fit's own time per
+    estimator+likelihood pair (default: ours and the thesis's)."""
     import dataclasses
 
     from planner.algorithms import run_scenario
@@ -129,7 +129,8 @@ def a2_fit() -> dict:
 
     sc = load_scenario(ROOT / "scenarios" / "a2-large.toml")
     out = {}
-    for est, lik in (("laplace", "exact"), ("pgpe", "outcome")):
+    for pair in pairs:
+        est, lik = pair.split("+")
         s = dataclasses.replace(sc, inference=dataclasses.replace(
             sc.inference, estimator=est, likelihood=lik))
         run = run_scenario(s)
@@ -189,6 +190,8 @@ def main(argv=None) -> int:
     ap.add_argument("--per-action-max", type=int, default=16,
                     help="largest N that also builds the per-action matrices")
     ap.add_argument("--plot", default=str(ROOT / "bench" / "scaling.png"))
+    ap.add_argument("--a2", nargs="*", default=["laplace+exact", "pgpe+outcome"],
+                    help="estimator+likelihood pairs for the A.2 fit (none: skip it)")
     ap.add_argument("--one", type=int, help=argparse.SUPPRESS)
     ap.add_argument("--slip", type=float, default=0.0, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -228,7 +231,7 @@ def main(argv=None) -> int:
                   f"VI): {plan:.2f} s (target <= {limit:g} s), peak RSS up to the plan "
                   f"{r['rss_vi_mib'] / 1024:.2f} GiB, with EM {r['rss_peak_mib'] / 1024:.2f} "
                   f"GiB (limit 24 GiB)")
-    fits = a2_fit()
+    fits = a2_fit(args.a2)
     for k, v in fits.items():
         print(f"- A.2 32x32 single-robot fit, {k}: {v['seconds']:.3f} s "
               f"({v['iterations']} iterations, error fraction {v['error_fraction']:.3f}; "

@@ -1,0 +1,42 @@
+"""Smoke tests: the bench scripts behind `make bench` run end to end on tiny budgets and
+print their tables (their timings are not checked here; bench/results.md holds them)."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def bench(script: str, *args: str, timeout: float = 300) -> str:
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / script), *args], cwd=ROOT,
+                       capture_output=True, text=True, timeout=timeout)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout
+
+
+def test_large_floor_bench_reports_each_size_and_writes_the_scaling_plot(tmp_path):
+    plot = tmp_path / "scaling.png"
+    out = bench("large.py", "--sizes", "3", "5", "--slips", "0", "0.2", "--em-iterations", "3",
+                "--plot", str(plot), "--a2", "laplace+exact")
+    for size in ("| 3x3 | 82 |", "| 5x5 | 626 |"):
+        assert out.count(size) == 2  # one row per slip
+    assert "(same policy: True)" in out
+    assert "A.2 32x32 single-robot fit, laplace+exact" in out
+    assert plot.stat().st_size > 10_000
+
+
+@pytest.mark.ray
+@pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="ray is not installed")
+def test_distributed_bench_runs_ray_and_the_pool_to_the_same_numbers():
+    out = bench("distributed.py", "--trials", "1", "--set", "loop.batches=2",
+                "--set", "loop.trajectories=2")
+    rows = [line for line in out.splitlines() if line.startswith("| Ray") or
+            line.startswith("| local")]
+    assert len(rows) == 3 and all(line.rstrip().endswith("| True |") for line in rows)
+    assert "against Ray on 1" in out
