@@ -204,8 +204,9 @@ def main(argv=None) -> int:
         print(f"### slip {slip:g}\n")
         print("| floor | joint states | world s | model build s | model nnz | model MiB | "
               "VI s (sweeps) | per-action nnz | per-action build + VI s | "
-              "EM s (Z; s per iteration) | EM value / VI value | peak RSS MiB |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "per-action VI / slot VI | EM s (Z; s per iteration) | EM value / VI value | "
+              "peak RSS MiB |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for N in args.sizes:
             Z = args.em_iterations if N <= args.em_max else args.em_iterations_large
             cmd = [sys.executable, __file__, "--one", str(N), "--slip", str(slip),
@@ -214,7 +215,9 @@ def main(argv=None) -> int:
                                           text=True).stdout.strip().splitlines()[-1])
             rows.append(r)
             pa = (f"{r['per_action_build_s']:.2f} + {r['per_action_vi_s']:.2f} "
-                  f"(same policy: {r['same_policy']})" if "per_action_vi_s" in r else "—")
+                  f"(same policy: {r['same_policy']}) | "
+                  f"{r['per_action_vi_s'] / r['vi_s']:.2f}x" if "per_action_vi_s" in r
+                  else "— | —")
             pnnz = f"{r['per_action_nnz']:,}" if "per_action_nnz" in r else "—"
             em = (f"{r['em_s']:.2f} ({r['em_iterations']}; {r['em_per_iteration_s']:.3f})"
                   if "em_s" in r else "—")

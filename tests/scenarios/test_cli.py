@@ -200,7 +200,7 @@ def test_two_robot_run_and_plan(tmp_path):
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert len(s["batches"]) == 3 and 0 <= s["goal_reach_rate"] <= 1
     assert 0 <= s["collision_rate"] <= 1
-    for f in ("l1.png", "goals.png", "policy_robot1_at_start.png", "omega.png"):
+    for f in ("l1.png", "goals.png", "policy_robot1_at_start.png", "omega.png", "error.png"):
         assert (tmp_path / "run" / "plots" / f).is_file()
     with np.load(tmp_path / "run" / "trajectories.npz") as t:
         assert t["states"].shape == (9, 6, 2) and t["actions1"].shape == (9, 5)
