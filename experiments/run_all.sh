@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every experiment behind EXPERIMENTS.md, resumable (a rerun reuses finished trials).
-# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits large
+# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits weights large
 # Sweeps go to runs/experiments/<name>/ (sweep.json + plots/); then
 #   .venv/bin/python experiments/summarize.py  prints the tables of EXPERIMENTS.md.
 set -euo pipefail
@@ -8,10 +8,10 @@ cd "$(dirname "$0")/.."
 P=.venv/bin/proactive
 OUT=runs/experiments
 W=${WORKERS:-2}
-# The sweeps were run with the Laplace fit also started from theta = 0 (inference.prior_start),
-# which was the default then.
+# The sweeps run with the Laplace fit also started from theta = 0 (inference.prior_start, the
+# default again since the second session of 2026-12-13; the flag keeps older runs reusable).
 sweep() { local name=$1; shift; $P sweep "$@" --set inference.prior_start=true --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
-groups=${*:-ch2 single multi pgpe future ch3 limits large}
+groups=${*:-ch2 single multi pgpe future ch3 limits weights large}
 for g in $groups; do case $g in
 ch2)
   .venv/bin/python bench/inference.py --scenario scenarios/ch2.toml > "$OUT/../bench-ch2.md"
@@ -48,6 +48,12 @@ limits)
   sweep ch4-multi-vi-length20 scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"' --set loop.length=20
   .venv/bin/python experiments/limits.py --trials 10 > "$OUT/../limits.md"
   .venv/bin/python experiments/em_vs_vi.py > "$OUT/../em_vs_vi.md" ;;
+weights)
+  # the variance bonus at larger weights: faster early learning against robot1's goals
+  for w in 30 100 300 1000; do
+    sweep ch4-multi-vi-variance-w$w scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"' --set loop.bonus_weight=$w
+  done
+  $P sweep scenarios/ch4-multi.toml --trials 50 --set 'robot1.planner="vi"' --set 'loop.bonus="variance"' --set inference.prior_start=false --out "$OUT/ch4-multi-vi-variance-no-prior-start" --workers "$W" --quiet ;;
 large)
   # App. A.2's 32x32 single-robot world, and two robots on a 32x32 floor
   $P run scenarios/a2-large.toml --out "$OUT/a2-large" --force --quiet

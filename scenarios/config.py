@@ -178,9 +178,10 @@ class Inference:
     """Hard cap on iterations, >= min_iterations."""
     known_threshold: float = 0.4
     """vartheta of Eq. 4.2: a parameter is unknown when nu_w > vartheta, >= 0."""
-    prior_start: bool = False
+    prior_start: bool = True
     """laplace + exact: also start Newton from the prior mean (theta = mu0), besides the
-    outcome fit and the last posterior; slower, and theta = 0 often leads to a poor mode."""
+    outcome fit and the last posterior, and keep the best posterior of all starts (false:
+    faster, but on ch2 and ch4-multi it ends in worse modes; see EXPERIMENTS.md)."""
 
 
 @dataclass(frozen=True)
