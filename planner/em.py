@@ -22,8 +22,11 @@ The result is a stochastic policy.  A state keeps its current policy when
   keep the (uniform) initial policy, whose argmax is the first action, Stay.
 
 Speed: the union sparsity pattern of the P[a] is built once; each iteration only
-refills its values to form P_pi, so the H - 1 backward passes are CSR mat-vecs over
-nnz(union) entries.  The forward messages only decide *where* alpha_hat > 0, which
+refills its values to form P_pi (one sparse product), and the messages are summed by
+Horner's rule, beta_hat = beta_0 + gamma P_pi (beta_0 + gamma P_pi (...)), so the
+H - 1 backward steps are H - 1 calls of scipy's CSR kernel over nnz(union) entries,
+each accumulating into a copy of beta_0 in place.  Policies are held action-major
+(A, S) inside the loop.  The forward messages only decide *where* alpha_hat > 0, which
 depends on the support of pi alone (up to floating-point underflow), so they are
 recomputed only when that support
 changes, and never when ``start`` has full support (then alpha_hat >= alpha_0 > 0).
@@ -39,8 +42,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix, diags, identity
+from scipy.sparse import coo_matrix, csr_matrix, diags, identity, vstack
 from scipy.sparse.linalg import spsolve
+
+try:  # scipy's compiled CSR/CSC mat-vec kernels (private, stable since scipy 0.x)
+    from scipy.sparse._sparsetools import csc_matvec as _csc_matvec
+    from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
+except ImportError:  # pragma: no cover
+    _csr_matvec = _csc_matvec = None
 
 #: Largest S for which policy_value uses a sparse direct solve (larger: fixed point).
 DIRECT_MAX_STATES = 4096
@@ -101,82 +110,112 @@ def backward_messages(P_pi: csr_matrix, beta0: np.ndarray, gamma: float,
     return _discounted_sum(lambda b: P_pi @ b, beta0, gamma, horizon)
 
 
-class _Union:
-    """The union sparsity pattern of the P[a], refilled with P_pi's values per policy.
+def _csr_add(M: csr_matrix, x: np.ndarray, out: np.ndarray) -> None:
+    """out += M @ x for a canonical CSR M, in place: scipy's own CSR kernel without the
+    per-call checks and allocation of ``M @ x``, which at a few thousand states cost as
+    much as the product itself."""
+    if _csr_matvec is None:  # pragma: no cover - scipy moved its private kernels
+        out += M @ x
+    else:
+        _csr_matvec(M.shape[0], M.shape[1], M.indptr, M.indices, M.data, x, out)
 
-    With little fill (A * nnz(union) <= 2 sum_a nnz(P[a])) the coefficients are kept
-    dense, C (A, nnz(union)); otherwise each action's entries are scattered in.
+
+def _csc_add(M: csr_matrix, x: np.ndarray, out: np.ndarray) -> None:
+    """out += M.T @ x in place (scipy's CSC kernel on M's arrays)."""
+    if _csc_matvec is None:  # pragma: no cover
+        out += M.T @ x
+    else:
+        _csc_matvec(M.shape[1], M.shape[0], M.indptr, M.indices, M.data, x, out)
+
+
+def _matvec(M: csr_matrix, x: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """out = M @ x in place."""
+    out.fill(0.0)
+    _csr_add(M, x, out)
+    return out
+
+
+def _canonical(m) -> csr_matrix:
+    m = csr_matrix(m, dtype=float, copy=True)
+    m.sum_duplicates()  # sorted indices, no duplicates
+    return m
+
+
+class _Messages:
+    """P_pi = sum_c diag(W[c]) M_c for a policy, on the union sparsity pattern of the
+    M_c, refilled in place: for per-action matrices M_a = P[a] and W = pi.T; for a joint
+    floor's SlotModel the slot blocks M_c = B_c and W = model.weights(pi).T.
+
+    Policies are kept action-major, piT (A, S), so that sums over actions add whole
+    rows.  The refill is one sparse product, data = G @ W.ravel(), with G (nnz(union),
+    C S) holding M_c[s, s'] at (entry of (s, s'), c S + s): each entry sums its C terms
+    in the order c = 0, 1, ...  Every product uses scipy's CSR/CSC kernels in place
+    (_matvec), so an EM iteration allocates only a few (A, S) arrays.
     """
 
-    def __init__(self, P: Sequence[csr_matrix]):
-        mats = []
-        for p in P:
-            m = csr_matrix(p, dtype=float, copy=True)
-            m.sum_duplicates()  # canonical: sorted indices, no duplicates
-            mats.append(m)
-        S, A = mats[0].shape[0], len(mats)
-        pattern = csr_matrix((np.ones(mats[0].nnz), mats[0].indices, mats[0].indptr),
-                             shape=(S, S))
-        for m in mats[1:]:
-            pattern = pattern + csr_matrix((np.ones(m.nnz), m.indices, m.indptr), shape=(S, S))
-        pattern.sum_duplicates()
-        self.S, self.mats = S, mats
-        self.indices, self.indptr = pattern.indices, pattern.indptr
-        self.counts = np.diff(self.indptr)
-        nnz = len(self.indices)
+    def __init__(self, P):
+        self.model = P if hasattr(P, "weights") else None
+        mats = [_canonical(m) for m in (P.blocks() if self.model is not None else P)]
+        S, C = mats[0].shape[0], len(mats)
+        pattern = _canonical(sum(csr_matrix((np.ones(m.nnz), m.indices, m.indptr),
+                                            shape=(S, S)) for m in mats))
         key = self._keys(pattern)
-        pos = [np.searchsorted(key, self._keys(m)) for m in mats]
-        self.dense = A * nnz <= 2 * sum(m.nnz for m in mats)
-        if self.dense:
-            self.C = np.zeros((A, nnz))
-            for a, m in enumerate(mats):
-                self.C[a, pos[a]] = m.data
-        else:
-            self.pos = np.concatenate(pos)
-            self.flat = np.concatenate([np.repeat(np.arange(S) * A + a, np.diff(m.indptr))
-                                        for a, m in enumerate(mats)])  # into pi.ravel()
-            self.vals = np.concatenate([m.data for m in mats])
+        rows = np.concatenate([np.searchsorted(key, self._keys(m)) for m in mats])
+        cols = np.concatenate([c * S + np.repeat(np.arange(S, dtype=np.int64),
+                                                 np.diff(m.indptr))
+                               for c, m in enumerate(mats)])
+        self.G = _canonical(coo_matrix((np.concatenate([m.data for m in mats]),
+                                        (rows, cols)), shape=(pattern.nnz, C * S)))
+        self.P_pi = csr_matrix((np.zeros(pattern.nnz), pattern.indices, pattern.indptr),
+                               shape=(S, S))
+        self.S, self.A = S, (P.A if self.model is not None else C)
+        self.stack = None if self.model is not None else vstack(mats, format="csr")
+        self._gM = csr_matrix((np.zeros(pattern.nnz), pattern.indices, pattern.indptr),
+                              shape=(S, S))  # gamma P_pi
+        self._x, self._y = np.empty(S), np.empty(S)
 
     @staticmethod
     def _keys(m: csr_matrix) -> np.ndarray:
         rows = np.repeat(np.arange(m.shape[0], dtype=np.int64), np.diff(m.indptr))
         return rows * m.shape[1] + m.indices
 
-    def policy_matrix(self, pi: np.ndarray) -> csr_matrix:
-        """P_pi (S, S) on the union pattern."""
-        if self.dense:
-            piT = np.ascontiguousarray(pi.T)
-            data = self.C[0] * np.repeat(piT[0], self.counts)
-            for a in range(1, len(self.C)):
-                data += self.C[a] * np.repeat(piT[a], self.counts)
+    def set_policy(self, piT: np.ndarray) -> csr_matrix:
+        """Refill and return P_pi (S, S) for the action-major policy piT (A, S)."""
+        if self.model is not None:
+            w = self.model.weights(piT.T).T.ravel()  # (C S,) slot-major
         else:
-            data = np.bincount(self.pos, weights=self.vals * pi.ravel()[self.flat],
-                               minlength=len(self.indices))
-        return csr_matrix((data, self.indices, self.indptr), shape=(self.S, self.S))
+            w = np.ascontiguousarray(piT, dtype=float).ravel()
+        _matvec(self.G, w, self.P_pi.data)
+        return self.P_pi
 
-    def expect(self, v: np.ndarray) -> np.ndarray:
-        """(S, A): sum_s' P(s'|s, a) v(s')."""
-        return np.stack([m @ v for m in self.mats], axis=1)
+    def expect_T(self, v: np.ndarray) -> np.ndarray:
+        """(A, S): sum_s' P(s'|s, a) v(s')."""
+        if self.model is not None:
+            return self.model.expect_T(v)
+        return _matvec(self.stack, v, np.empty(self.A * self.S)).reshape(self.A, self.S)
 
+    def _horner(self, kernel, M_data: np.ndarray, x0: np.ndarray, gamma: float,
+                horizon: int) -> np.ndarray:
+        """sum_{t<H} gamma^t M^t x0 = x0 + gamma M (x0 + gamma M (...)): H - 1 steps
+        y = x0 + (gamma M) x, each one kernel call accumulating into a copy of x0."""
+        x, y = self._x, self._y
+        x[:] = x0
+        if horizon > 1:
+            gM = self._gM
+            np.multiply(M_data, gamma, out=gM.data)
+            for _ in range(horizon - 1):
+                y[:] = x0
+                kernel(gM, x, y)
+                x, y = y, x
+        return x.copy()
 
-class _SlotUnion:
-    """The same interface over a joint floor's SlotModel: P_pi = sum_c diag(W_pi[:, c]) B_c
-    on the union pattern of the five slot blocks B_c, with W_pi = model.weights(pi)."""
+    def backward(self, beta0: np.ndarray, gamma: float, horizon: int) -> np.ndarray:
+        """backward_messages on the current P_pi."""
+        return self._horner(_csr_add, self.P_pi.data, beta0, gamma, horizon)
 
-    def __init__(self, model):
-        self.model = model
-        self.union = _Union(model.blocks())
-
-    def policy_matrix(self, pi: np.ndarray) -> csr_matrix:
-        return self.union.policy_matrix(self.model.weights(pi))
-
-    def expect(self, v: np.ndarray) -> np.ndarray:
-        return self.model.expect(v)
-
-
-def _union(P):
-    """_Union of per-action matrices, or _SlotUnion of a SlotModel."""
-    return _SlotUnion(P) if hasattr(P, "weights") else _Union(P)
+    def forward(self, start: np.ndarray, gamma: float, horizon: int) -> np.ndarray:
+        """forward_messages on the current P_pi."""
+        return self._horner(_csc_add, self.P_pi.data, start, gamma, horizon)
 
 
 def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.ndarray:
@@ -208,7 +247,8 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
     """
     if not 0.0 <= gamma < 1.0:
         raise ValueError("gamma must lie in [0, 1)")
-    P_pi = _SlotUnion(P).policy_matrix(pi) if hasattr(P, "weights") else policy_matrix(P, pi)
+    P_pi = (_Messages(P).set_policy(np.ascontiguousarray(np.asarray(pi, dtype=float).T))
+            if hasattr(P, "weights") else policy_matrix(P, pi))
     return _evaluate(P_pi, (pi * R).sum(axis=1), gamma, tol)
 
 
@@ -244,29 +284,34 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
         raise ValueError("pi0 must be a non-negative (S, A) array with positive rows")
     pi /= pi.sum(axis=1, keepdims=True)
 
-    union = _union(P)
-    rp = reward_probability(R)
+    ops = _Messages(P)
+    piT = np.ascontiguousarray(pi.T)  # (A, S)
+    rpT = np.ascontiguousarray(reward_probability(R).T)
     reached = np.ones(S, dtype=bool)  # alpha_hat > 0
     forward = bool((start <= 0).any())  # else alpha_hat >= alpha_0 > 0 everywhere
     support = None
     likelihood = np.zeros(iterations)
     done = iterations
     for z in range(iterations):
-        P_pi = union.policy_matrix(pi)
-        beta_hat = backward_messages(P_pi, (pi * rp).sum(axis=1), gamma, horizon)
+        ops.set_policy(piT)
+        beta_hat = ops.backward((piT * rpT).sum(axis=0), gamma, horizon)
         likelihood[z] = (1.0 - gamma) * np.sum(start * beta_hat)  # no BLAS call
         if tolerance > 0 and z > 0 and \
                 likelihood[z] - likelihood[z - 1] <= tolerance * likelihood[z]:
             done = z
             break
-        if forward and (support is None or not np.array_equal(support, pi > 0)):
+        if forward and (support is None or not np.array_equal(support, piT > 0)):
             # where alpha_hat > 0 depends on the support of pi only
-            reached = forward_messages(P_pi, start, gamma, horizon) > 0
-            support = pi > 0
-        w = pi * (rp + gamma * union.expect(beta_hat))
-        norm = w.sum(axis=1)
+            reached = ops.forward(start, gamma, horizon) > 0
+            support = piT > 0
+        w = ops.expect_T(beta_hat)
+        w *= gamma
+        w += rpT
+        w *= piT
+        norm = w.sum(axis=0)
         update = reached & (norm > 0)
-        pi[update] = w[update] / norm[update, None]
+        np.divide(w, norm, out=piT, where=update)
     seconds = time.perf_counter() - t0
-    V = _evaluate(union.policy_matrix(pi), (pi * R).sum(axis=1), gamma, 1e-10)
+    V = _evaluate(ops.set_policy(piT), (piT * R.T).sum(axis=0), gamma, 1e-10)
+    pi = np.ascontiguousarray(piT.T)
     return EMResult(pi=pi, V=V, likelihood=likelihood[:done], iterations=done, seconds=seconds)

@@ -223,7 +223,7 @@ def test_policy_value_agrees_with_a_brute_force_loop(monkeypatch):
 
 
 @pytest.mark.parametrize("shared", [True, False])
-def test_union_pattern_builds_the_same_policy_matrix(shared):
+def test_message_operator_builds_the_same_policy_matrix(shared):
     rng = np.random.default_rng(5)
     S, A, k = 30, 4, 3
     cols = rng.integers(0, S, (S, k))
@@ -232,13 +232,29 @@ def test_union_pattern_builds_the_same_policy_matrix(shared):
         c = cols if shared else rng.integers(0, S, (S, k))
         w = rng.dirichlet(np.ones(k), size=S)
         P.append(csr_matrix((w.ravel(), c.ravel(), np.arange(0, S * k + 1, k)), shape=(S, S)))
-    union = em._Union(P)
-    assert union.dense == shared
+    ops = em._Messages(P)
     pi = rng.dirichlet(np.ones(A), size=S)
-    np.testing.assert_allclose(union.policy_matrix(pi).toarray(),
-                               policy_matrix(P, pi).toarray(), atol=1e-15)
+    P_pi = policy_matrix(P, pi)
+    np.testing.assert_allclose(ops.set_policy(np.ascontiguousarray(pi.T)).toarray(),
+                               P_pi.toarray(), atol=1e-15)
     v = rng.random(S)
-    np.testing.assert_allclose(union.expect(v), np.stack([p @ v for p in P], axis=1))
+    np.testing.assert_allclose(ops.expect_T(v), np.stack([p @ v for p in P]))
+    np.testing.assert_allclose(ops.backward(v, 0.7, 6), backward_messages(P_pi, v, 0.7, 6),
+                               rtol=1e-14)
+    np.testing.assert_allclose(ops.forward(v, 0.7, 6), forward_messages(P_pi, v, 0.7, 6),
+                               rtol=1e-14)
+    np.testing.assert_array_equal(ops.backward(v, 0.7, 1), v)
+
+
+def test_in_place_kernels_match_scipy_products(monkeypatch):
+    assert em._csr_matvec is not None and em._csc_matvec is not None  # the fast path is live
+    T, R = grid_mdp(4, 4)
+    fast = em_plan(to_csr(T), R, GAMMA, horizon=8, iterations=20)
+    monkeypatch.setattr(em, "_csr_matvec", None)
+    monkeypatch.setattr(em, "_csc_matvec", None)
+    slow = em_plan(to_csr(T), R, GAMMA, horizon=8, iterations=20)
+    np.testing.assert_allclose(fast.pi, slow.pi, atol=1e-14)
+    np.testing.assert_allclose(fast.likelihood, slow.likelihood, rtol=1e-13)
 
 
 def test_tolerance_stops_early_at_nearly_the_same_value():
