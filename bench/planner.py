@@ -3,14 +3,16 @@ mdptoolbox-hiive's ValueIteration on the same CSR matrices, in child processes s
 each row's peak RSS is its own.
 
 For each floor (5x5, 8x8, 10x10, 16x16; deterministic, robot2 "goal" policy): build
-time of the sparse joint model, our VI (sup-norm stop 1e-8) and EM (Z 100, H 15),
+time of the sparse joint model, our VI (sup-norm stop 1e-8) and EM (Z 100, H 15; the
+least time of --repeats runs each; EM's time to its policy, then with the exact value
+of that policy, which VI gets for free),
 then hiive: its constructor as shipped (input checks and its iteration bound, a
 Python loop over states) and with both skipped (skip_check=True, bound patched out),
 and its solver loop (.run(), epsilon 0.01) against our VI run for the same number
 of sweeps.  hiive is a bench-only dependency
 (pip install mdptoolbox-hiive).
 
-    python bench/planner.py [--sizes 5 8 10 16] [--hiive-timeout 120]
+    python bench/planner.py [--sizes 5 8 10 16] [--repeats 5] [--hiive-timeout 120]
 """
 
 from __future__ import annotations
@@ -46,7 +48,17 @@ def _world(size: int):
     }))
 
 
-def ours(size: int, q) -> None:
+def _best(f, repeats: int):
+    """(least wall seconds over ``repeats`` calls of f, f's last result)."""
+    best, out = float("inf"), None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = f()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def ours(size: int, repeats: int, q) -> None:
     import numpy as np
 
     from planner.em import em_plan
@@ -56,19 +68,21 @@ def ours(size: int, q) -> None:
     t0 = time.perf_counter()
     P = w.joint.transitions(w.pi2)
     build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    V, _, _, sweeps = sparse_value_iteration(P, w.R, 0.9, tol=1e-8)
-    vi = time.perf_counter() - t0
+    vi, (V, _, _, sweeps) = _best(lambda: sparse_value_iteration(P, w.R, 0.9, tol=1e-8), repeats)
     start = np.append(w.starts, 0.0)
-    t0 = time.perf_counter()
-    full = em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=start)
-    em_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    early = em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=start, tolerance=1e-3)
-    em_tol_s = time.perf_counter() - t0
+
+    def em(**kw):
+        res = [em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=start, **kw)
+               for _ in range(repeats)]
+        return min(r.seconds for r in res), res[-1]  # seconds: to the policy, V excluded
+
+    em_s, full = em()
+    em_total, _ = _best(lambda: em_plan(P, w.R, 0.9, horizon=15, iterations=100, start=start),
+                        repeats)
+    em_tol_s, early = em(tolerance=1e-3)
     q.put({"states": w.joint.S, "nnz": sum(p.nnz for p in P), "build": build, "vi": vi,
-           "vi_sweeps": sweeps, "em": em_s, "em_tol": em_tol_s, "em_tol_z": early.iterations,
-           "em_value": float(start @ full.V) / float(start @ V),
+           "vi_sweeps": sweeps, "em": em_s, "em_total": em_total, "em_tol": em_tol_s,
+           "em_tol_z": early.iterations, "em_value": float(start @ full.V) / float(start @ V),
            "em_tol_value": float(start @ early.V) / float(start @ V), "rss_mb": _rss_mb()})
 
 
@@ -123,6 +137,8 @@ def _limited(target, args, q, mem_gb):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[5, 8, 10, 16])
+    ap.add_argument("--repeats", type=int, default=5,
+                    help="our VI and EM: least time over this many runs")
     ap.add_argument("--hiive-timeout", type=float, default=120.0)
     ap.add_argument("--hiive-mem-gb", type=float, default=12.0)
     args = ap.parse_args(argv)
@@ -132,17 +148,18 @@ def main(argv=None) -> int:
     except ImportError:
         have_hiive = False
         print("mdptoolbox-hiive is not installed: pip install mdptoolbox-hiive", file=sys.stderr)
-    print("| floor | joint states | build s | VI s (sweeps) | EM s (Z 100, H 15) | EM / VI | "
-          "EM value / VI value | EM, tolerance 1e-3: s (Z) | / VI | value / VI value | "
-          "build + VI s | peak RSS MB | hiive ctor s (checks / skip_check) | hiive run s (iters) "
-          "| our VI, same sweeps, s | hiive run / ours | hiive peak RSS MB |")
+    print("| floor | joint states | build s | VI s (sweeps) | EM s (Z 100, H 15): policy / "
+          "+ its value | EM / VI | EM value / VI value | EM, tolerance 1e-3: s (Z) | / VI | "
+          "value / VI value | build + VI s | peak RSS MB | hiive ctor s (checks / skip_check) "
+          "| hiive run s (iters) | our VI, same sweeps, s | hiive run / ours | "
+          "hiive peak RSS MB |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for size in args.sizes:
-        o = _child(ours, (size,), 600)
-        row = (f"| {size}x{size} | {o['states']:,} | {o['build']:.3f} | {o['vi']:.3f} "
-               f"({o['vi_sweeps']}) | {o['em']:.3f} | {o['em'] / o['vi']:.1f}x | "
-               f"{o['em_value']:.4f} | {o['em_tol']:.3f} ({o['em_tol_z']}) | "
-               f"{o['em_tol'] / o['vi']:.1f}x | {o['em_tol_value']:.4f} | "
+        o = _child(ours, (size, args.repeats), 600)
+        row = (f"| {size}x{size} | {o['states']:,} | {o['build']:.3f} | {o['vi']:.4f} "
+               f"({o['vi_sweeps']}) | {o['em']:.4f} / {o['em_total']:.4f} | "
+               f"{o['em'] / o['vi']:.1f}x | {o['em_value']:.4f} | {o['em_tol']:.4f} "
+               f"({o['em_tol_z']}) | {o['em_tol'] / o['vi']:.1f}x | {o['em_tol_value']:.4f} | "
                f"{o['build'] + o['vi']:.3f} | {o['rss_mb']:.0f} |")
         if have_hiive:
             checked = _child(run_hiive, (size, False), args.hiive_timeout, args.hiive_mem_gb)

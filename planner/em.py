@@ -289,7 +289,7 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
     rpT = np.ascontiguousarray(reward_probability(R).T)
     reached = np.ones(S, dtype=bool)  # alpha_hat > 0
     forward = bool((start <= 0).any())  # else alpha_hat >= alpha_0 > 0 everywhere
-    support = None
+    support = -1  # nonzeros of pi when alpha_hat was last computed
     likelihood = np.zeros(iterations)
     done = iterations
     for z in range(iterations):
@@ -300,10 +300,11 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
                 likelihood[z] - likelihood[z - 1] <= tolerance * likelihood[z]:
             done = z
             break
-        if forward and (support is None or not np.array_equal(support, piT > 0)):
-            # where alpha_hat > 0 depends on the support of pi only
+        if forward and np.count_nonzero(piT) != support:
+            # where alpha_hat > 0 depends on the support of pi only, and the update's
+            # products can only shrink it, so a change shows in the count
             reached = ops.forward(start, gamma, horizon) > 0
-            support = piT > 0
+            support = np.count_nonzero(piT)
         w = ops.expect_T(beta_hat)
         w *= gamma
         w += rpT

@@ -40,3 +40,10 @@ def test_distributed_bench_runs_ray_and_the_pool_to_the_same_numbers():
             line.startswith("| local")]
     assert len(rows) == 3 and all(line.rstrip().endswith("| True |") for line in rows)
     assert "against Ray on 1" in out
+
+
+def test_planner_bench_reports_vi_and_em_per_floor():
+    out = bench("planner.py", "--sizes", "3", "4", "--repeats", "1", "--hiive-timeout", "60")
+    rows = [line for line in out.splitlines() if line.startswith("| 3x3 |") or
+            line.startswith("| 4x4 |")]
+    assert len(rows) == 2 and "| 82 |" in rows[0] and "| 257 |" in rows[1]
