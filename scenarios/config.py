@@ -130,9 +130,9 @@ class Robot1:
     """EM iterations Z, >= 1 (Table 3.2: 100)."""
     horizon: int = 15
     """EM planning horizon H, >= 1 (Table 3.2: 15)."""
-    em_tolerance: float = 0.0
+    em_tolerance: float = 1e-3
     """EM stops early once an iteration raises the reward likelihood by less than this
-    fraction of it, >= 0 (0: always Z iterations, as the thesis)."""
+    fraction of it, >= 0 (0: always Z iterations, as the thesis; its scenarios set 0)."""
 
 
 @dataclass(frozen=True)

@@ -97,12 +97,15 @@ def test_em_plan_approaches_vi_on_the_joint_floor():
 
 
 def test_em_tolerance_reaches_the_planner():
-    full = scenario(robot1={"planner": "em", "em_iterations": 60})
+    full = scenario(robot1={"planner": "em", "em_iterations": 60, "em_tolerance": 0.0})
     early = scenario(robot1={"planner": "em", "em_iterations": 60, "em_tolerance": 1e-2})
+    default = scenario(robot1={"planner": "em", "em_iterations": 60})
+    assert default.robot1.em_tolerance == 1e-3
     w = multi_world(full)
     _, _, a = plan(w, w.pi2, full.robot1)
     _, _, b = plan(w, w.pi2, early.robot1)
-    assert a["iterations"] == 60 and 1 <= b["iterations"] < 60
+    _, _, c = plan(w, w.pi2, default.robot1)
+    assert a["iterations"] == 60 and 1 <= b["iterations"] <= c["iterations"] < 60
 
 
 def test_planners_on_the_slot_model_equal_them_on_per_action_matrices():
