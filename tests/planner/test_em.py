@@ -183,6 +183,41 @@ def test_policy_rows_are_distributions(seed, S, A, H, Z):
     assert np.isfinite(res.likelihood).all() and np.isfinite(res.V).all()
 
 
+def dense_em(T, R, gamma, H, Z, start):
+    """Reference EM, written out on dense arrays: alpha_t and beta_tau one by one."""
+    S, A, _ = T.shape
+    rp = reward_probability(R)
+    pi = np.full((S, A), 1.0 / A)
+    for _ in range(Z):
+        P_pi = np.einsum("sa,sat->st", pi, T)
+        alphas, betas = [start / start.sum()], [(pi * rp).sum(axis=1)]
+        for _ in range(H - 1):
+            alphas.append(alphas[-1] @ P_pi)
+            betas.append(P_pi @ betas[-1])
+        alpha_hat = sum(gamma**t * a for t, a in enumerate(alphas))
+        beta_hat = sum(gamma**t * b for t, b in enumerate(betas))
+        w = pi * (rp + gamma * T @ beta_hat)
+        norm = w.sum(axis=1)
+        update = (alpha_hat > 0) & (norm > 0)
+        pi[update] = w[update] / norm[update, None]
+    return pi
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 10_000), S=st.integers(2, 14), A=st.integers(1, 4),
+       H=st.integers(1, 10), Z=st.integers(1, 12))
+def test_em_matches_a_dense_reference(seed, S, A, H, Z):
+    # sparse starts and rewards, so that where alpha_hat > 0 and the policy's support
+    # both change along the way
+    rng = np.random.default_rng(seed)
+    T, _ = random_mdp(rng, S, A, min(S, 2))
+    R = np.where(rng.random((S, A)) < 0.2, 1.0, 0.0)
+    start = np.where(rng.random(S) < 0.3, rng.random(S), 0.0)
+    start[rng.integers(S)] = 1.0
+    res = em_plan(to_csr(T), R, GAMMA, horizon=H, iterations=Z, start=start)
+    np.testing.assert_allclose(res.pi, dense_em(T, R, GAMMA, H, Z, start), atol=1e-12)
+
+
 def test_constant_reward_gives_no_nan_and_keeps_the_policy():
     T, _ = worlds()["random12"]
     R = np.full((12, 3), 2.5)
