@@ -169,9 +169,13 @@ def test_likelihood_never_decreases_with_a_long_horizon(name):
         assert (res.likelihood > 0).all() and (res.likelihood <= 1).all()
 
 
+#: random MDP sizes for the property tests: generator seed, states, actions, horizon, Z
+MDP_CASES = dict(seed=st.integers(0, 10_000), S=st.integers(2, 12), A=st.integers(1, 4),
+                 H=st.integers(1, 12), Z=st.integers(0, 15))
+
+
 @settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 10_000), S=st.integers(2, 12), A=st.integers(1, 4),
-       H=st.integers(1, 12), Z=st.integers(0, 15))
+@given(**MDP_CASES)
 def test_policy_rows_are_distributions(seed, S, A, H, Z):
     rng = np.random.default_rng(seed)
     T, R = random_mdp(rng, S, A, min(S, 2))
@@ -204,8 +208,7 @@ def dense_em(T, R, gamma, H, Z, start):
 
 
 @settings(max_examples=30, deadline=None)
-@given(seed=st.integers(0, 10_000), S=st.integers(2, 14), A=st.integers(1, 4),
-       H=st.integers(1, 10), Z=st.integers(1, 12))
+@given(**MDP_CASES)
 def test_em_matches_a_dense_reference(seed, S, A, H, Z):
     # sparse starts and rewards, so that where alpha_hat > 0 and the policy's support
     # both change along the way
