@@ -18,10 +18,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from planner.sweep import LocalExecutor, RayExecutor, run_sweep  # noqa: E402
-from scenarios.config import ScenarioError, load_scenario  # noqa: E402
+from proactive.config import ScenarioError, load_scenario  # noqa: E402
+from proactive.runs.sweep import LocalExecutor, RayExecutor, run_sweep  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -32,7 +32,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
@@ -49,7 +48,7 @@ def large_scenario(N: int, slip: float = 0.0, planner: str = "vi", em_iterations
     floor (deterministic as in the thesis, or with Table 2.1's ``slip``), with robot2's
     and robot1's kernels on a lattice (about 16 of them; a kernel per cell would make
     theta*_FIXED a 5N^2-parameter fit)."""
-    from scenarios.config import scenario_from_dict
+    from proactive.config import scenario_from_dict
 
     step = max(1, N // 4)
     kern = lattice(N, step)
@@ -74,9 +73,9 @@ def peak_rss_mib() -> float:
 
 def one_size(N: int, slip: float, em_iterations: int, per_action: bool) -> dict:
     """Everything for one floor size, in this process."""
-    from planner.em import em_plan
-    from planner.vi import sparse_value_iteration
-    from planner.world import multi_world
+    from proactive.planner.em import em_plan
+    from proactive.planner.vi import sparse_value_iteration
+    from proactive.planner.world import multi_world
 
     sc = large_scenario(N, slip)
     out = {"N": N, "slip": slip, "S": N**4 + 1}
@@ -124,8 +123,9 @@ def a2_fit(pairs=("laplace+exact", "pgpe+outcome")) -> dict:
     estimator+likelihood pair (default: ours and the thesis's)."""
     import dataclasses
 
-    from planner.algorithms import run_scenario
-    from scenarios.config import load_scenario
+    from proactive.planner.algorithms import run_scenario
+
+    from proactive.config import load_scenario
 
     sc = load_scenario(ROOT / "scenarios" / "a2-large.toml")
     out = {}

@@ -19,11 +19,11 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from planner.algorithms import run_scenario  # noqa: E402
-from planner.sweep import LocalExecutor, SerialExecutor, run_sweep  # noqa: E402
-from scenarios.config import load_scenario  # noqa: E402
+from proactive.planner.algorithms import run_scenario  # noqa: E402
+
+from proactive.config import load_scenario  # noqa: E402
+from proactive.runs.sweep import LocalExecutor, SerialExecutor, run_sweep  # noqa: E402
 
 
 def main(argv=None) -> int:

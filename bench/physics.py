@@ -40,14 +40,12 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
-
-from sim.grid import Grid  # noqa: E402
-from sim.motion import Floor  # noqa: E402
-from sim.physics import PhysicsFloor, PhysicsParams  # noqa: E402
+from proactive.sim.grid import Grid  # noqa: E402
+from proactive.sim.motion import Floor  # noqa: E402
+from proactive.sim.physics import PhysicsFloor, PhysicsParams  # noqa: E402
 
 
 def best(fn, repeats: int) -> tuple[float, object]:
@@ -120,9 +118,10 @@ def joint(pf: PhysicsFloor, batch: int, length: int, seed: int = 0, lanes: bool 
 
 def scenario_rows(args) -> list[str]:
     """(d): one trial on physics (and on the discrete backend) of args.scenario."""
-    from planner.algorithms import run_scenario
-    from planner.world import make_floor
-    from scenarios.config import load_scenario
+    from proactive.planner.algorithms import run_scenario
+    from proactive.planner.world import make_floor
+
+    from proactive.config import load_scenario
 
     rows = []
     try:
@@ -133,7 +132,7 @@ def scenario_rows(args) -> list[str]:
     with tempfile.TemporaryDirectory() as tmp:
         phys = dataclasses.replace(sc, physics=dataclasses.replace(sc.physics, cache=tmp))
         try:
-            from sim.calibration import calibrate
+            from proactive.sim.calibration import calibrate
 
             t0 = time.perf_counter()
             calibrate(make_floor(sc.floor), phys.physics)

@@ -29,7 +29,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
 
 def _rss_mb() -> float:
@@ -37,8 +36,9 @@ def _rss_mb() -> float:
 
 
 def _world(size: int):
-    from planner.world import multi_world
-    from scenarios.config import scenario_from_dict
+    from proactive.planner.world import multi_world
+
+    from proactive.config import scenario_from_dict
 
     return multi_world(scenario_from_dict({
         "floor": {"rows": size, "cols": size, "slip": 0.0},
@@ -60,9 +60,8 @@ def _best(f, repeats: int):
 
 def ours(size: int, repeats: int, q) -> None:
     import numpy as np
-
-    from planner.em import em_plan
-    from planner.vi import sparse_value_iteration
+    from proactive.planner.em import em_plan
+    from proactive.planner.vi import sparse_value_iteration
 
     w = _world(size)
     t0 = time.perf_counter()
@@ -89,8 +88,7 @@ def ours(size: int, repeats: int, q) -> None:
 def run_hiive(size: int, skip_check: bool, q) -> None:
     import hiive.mdptoolbox.mdp as mdp
     import numpy as np
-
-    from planner.vi import sparse_value_iteration, stack_actions
+    from proactive.planner.vi import sparse_value_iteration, stack_actions
 
     w = _world(size)
     P = w.joint.transitions(w.pi2)

@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from planner.em import em_plan  # noqa: E402
-from planner.vi import sparse_value_iteration  # noqa: E402
-from planner.world import multi_world  # noqa: E402
-from scenarios.config import load_scenario  # noqa: E402
+from proactive.planner.em import em_plan  # noqa: E402
+from proactive.planner.vi import sparse_value_iteration  # noqa: E402
+from proactive.planner.world import multi_world  # noqa: E402
+
+from proactive.config import load_scenario  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
 
-from planner.multi import run_multi  # noqa: E402
-from planner.sweep import arm_scenario, trial_seeds  # noqa: E402
-from scenarios.config import load_scenario  # noqa: E402
+from proactive.planner.multi import run_multi  # noqa: E402
+
+from proactive.config import load_scenario  # noqa: E402
+from proactive.runs.sweep import arm_scenario, trial_seeds  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from inference.features import JointFeatures
-from sim.grid import N_ACTIONS
+from proactive.inference.features import JointFeatures
+from proactive.sim.grid import N_ACTIONS
 
 
 def unknown(nu: np.ndarray, threshold: float) -> np.ndarray:

@@ -19,9 +19,8 @@ Both fade as the posterior tightens, so robot1 returns to its task.
 from __future__ import annotations
 
 import numpy as np
-
-from inference.features import q_values
-from inference.policy import log_softmax_policy
+from proactive.inference.features import q_values
+from proactive.inference.policy import log_softmax_policy
 
 
 def outcome_scores(F: np.ndarray, theta: np.ndarray, kappa: float, slots: np.ndarray

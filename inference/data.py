@@ -11,8 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from sim.motion import Floor
+from proactive.sim.motion import Floor
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,8 @@ F over joint states; ``kernel_values`` is the seam it plugs into.
 from __future__ import annotations
 
 import numpy as np
-
-from sim.grid import N_ACTIONS
-from sim.motion import Floor
+from proactive.sim.grid import N_ACTIONS
+from proactive.sim.motion import Floor
 
 
 def kernel_values(distance: np.ndarray, sigma) -> np.ndarray:

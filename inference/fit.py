@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-
-from inference.data import Transitions
-from inference.laplace import fit_laplace
-from inference.pgpe import auto_step, fit_pgpe
-from inference.result import FitResult
+from proactive.inference.data import Transitions
+from proactive.inference.laplace import fit_laplace
+from proactive.inference.pgpe import auto_step, fit_pgpe
+from proactive.inference.result import FitResult
 
 
 def fit(data: Transitions, settings, rng: np.random.Generator, *,

@@ -17,10 +17,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
-from inference.data import Transitions
-from inference.likelihood import derivatives
-from inference.result import FitError, FitResult
+from proactive.inference.data import Transitions
+from proactive.inference.likelihood import derivatives
+from proactive.inference.result import FitError, FitResult
 
 
 def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):

@@ -17,9 +17,8 @@ which is negative semi-definite for outcome (concave) but not for exact.
 from __future__ import annotations
 
 import numpy as np
-
-from inference.data import Transitions
-from inference.policy import log_softmax_policy
+from proactive.inference.data import Transitions
+from proactive.inference.policy import log_softmax_policy
 
 KINDS = ("exact", "outcome")
 

@@ -17,10 +17,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
-from inference.data import Transitions
-from inference.likelihood import loglik_batch
-from inference.result import FitError, FitResult
+from proactive.inference.data import Transitions
+from proactive.inference.likelihood import loglik_batch
+from proactive.inference.result import FitError, FitResult
 
 
 def auto_step(data: Transitions, scale: float = 10.0) -> float:

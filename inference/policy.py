@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from inference.features import q_values
+from proactive.inference.features import q_values
 
 
 def log_softmax_policy(Q: np.ndarray, kappa: float) -> np.ndarray:

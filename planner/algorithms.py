@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from planner.loops import RunOutput, run_batch
-from planner.multi import run_joint_batch, run_multi
-from planner.single import run_single, run_update
+from proactive.planner.loops import RunOutput, run_batch
+from proactive.planner.multi import run_joint_batch, run_multi
+from proactive.planner.single import run_single, run_update
 
 
 def run_scenario(sc, progress=None) -> RunOutput:

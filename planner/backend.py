@@ -10,10 +10,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from sim.joint import JointFloor, joint_rollout
-from sim.motion import Floor
-from sim.rollout import rollout
+from proactive.sim.joint import JointFloor, joint_rollout
+from proactive.sim.motion import Floor
+from proactive.sim.rollout import rollout
 
 
 @dataclass
@@ -41,7 +40,7 @@ class PhysicsBackend:
     name = "physics"
 
     def __init__(self, floor: Floor, physics, goals=()):
-        from sim.physics import PhysicsFloor
+        from proactive.sim.physics import PhysicsFloor
 
         self.pf = PhysicsFloor(floor, physics, n_robots=2, goals=goals)
 
@@ -62,7 +61,7 @@ def make_backend(sc, nominal: Floor) -> tuple[DiscreteBackend | PhysicsBackend, 
     the nominal floor for "discrete", the physics-calibrated one for "physics"."""
     if sc.loop.backend == "discrete":
         return DiscreteBackend(nominal), nominal
-    from sim.calibration import calibrate
+    from proactive.sim.calibration import calibrate
 
     T, _ = calibrate(nominal, sc.physics)
     goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)

@@ -9,14 +9,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from inference.data import single_transitions
-from inference.fit import fit
-from inference.metrics import error_fraction, l1, outcome_l1
-from inference.policy import softmax_policy
-from inference.result import FitResult
-from planner.world import SingleWorld, single_world, start_weights
-from sim.rollout import sample_starts
+from proactive.inference.data import single_transitions
+from proactive.inference.fit import fit
+from proactive.inference.metrics import error_fraction, l1, outcome_l1
+from proactive.inference.policy import softmax_policy
+from proactive.inference.result import FitResult
+from proactive.planner.world import SingleWorld, single_world, start_weights
+from proactive.sim.rollout import sample_starts
 
 
 @dataclass

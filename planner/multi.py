@@ -7,22 +7,21 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
-from inference.activity import omega
-from inference.bonus import (
+from proactive.inference.activity import omega
+from proactive.inference.bonus import (
     information_gain,
     outcome_scores,
     policy_jacobian_gram,
     variance_reduction,
 )
-from inference.data import joint_transitions
-from inference.fit import fit
-from inference.policy import softmax_policy
-from planner.em import em_plan
-from planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
-from planner.vi import sparse_value_iteration
-from planner.world import MultiWorld, multi_world
-from sim.rollout import sample_starts
+from proactive.inference.data import joint_transitions
+from proactive.inference.fit import fit
+from proactive.inference.policy import softmax_policy
+from proactive.planner.em import em_plan
+from proactive.planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
+from proactive.planner.vi import sparse_value_iteration
+from proactive.planner.world import MultiWorld, multi_world
+from proactive.sim.rollout import sample_starts
 
 
 def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None

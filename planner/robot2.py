@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-
-from inference.features import fixed_features, kernel_centres
-from inference.policy import greedy_policy, log_softmax_policy, softmax_policy
-from planner.vi import sparse_value_iteration
-from sim.grid import STAY
-from sim.motion import Floor
+from proactive.inference.features import fixed_features, kernel_centres
+from proactive.inference.policy import greedy_policy, log_softmax_policy, softmax_policy
+from proactive.planner.vi import sparse_value_iteration
+from proactive.sim.grid import STAY
+from proactive.sim.motion import Floor
 
 
 def goal_q(floor: Floor, goal: int, gamma: float) -> np.ndarray:
@@ -65,8 +64,8 @@ def fixed_theta_for_goal(floor: Floor, goal: int, gamma: float, kernels, sigma: 
     policy.  We take the MAP of the concave outcome likelihood with every free cell
     observed ``weight`` times taking the goal policy's action, under a N(0, 1) prior,
     at temperature ``kappa``.  Returns (K*5,)."""
-    from inference.data import Transitions
-    from inference.laplace import fit_laplace
+    from proactive.inference.data import Transitions
+    from proactive.inference.laplace import fit_laplace
 
     F = fixed_features(floor, kernel_centres(floor, kernels), sigma)
     cells = np.flatnonzero(floor.free)
@@ -85,7 +84,7 @@ def mobile_policy(floor: Floor, r2) -> np.ndarray:
     r2.mobile_sigma, theta_mobile = r2.mobile_theta (negated for attracted if it was
     given as the repulsive default), softmax at r2.temperature.
     """
-    from inference.features import joint_features
+    from proactive.inference.features import joint_features
 
     kappa = r2.temperature if r2.temperature > 0 else 1.0
     theta_fixed = fixed_theta_for_goal(floor, r2.goal, r2.gamma, r2.kernels, r2.sigma, kappa)

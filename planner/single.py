@@ -44,14 +44,13 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
-from inference.activity import omega, start_distribution
-from inference.data import single_transitions
-from inference.fit import fit
-from inference.policy import softmax_policy
-from planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
-from planner.world import SingleWorld, single_world, start_weights
-from sim.rollout import sample_starts
+from proactive.inference.activity import omega, start_distribution
+from proactive.inference.data import single_transitions
+from proactive.inference.fit import fit
+from proactive.inference.policy import softmax_policy
+from proactive.planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
+from proactive.planner.world import SingleWorld, single_world, start_weights
+from proactive.sim.rollout import sample_starts
 
 
 def entropy(p: np.ndarray) -> float:

@@ -37,7 +37,7 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
     when the sup-norm change of V is below ``tol``.  Returns V (S,), Q (S, A), the
     greedy policy (S, A) (ties to the earlier action) and the number of sweeps.
     """
-    from inference.policy import greedy_policy
+    from proactive.inference.policy import greedy_policy
 
     S, A = R.shape
     if hasattr(P, "expect_T"):  # a joint floor's SlotModel
@@ -61,7 +61,7 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
 def _model_value_iteration(model, R: np.ndarray, gamma: float, tol: float,
                            max_iterations: int):
     """sparse_value_iteration's sweeps through ``model.expect``."""
-    from inference.policy import greedy_policy
+    from proactive.inference.policy import greedy_policy
 
     r = np.ascontiguousarray(R.T)  # (A, S): the action-major layout of model.expect_T
     V = np.zeros(R.shape[0])

@@ -5,13 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from inference.features import fixed_features, joint_features, kernel_centres
-from planner.backend import make_backend
-from planner.robot2 import joint_robot_policy, single_robot_policy
-from sim.grid import STAY, Grid
-from sim.joint import JointFloor
-from sim.motion import Floor
+from proactive.inference.features import fixed_features, joint_features, kernel_centres
+from proactive.planner.backend import make_backend
+from proactive.planner.robot2 import joint_robot_policy, single_robot_policy
+from proactive.sim.grid import STAY, Grid
+from proactive.sim.joint import JointFloor
+from proactive.sim.motion import Floor
 
 
 @dataclass(frozen=True)

@@ -9,8 +9,7 @@ outcomes become nominal actions with ``Floor.nominal_action``.
 from __future__ import annotations
 
 import numpy as np
-
-from sim.grid import Grid
+from proactive.sim.grid import Grid
 
 CENTRE_TOLERANCE = 0.25
 """A settled robot must be within this many cells of its cell's centre."""

@@ -36,10 +36,9 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-
-from sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
-from sim.motion import Floor
-from sim.physics import LEFT, RIGHT, ROBOT_XML, PhysicsFloor, PhysicsParams
+from proactive.sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
+from proactive.sim.motion import Floor
+from proactive.sim.physics import LEFT, RIGHT, ROBOT_XML, PhysicsFloor, PhysicsParams
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")
 """Relative outcome categories, in column order."""

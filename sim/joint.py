@@ -19,11 +19,10 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from proactive.sim.grid import N_ACTIONS
+from proactive.sim.motion import Floor
+from proactive.sim.rollout import sample_categorical
 from scipy.sparse import csr_matrix, diags
-
-from sim.grid import N_ACTIONS
-from sim.motion import Floor
-from sim.rollout import sample_categorical
 
 
 @dataclass(frozen=True)

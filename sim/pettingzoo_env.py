@@ -55,10 +55,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-
-from sim.grid import N_ACTIONS, STAY
-from sim.motion import Floor
-from sim.physics import PhysicsFloor, PhysicsParams
+from proactive.sim.grid import N_ACTIONS, STAY
+from proactive.sim.motion import Floor
+from proactive.sim.physics import PhysicsFloor, PhysicsParams
 
 try:
     import gymnasium
@@ -156,7 +155,7 @@ class FloorParallelEnv(ParallelEnv):
         """The environment of a two-robot scenario (scenarios.config.Scenario): its floor
         (planner.world.make_floor), its [physics] section, robot1's and robot2's goals and
         starts ("uniform" draws at each reset).  seed: default the scenario's seed."""
-        from planner.world import make_floor
+        from proactive.planner.world import make_floor
 
         if sc.robot1 is None:
             raise ValueError(f"scenario {sc.name!r} has no [robot1] section: the environment "

@@ -32,23 +32,24 @@ import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
+from importlib import resources
 from pathlib import Path
 
 import mujoco
 import mujoco.rollout
 import numpy as np
-
-from sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
-from sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
-from sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid
-from sim.motion import Floor
-from sim.rollout import sample_categorical
+from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
+from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
+from proactive.sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid
+from proactive.sim.motion import Floor
+from proactive.sim.rollout import sample_categorical
 
 __all__ = ["LEFT", "RIGHT", "ROBOT_XML", "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError",
            "PhysicsParams", "StepResult", "action_directions", "compose", "home_cells",
            "load_robot"]
 
-MODELS = Path(__file__).resolve().parent.parent / "models"
+MODELS = Path(str(resources.files("proactive.models")))
+"""The bundled MJCF folder (package data; an installed wheel unpacks it to disk)."""
 ROBOT_XML = MODELS / "robot.xml"
 """The bundled robot model."""
 

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-
-from sim.motion import Floor
+from proactive.sim.motion import Floor
 
 
 def sample_categorical(p: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -8,9 +8,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads; see si
 
 import numpy as np
 import pytest
-
-from sim.grid import Grid
-from sim.motion import Floor
+from proactive.sim.grid import Grid
+from proactive.sim.motion import Floor
 
 
 @pytest.fixture(scope="session")

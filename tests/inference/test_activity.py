@@ -3,9 +3,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
-
-from inference.activity import bonus, omega, start_distribution, unknown
-from inference.metrics import error_fraction, l1
+from proactive.inference.activity import bonus, omega, start_distribution, unknown
+from proactive.inference.metrics import error_fraction, l1
 
 
 def test_omega_matches_equation_4_1_by_loops():

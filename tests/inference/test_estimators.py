@@ -1,18 +1,17 @@
 import numpy as np
 import pytest
-
-from inference.data import single_transitions
-from inference.features import fixed_features, kernel_centres
-from inference.laplace import fit_laplace
-from inference.likelihood import derivatives, loglik_batch
-from inference.metrics import error_fraction, l1
-from inference.pgpe import auto_step, fit_pgpe
-from inference.policy import softmax_policy
-from inference.result import FitError
-from planner.robot2 import goal_policy
-from sim.grid import Grid
-from sim.motion import Floor
-from sim.rollout import rollout
+from proactive.inference.data import single_transitions
+from proactive.inference.features import fixed_features, kernel_centres
+from proactive.inference.laplace import fit_laplace
+from proactive.inference.likelihood import derivatives, loglik_batch
+from proactive.inference.metrics import error_fraction, l1
+from proactive.inference.pgpe import auto_step, fit_pgpe
+from proactive.inference.policy import softmax_policy
+from proactive.inference.result import FitError
+from proactive.planner.robot2 import goal_policy
+from proactive.sim.grid import Grid
+from proactive.sim.motion import Floor
+from proactive.sim.rollout import rollout
 
 PGPE_CH2 = dict(samples=5000, step=1e-5, momentum=0.0, nu_min=0.2, history=60, tolerance=1e-3,
                 min_iterations=120, max_iterations=2000)

@@ -1,9 +1,8 @@
 import numpy as np
 import pytest
-
-from inference.features import fixed_features, kernel_values, q_values
-from sim.grid import Grid
-from sim.motion import Floor
+from proactive.inference.features import fixed_features, kernel_values, q_values
+from proactive.sim.grid import Grid
+from proactive.sim.motion import Floor
 
 
 @pytest.mark.parametrize("sigma", [1.3, (0.7, 1.3, 3.0)], ids=["one width", "per kernel"])
@@ -37,7 +36,7 @@ def test_q_is_linear_in_theta_with_kernel_major_index():
 
 
 def test_mobile_kernel_is_centred_on_robot1():
-    from inference.features import joint_features, mobile_features
+    from proactive.inference.features import joint_features, mobile_features
 
     f = Floor(Grid(3, 3), (), (), 0.2)
     M = mobile_features(f, 1.0)
@@ -54,9 +53,9 @@ def test_mobile_kernel_is_centred_on_robot1():
 
 @pytest.mark.parametrize("mobile", [None, 1.5], ids=["fixed only", "with mobile"])
 def test_factored_joint_features_agree_with_the_dense_array(mobile):
-    from inference.activity import omega
-    from inference.features import JointFeatures, joint_features, mobile_features
-    from inference.policy import softmax_policy
+    from proactive.inference.activity import omega
+    from proactive.inference.features import JointFeatures, joint_features, mobile_features
+    from proactive.inference.policy import softmax_policy
 
     f = Floor(Grid(3, 4), (5,), (), 0.2)
     centres = np.array([0, 3, 11])
@@ -82,7 +81,7 @@ def test_factored_joint_features_agree_with_the_dense_array(mobile):
 def test_joint_features_of_a_large_floor_never_hold_every_state_times_every_kernel():
     import tracemalloc
 
-    from inference.features import joint_features
+    from proactive.inference.features import joint_features
 
     f = Floor(Grid(16, 16), (), (), 0.0)
     tracemalloc.start()

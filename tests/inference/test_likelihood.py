@@ -2,13 +2,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from inference.data import single_transitions
-from inference.features import fixed_features
-from inference.likelihood import derivatives, loglik, loglik_batch
-from sim.grid import Grid
-from sim.motion import Floor
-from sim.rollout import rollout
+from proactive.inference.data import single_transitions
+from proactive.inference.features import fixed_features
+from proactive.inference.likelihood import derivatives, loglik, loglik_batch
+from proactive.sim.grid import Grid
+from proactive.sim.motion import Floor
+from proactive.sim.rollout import rollout
 
 
 def small_data(seed=0, slip=0.2):

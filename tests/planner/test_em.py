@@ -1,11 +1,9 @@
 import numpy as np
+import proactive.planner.em as em
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.sparse import csr_matrix
-
-import planner.em as em
-from planner.em import (
+from proactive.planner.em import (
     EMResult,
     backward_messages,
     em_plan,
@@ -14,7 +12,8 @@ from planner.em import (
     policy_value,
     reward_probability,
 )
-from planner.vi import value_iteration
+from proactive.planner.vi import value_iteration
+from scipy.sparse import csr_matrix
 
 GAMMA = 0.9
 STAY = 0

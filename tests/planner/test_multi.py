@@ -4,19 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from inference.bonus import (
+from proactive.inference.bonus import (
     information_gain,
     outcome_scores,
     policy_jacobian_gram,
     variance_reduction,
 )
-from inference.data import joint_transitions
-from inference.likelihood import derivatives
-from planner.multi import make_bonus, plan, run_joint_batch, run_multi
-from planner.vi import sparse_value_iteration
-from planner.world import multi_world
-from scenarios.config import scenario_from_dict
+from proactive.inference.data import joint_transitions
+from proactive.inference.likelihood import derivatives
+from proactive.planner.multi import make_bonus, plan, run_joint_batch, run_multi
+from proactive.planner.vi import sparse_value_iteration
+from proactive.planner.world import multi_world
+
+from proactive.config import scenario_from_dict
 
 BASE = {
     "name": "tiny",
@@ -109,7 +109,7 @@ def test_em_tolerance_reaches_the_planner():
 
 
 def test_planners_on_the_slot_model_equal_them_on_per_action_matrices():
-    from planner.em import em_plan, policy_value
+    from proactive.planner.em import em_plan, policy_value
 
     sc = scenario(floor={"slip": 0.2, "obstacles": [4]})
     w = multi_world(sc)

@@ -1,9 +1,8 @@
 import numpy as np
-
-from planner.robot2 import goal_policy, goal_q, stuck_policy, theta_policy
-from planner.vi import value_iteration
-from sim.grid import EAST, NORTH, STAY, WEST, Grid
-from sim.motion import Floor
+from proactive.planner.robot2 import goal_policy, goal_q, stuck_policy, theta_policy
+from proactive.planner.vi import value_iteration
+from proactive.sim.grid import EAST, NORTH, STAY, WEST, Grid
+from proactive.sim.motion import Floor
 
 
 def brute_force_vi(T, R, gamma, sweeps=2000):

@@ -3,20 +3,19 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
+import proactive.planner.single as single
 import pytest
+from proactive.inference.metrics import l1
+from proactive.inference.result import FitResult
+from proactive.planner.loops import run_batch
+from proactive.planner.single import active_starts, entropy, run_single, run_update
+from proactive.planner.world import single_world
 
-import planner.single as single
-from inference.metrics import l1
-from inference.result import FitResult
-from planner.loops import run_batch
-from planner.single import active_starts, entropy, run_single, run_update
-from planner.world import single_world
-from scenarios.config import load_scenario
+from proactive.config import load_scenario
+from tests.helpers import SCENARIOS
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 KEYS = {"batch", "l1", "error_fraction", "goal_reached", "collisions", "trajectories",
         "steps", "iterations", "converged", "loglik", "inference_seconds", "start_entropy",
         "outcome_error_fraction"}

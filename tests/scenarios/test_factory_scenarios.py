@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
 
-from scenarios.config import load_scenario
-from tests.scenarios.test_cli import proactive
+from proactive.config import load_scenario
+from tests.helpers import ROOT, proactive
 
-ROOT = Path(__file__).resolve().parents[2]
 FACTORY = ["warehouse", "narrow-crossing", "chaser", "blocked-corridor"]
 
 

@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
+from proactive.planner.world import single_world
 
-from planner.world import single_world
-from scenarios.config import load_scenario
-from tests.scenarios.test_cli import proactive
+from proactive.config import load_scenario
+from tests.helpers import SCENARIOS, proactive
 
-A2 = Path(__file__).resolve().parents[2] / "scenarios" / "a2-large.toml"
+A2 = SCENARIOS / "a2-large.toml"
 
 
 def test_a2_world_matches_the_thesis_description():

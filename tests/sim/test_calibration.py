@@ -5,10 +5,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 import numpy as np  # noqa: E402
+import proactive.sim.calibration as calibration  # noqa: E402
 import pytest  # noqa: E402
-
-import sim.calibration as calibration  # noqa: E402
-from sim.calibration import (  # noqa: E402
+from proactive.sim.calibration import (  # noqa: E402
     calibrate,
     calibration_rows,
     calibration_table,
@@ -18,9 +17,9 @@ from sim.calibration import (  # noqa: E402
     outcome_slots,
     wilson,
 )
-from sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
-from sim.motion import Floor  # noqa: E402
-from sim.physics import PhysicsParams  # noqa: E402
+from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
+from proactive.sim.motion import Floor  # noqa: E402
+from proactive.sim.physics import PhysicsParams  # noqa: E402
 
 FAST = PhysicsParams(threads=1)
 

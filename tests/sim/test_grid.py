@@ -1,8 +1,7 @@
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
-
-from sim.grid import Grid
+from proactive.sim.grid import Grid
 
 
 def test_conventions_on_a_rectangular_floor():

@@ -1,9 +1,8 @@
 import numpy as np
 import pytest
-
-from sim.grid import EAST, STAY, WEST, Grid
-from sim.joint import JointFloor, joint_rollout
-from sim.motion import Floor
+from proactive.sim.grid import EAST, STAY, WEST, Grid
+from proactive.sim.joint import JointFloor, joint_rollout
+from proactive.sim.motion import Floor
 
 
 def brute_force(jf: JointFloor, pi2, a1):

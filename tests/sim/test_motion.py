@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-from sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid
-from sim.motion import Floor
+from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid
+from proactive.sim.motion import Floor
 
 
 def outcome(floor, cell, action):

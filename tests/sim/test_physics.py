@@ -10,13 +10,11 @@ import dataclasses  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-
-from scenarios.config import Physics, scenario_from_dict  # noqa: E402
-from sim.abstraction import read_cells  # noqa: E402
-from sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
-from sim.joint import JointFloor, joint_rollout  # noqa: E402
-from sim.motion import Floor  # noqa: E402
-from sim.physics import (  # noqa: E402
+from proactive.sim.abstraction import read_cells  # noqa: E402
+from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
+from proactive.sim.joint import JointFloor, joint_rollout  # noqa: E402
+from proactive.sim.motion import Floor  # noqa: E402
+from proactive.sim.physics import (  # noqa: E402
     LEFT,
     MODELS,
     RIGHT,
@@ -26,6 +24,8 @@ from sim.physics import (  # noqa: E402
     PhysicsParams,
     home_cells,
 )
+
+from proactive.config import Physics, scenario_from_dict  # noqa: E402
 
 FAST = PhysicsParams(threads=1)
 # 4 x 4:  0  1  2  3      shelf 5, hazard 10
@@ -330,10 +330,9 @@ def test_a_cell_too_small_for_the_robot_is_refused(tmp_path):
 def test_rollout_joint_continues_after_every_trajectory_collided():
     """A batch whose every trajectory collided early keeps both robots put."""
     import numpy as np
-
-    from sim.grid import EAST, WEST, Grid
-    from sim.motion import Floor
-    from sim.physics import PhysicsFloor
+    from proactive.sim.grid import EAST, WEST, Grid
+    from proactive.sim.motion import Floor
+    from proactive.sim.physics import PhysicsFloor
 
     f = Floor(Grid(1, 3), (), (), 0.0)
     pf = PhysicsFloor(f, None, seed=0)
@@ -353,8 +352,9 @@ def test_physics_params_mirror_the_scenario_section():
     two in step (same fields, same defaults)."""
     import dataclasses
 
-    from scenarios.config import Physics
-    from sim.physics import PhysicsParams
+    from proactive.sim.physics import PhysicsParams
+
+    from proactive.config import Physics
 
     ours = {f.name: f.default for f in dataclasses.fields(PhysicsParams)}
     theirs = {f.name: f.default for f in dataclasses.fields(Physics)}

@@ -1,8 +1,7 @@
 import numpy as np
-
-from sim.grid import Grid
-from sim.motion import Floor
-from sim.rollout import rollout, sample_starts
+from proactive.sim.grid import Grid
+from proactive.sim.motion import Floor
+from proactive.sim.rollout import rollout, sample_starts
 
 
 def test_rollout_is_deterministic_per_seed(ch2_floor):

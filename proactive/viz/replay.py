@@ -63,7 +63,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.config import Scenario, ScenarioError
+from proactive.config import Scenario, ScenarioError
 
 __all__ = ["HOLD", "Run", "build_scene", "load_run", "replay_html", "serve_replay", "simplify",
            "write_replay_html"]
@@ -139,10 +139,10 @@ def _load_npz(folder: Path, name: str) -> dict[str, np.ndarray]:
 
 def load_run(run_dir: str | os.PathLike) -> Run:
     """Read a physics run folder; bad input raises ScenarioError (one line)."""
-    from planner.world import make_floor
-    from scenarios.config import load_scenario
-    from sim.abstraction import PhysicsModelError
-    from sim.physics import PhysicsFloor, PhysicsParams
+    from proactive.config import load_scenario
+    from proactive.planner.world import make_floor
+    from proactive.sim.abstraction import PhysicsModelError
+    from proactive.sim.physics import PhysicsFloor, PhysicsParams
 
     folder = Path(run_dir)
     if not folder.is_dir():
@@ -767,12 +767,9 @@ def _bridge_main() -> None:
 
 
 def _start_server() -> tuple[subprocess.Popen, str]:
-    proc = subprocess.Popen([sys.executable, "-u", "-m", "sim.replay", "--meshcat-server"],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-                            start_new_session=True,
-                            env={**os.environ, "PYTHONPATH": os.pathsep.join(
-                                [str(Path(__file__).resolve().parent.parent)]
-                                + [p for p in [os.environ.get("PYTHONPATH")] if p])})
+    proc = subprocess.Popen([sys.executable, "-u", "-m", "proactive.viz.replay",
+                             "--meshcat-server"], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, start_new_session=True)
     zmq_url = None
     deadline = time.monotonic() + 30
     while zmq_url is None:

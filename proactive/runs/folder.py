@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.config import ScenarioError
+from proactive.config import ScenarioError
 
 
 def versions() -> dict[str, str]:

@@ -11,7 +11,7 @@ Folder layout (``out``)::
     trials/<ttt>-<arm>.json     one finished run: trial, seed, arm, fingerprint, summary
     trials/<ttt>-<arm>.npz      its per-cell arrays (uncertainty, error map, ...)
     sweep.json                  entries (sorted by trial, arm) and aggregates per arm
-    plots/*.png                 curves with 95% bands and mean maps
+    plots/*.png                 curves with 95% bands and mean maps (proactive.viz.sweep_plots)
 
 Every trial file is written to a temporary name and ``os.replace``-d into place as soon
 as its run comes back, the ``.npz`` before the ``.json`` (the json marks the run
@@ -49,10 +49,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from inference.activity import omega, start_distribution
-from planner.algorithms import run_scenario
-from planner.world import MultiWorld
-from scenarios.config import Scenario, ScenarioError, scenario_to_toml
+from proactive.inference.activity import omega, start_distribution
+from proactive.planner.algorithms import run_scenario
+from proactive.planner.world import MultiWorld
+from proactive.config import Scenario, ScenarioError, scenario_to_toml
 
 ARMS = ("active", "passive")
 """The two arms of a sweep, in the order entries are sorted."""
@@ -120,7 +120,7 @@ def run_trial(sc: Scenario, trial: int, seed: int, arm: str) -> dict:
     "arrays": {"omega_map" (n,), "error_map" (n,), "start_distribution" (n,) for one
     robot, "pi_hat" (|S|, 5) for trial 0 only}}.
     """
-    from scenarios.report import summary_of
+    from proactive.runs.report import summary_of
 
     run_sc = arm_scenario(sc, seed, arm)
     t0 = time.perf_counter()
@@ -341,7 +341,7 @@ def _atomic_write(path: Path, write: Callable[[Any], None], binary: bool = False
 
 
 def _jsonable(v):
-    from scenarios.runfolder import _jsonable as conv
+    from proactive.runs.folder import _jsonable as conv
 
     return conv(v)
 
@@ -378,6 +378,14 @@ def _read_trial(folder: Path, trial: int, arm: str) -> dict | None:
     if not isinstance(doc, dict) or "summary" not in doc or "omega_map" not in arrays:
         return None
     return doc | {"arrays": arrays}
+
+
+def sweep_records(out: str | os.PathLike, doc: dict) -> list[dict]:
+    """The stored runs of sweep.json ``doc`` in folder ``out``, each entry with its
+    ``arrays`` (sorted by trial, arm); runs whose files are gone are left out."""
+    tdir = Path(out) / "trials"
+    recs = (_read_trial(tdir, e["trial"], e["arm"]) for e in doc["entries"])
+    return [r for r in recs if r is not None]
 
 
 def _stored_docs(folder: Path) -> Iterator[tuple[Path, dict]]:
@@ -493,79 +501,6 @@ def batches_to_reach(aggregates: dict) -> int | None:
     return None
 
 
-# ----------------------------------------------------------------------------- plots
-
-
-def _plots(folder: Path, sc: Scenario, records: list[dict], aggregates: dict) -> None:
-    from planner.world import make_floor, multi_world, single_world
-    from scenarios import plots
-
-    p = folder / "plots"
-    p.mkdir(parents=True, exist_ok=True)
-    for old in p.glob("*.png"):
-        old.unlink()
-    fl = make_floor(sc.floor)
-    R, C, n = sc.floor.rows, sc.floor.cols, fl.n
-    geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
-    multi = sc.robot1 is not None
-    arms = [a for a in ARMS if a in aggregates]
-    N = {a: aggregates[a]["runs"] for a in arms}
-    x = np.asarray(aggregates[arms[0]]["batch"])
-
-    def band(arm, key):
-        d = aggregates[arm][key]
-        return np.asarray(d["mean"]), np.asarray(d["lo"]), np.asarray(d["hi"])
-
-    for key, ylabel in (("l1", "||pi2 - pi2_hat||_1"), ("error_fraction", "error fraction")):
-        plots.plot_curves(p / f"{key}.png", x, {f"{a} (N={N[a]})": band(a, key) for a in arms},
-                          ylabel=ylabel, title=f"{sc.name}: {key.replace('_', ' ')}, mean "
-                          "and 95% CI over trials")
-    if multi:
-        series = {f"{a} goal reached": band(a, "goal_fraction") for a in arms}
-        series |= {f"{a} collision": band(a, "collision_fraction") for a in arms}
-        plots.plot_curves(p / "goals.png", x, series, ylabel="fraction of the batch's "
-                          "trajectories", ylim=(0, 1.05), title=f"{sc.name}: robot1's task")
-
-    def mean_map(arm, key):
-        maps = [r["arrays"][key] for r in records if r["arm"] == arm and key in r["arrays"]]
-        return np.nan_to_num(np.mean(maps, axis=0)) if maps else None
-
-    label = "mean over robot1's cell and trials" if multi else "mean over trials"
-    om_arm = "active" if "active" in arms else arms[0]
-    plots.plot_heatmap(p / "omega.png", R, C, mean_map(om_arm, "omega_map"), label=label,
-                       title=f"final uncertainty sum_a Omega, {om_arm} arm", **geo)
-    if not multi:
-        plots.plot_heatmap(p / "start_distribution.png", R, C,
-                           mean_map(om_arm, "start_distribution"), label="I0(s)",
-                           title=f"next start distribution (Eq. 4.3), {om_arm} arm", **geo)
-    for arm in arms:
-        plots.plot_heatmap(p / f"error_map_{arm}.png", R, C, mean_map(arm, "error_map"),
-                           label=f"sum_a |pi2 - pi2_hat|, {label}",
-                           title=f"per-cell error of pi2_hat, {arm} arm", **geo)
-    first = next((r for r in records if r["trial"] == 0 and r["arm"] == om_arm
-                  and "pi_hat" in r["arrays"]), None)
-    if first is None:
-        return
-    pi_hat = np.asarray(first["arrays"]["pi_hat"])
-    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck", "repulsive",
-                                                  "attracted") else None
-    title = f"inferred (trial 0, {om_arm} arm)"
-    if multi:
-        w = multi_world(sc)
-        c1 = sc.robot1.start if isinstance(sc.robot1.start, int) else n - 1
-        rows = slice(c1 * n, (c1 + 1) * n)
-        pt, ph = w.pi2[rows].copy(), pi_hat[rows].copy()
-        pt[c1] = ph[c1] = 0.2  # robot2 is never on robot1's cell
-        plots.plot_policy_pair(p / "policy.png", R, C, pt, ph, goal=goal, highlight=c1,
-                               kernels=tuple(int(c) for c in w.centres), **geo,
-                               titles=(f"hidden pi2, robot1 at {c1}", title))
-    else:
-        w = single_world(sc)
-        plots.plot_policy_pair(p / "policy.png", R, C, w.pi2, pi_hat, goal=goal,
-                               kernels=tuple(int(c) for c in w.centres), **geo,
-                               titles=("hidden policy of robot2", title))
-
-
 # ----------------------------------------------------------------------------- the sweep
 
 
@@ -583,7 +518,7 @@ def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
     """
     from tqdm import tqdm
 
-    from scenarios.runfolder import versions
+    from proactive.runs.folder import versions
 
     if trials < 1:
         raise ScenarioError(sc.source or sc.name, "--trials", f"must be >= 1, got {trials}")
@@ -619,7 +554,6 @@ def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
            "fingerprint": fp, "entries": entries, "aggregates": aggs,
            "batches_to_reach": batches_to_reach(aggs), "reused": reused,
            "versions": versions()}
-    _plots(out, sc, records, aggs)
     doc["timings"] = {"total": time.perf_counter() - t0,
                       "workers": getattr(executor, "workers", None)}
     _atomic_write(out / "sweep.json", lambda fh: fh.write(json.dumps(_jsonable(doc), indent=1)

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from scenarios.config import ScenarioError
-from sim.motion import Floor
+from proactive.config import ScenarioError
+from proactive.sim.motion import Floor
 
 
 def save_trajectories(path: str | os.PathLike, states: np.ndarray, **extra: np.ndarray) -> None:
@@ -32,7 +32,22 @@ def load_trajectories(path: str | os.PathLike, floor: Floor, robots: int = 1) ->
         raise ScenarioError(file, "-", f"not a readable .npz trajectory file ({err})") from None
     if "states" not in arrays:
         raise ScenarioError(file, "states", f"missing array (found: {sorted(arrays) or 'none'})")
-    states = arrays["states"]
+    states = check_states(arrays["states"], floor, file, robots)
+    if "actions1" in arrays:
+        a1 = arrays["actions1"]
+        if a1.shape != states.shape[:2] or not np.issubdtype(a1.dtype, np.integer) or (
+                a1.size and (a1.min() < 0 or a1.max() > 4)):
+            raise ScenarioError(file, "actions1", f"expected int actions 0..4 of shape (D, T) = "
+                                f"{(states.shape[0], states.shape[1] - 1)}, got "
+                                f"{tuple(a1.shape)} {a1.dtype}")
+    return states
+
+
+def check_states(states: np.ndarray, floor: Floor, file: str = "<array>", robots: int = 1
+                 ) -> np.ndarray:
+    """``states`` (D, T+1) or, for two robots, (D, T+1, 2) as int64, checked against the
+    floor; bad input -> ScenarioError(file, "states", ...)."""
+    states = np.asarray(states)
     want = "(D, T+1)" if robots == 1 else "(D, T+1, 2)"
     ok_shape = (states.ndim == 2 if robots == 1 else states.ndim == 3 and states.shape[2] == 2)
     if not ok_shape or states.shape[0] < 1 or states.shape[1] < 2:
@@ -49,11 +64,4 @@ def load_trajectories(path: str | os.PathLike, floor: Floor, robots: int = 1) ->
     if on_shelf.any():
         idx = tuple(int(i) for i in np.argwhere(on_shelf)[0])
         raise ScenarioError(file, "states", f"cell {int(states[idx])} at index {idx} is a shelf")
-    if "actions1" in arrays:
-        a1 = arrays["actions1"]
-        if a1.shape != states.shape[:2] or not np.issubdtype(a1.dtype, np.integer) or (
-                a1.size and (a1.min() < 0 or a1.max() > 4)):
-            raise ScenarioError(file, "actions1", f"expected int actions 0..4 of shape (D, T) = "
-                                f"{(states.shape[0], states.shape[1] - 1)}, got "
-                                f"{tuple(a1.shape)} {a1.dtype}")
     return states.astype(np.int64)

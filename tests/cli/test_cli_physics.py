@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from tests.scenarios.test_cli import _write, proactive
+from tests.cli.test_cli import _write
+from tests.helpers import proactive
 
 FLOOR = ("[floor]\nrows = 3\ncols = 3\nslip = 0.2\n"
          "[physics]\ncalibration_samples = 30\ncache = \"\"\n")

@@ -1,4 +1,5 @@
-"""Turn a loop's output into a run folder: summary, metrics, arrays and plots."""
+"""The plots of one run folder (DESIGN.md §6 ``plots/``): policies, visits, errors, fit
+history, uncertainty, and per-batch curves."""
 
 from __future__ import annotations
 
@@ -6,40 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from inference.activity import omega, start_distribution
-from planner.loops import RunOutput
-from planner.world import MultiWorld
-from scenarios import plots
-from scenarios.config import Scenario, scenario_to_toml
-from scenarios.data import save_trajectories
-from scenarios.runfolder import versions, write_metrics, write_summary
-
-
-def summary_of(sc: Scenario, out: RunOutput) -> dict:
-    """summary.json's content (DESIGN.md §6)."""
-    last = out.batches[-1]
-    multi = last["goal_reached"] is not None
-    n_traj = last["trajectories"]
-    return {
-        "scenario": sc.name,
-        "scenario_file": sc.source,
-        "seed": sc.seed,
-        "algorithm": sc.loop.algorithm,
-        "active": sc.loop.active,
-        "backend": sc.loop.backend,
-        "estimator": sc.inference.estimator,
-        "likelihood": sc.inference.likelihood,
-        "planner": sc.robot1.planner if sc.robot1 else None,
-        "final_l1": last["l1"],
-        "final_error_fraction": last["error_fraction"],
-        "goal_reach_rate": sum(b["goal_reached"] for b in out.batches) / n_traj if multi else None,
-        "collision_rate": sum(b["collisions"] for b in out.batches) / n_traj if multi else None,
-        "iterations": out.fit.iterations,
-        "converged": out.fit.converged,
-        "batches": out.batches,
-        "timings": out.timings,
-        "versions": versions(),
-    }
+from proactive.config import Scenario
+from proactive.inference.activity import omega, start_distribution
+from proactive.planner.loops import RunOutput
+from proactive.planner.world import MultiWorld
+from proactive.viz import plots
 
 
 def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
@@ -66,22 +38,12 @@ def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
                                titles=(f"hidden pi2, robot1 at {c1}", title))
 
 
-def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
-    """Fill ``folder`` with the run folder of DESIGN.md §6; returns the summary."""
+def write_run_plots(folder: Path, sc: Scenario, out: RunOutput) -> None:
+    """Write ``folder/plots/*.png`` for a loop's output."""
     w, fl = out.world, out.world.floor
     multi = isinstance(w, MultiWorld)
-    (folder / "scenario.toml").write_text(scenario_to_toml(sc))
-    extra = {k: v for k, v in out.extra.items()
-             if k in ("actions1", "collision_step", "poses", "frame_rate")}
-    save_trajectories(folder / "trajectories.npz", out.states, hidden_actions2=out.hidden_actions,
-                      **extra)
-    hist = out.fit.path
     om = omega(w.F, out.fit.nu, sc.inference.known_threshold)
-    np.savez_compressed(
-        folder / "posterior.npz", mu=out.fit.mu, nu=out.fit.nu, pi_hat=out.pi_hat, pi_true=w.pi2,
-        kernels=w.centres, omega=om, history_mu=hist["mu"], history_nu=hist["nu"],
-        history_loglik=hist["loglik"], history_l1=out.l1_path,
-        **{k: v for k, v in out.extra.items() if k in ("pi_hat_batches", "omega_batches")})
+    hist = out.fit.path
     R, C = fl.grid.rows, fl.grid.cols
     geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
     p = folder / "plots"
@@ -122,7 +84,3 @@ def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
                 "goal reached": np.array([b["goal_reached"] / per for b in out.batches]),
                 "collision": np.array([b["collisions"] / per for b in out.batches])},
                 ylabel="fraction of trajectories", ylim=(0, 1.05), title="robot1's task")
-    summary = summary_of(sc, out)
-    write_summary(folder, summary)
-    write_metrics(folder, out.batches)
-    return summary

@@ -3,23 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.helpers import ROOT, proactive
+
 CH2 = ROOT / "scenarios" / "ch2.toml"
 SMALL = ["--set", "loop.trajectories=300", "--quiet"]
 
-
-def proactive(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "scenarios.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd or ROOT,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300)
 
 
 def numbers(summary: dict) -> dict:

@@ -28,7 +28,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from scenarios.config import ScenarioError  # noqa: E402
+from proactive.config import ScenarioError  # noqa: E402
 
 try:
     import mujoco
@@ -120,7 +120,7 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     import imageio.v2 as imageio
     from tqdm import tqdm
 
-    from sim.replay import load_run
+    from proactive.viz.replay import load_run
 
     for key, v in (("--width", width), ("--height", height)):
         if not (isinstance(v, int) and v > 0 and v % 16 == 0):

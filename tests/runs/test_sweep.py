@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.sweep import (
+from proactive.runs.sweep import (
     ARMS,
     LocalExecutor,
     SerialExecutor,
@@ -23,10 +23,11 @@ from planner.sweep import (
     run_trial,
     trial_seeds,
 )
-from scenarios import cli
-from scenarios.config import ScenarioError, load_scenario
+from proactive import api as proactive_api
+from proactive import cli
+from proactive.config import ScenarioError, load_scenario
+from tests.helpers import ROOT, proactive
 
-ROOT = Path(__file__).resolve().parents[2]
 
 TWO = """\
 name = "tiny2"
@@ -97,11 +98,6 @@ def numbers(doc: dict) -> dict:
             "seed": doc["seed"], "trials": doc["trials"]}
 
 
-def proactive(*args, **kw):
-    return subprocess.run([sys.executable, "-m", "scenarios.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=ROOT, timeout=120,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)}, **kw)
-
 
 def test_trial_seeds_are_stable_when_trials_grow():
     s3, s10 = trial_seeds(7, 3), trial_seeds(7, 10)
@@ -139,9 +135,11 @@ def test_run_trial_arrays(tmp_path):
 
 def test_serial_and_pool_agree_and_arms_share_seeds(tmp_path):
     sc = load_scenario(scenario_file(tmp_path))
-    a = run_sweep(sc, 3, tmp_path / "serial", executor=SerialExecutor(), progress=False)
+    a = proactive_api.sweep(sc, tmp_path / "serial", 3)  # in this process, plus the plots
     b = run_sweep(sc, 3, tmp_path / "pool", executor=LocalExecutor(2), progress=False)
     assert numbers(a) == numbers(b)
+    assert numbers(run_sweep(sc, 3, tmp_path / "serial", executor=SerialExecutor(),
+                             progress=False)) == numbers(a)
     assert numbers(json.loads((tmp_path / "pool" / "sweep.json").read_text())) == numbers(a)
     seeds = trial_seeds(sc.seed, 3)
     assert [(e["trial"], e["arm"]) for e in a["entries"]] == [(t, arm) for t in range(3)
@@ -168,7 +166,7 @@ def test_serial_and_pool_agree_and_arms_share_seeds(tmp_path):
 
 def test_single_robot_sweep(tmp_path):
     sc = load_scenario(scenario_file(tmp_path, ONE))
-    d = run_sweep(sc, 2, tmp_path / "one", progress=False)
+    d = proactive_api.sweep(sc, tmp_path / "one", 2)
     assert d["aggregates"]["active"]["goal_fraction"] is None
     assert d["aggregates"]["passive"]["final"]["goal_reach_rate"] is None
     for f in ("l1.png", "error_fraction.png", "omega.png", "start_distribution.png",
@@ -236,9 +234,9 @@ def kill_after_first_trial(out: Path, *sweep_args, timeout: float = 60.0) -> int
     """Run ``proactive sweep ... --out out`` in a subprocess, kill its whole process group
     (workers, a Ray instance) once the first trial file appears; returns how many runs
     finished."""
-    args = [sys.executable, "-m", "scenarios.cli", "sweep", *map(str, sweep_args),
+    args = [sys.executable, "-m", "proactive.cli", "sweep", *map(str, sweep_args),
             "--out", str(out), "--quiet"]
-    proc = subprocess.Popen(args, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)},
+    proc = subprocess.Popen(args, cwd=ROOT,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:

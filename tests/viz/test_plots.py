@@ -7,7 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from scenarios import plots as P
+from proactive.viz import plots as P
 
 FLOORS = [(3, 4), (5, 5)]
 

@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+from tests.helpers import ROOT, proactive
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 # 3 x 3, two robots: robot1 from 8 to 0, robot2 from 6 to 2; 2 batches of 2 trajectories
@@ -52,11 +53,6 @@ length = 3
 backend = "physics"
 """
 
-
-def proactive(*args, env=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "scenarios.cli", *map(str, args)],
-                          capture_output=True, text=True, cwd=ROOT, timeout=timeout,
-                          env={**os.environ, "PYTHONPATH": str(ROOT), **(env or {})})
 
 
 def make_physics_run(folder: Path) -> Path:
@@ -115,7 +111,7 @@ def test_run_writes_a_self_contained_replay_with_one_animation(physics_run):
 
 
 def test_keyframes_follow_the_recorded_poses(physics_run):
-    from sim.replay import HOLD, POSITION_TOLERANCE, load_run
+    from proactive.viz.replay import HOLD, POSITION_TOLERANCE, load_run
 
     run = load_run(physics_run)
     anim = animation((physics_run / "replay.html").read_text())
@@ -152,7 +148,7 @@ def with_batch_posteriors(src: Path, dst: Path, light_first: bool = True) -> Pat
 
 
 def test_per_batch_overlays_are_visible_during_their_batch(physics_run, tmp_path):
-    from sim.replay import load_run, write_replay_html
+    from proactive.viz.replay import load_run, write_replay_html
 
     run_dir = with_batch_posteriors(physics_run, tmp_path / "run")
     page = write_replay_html(run_dir).read_text()
@@ -215,7 +211,7 @@ def shell_rgba(run) -> np.ndarray:
 def test_chromium_shows_the_robots_moving(physics_run, tmp_path):
     from scipy import ndimage
 
-    from sim.replay import load_run
+    from proactive.viz.replay import load_run
 
     run = load_run(physics_run)
     moved = np.linalg.norm(run.poses[:, -1, :, :2] - run.poses[:, 0, :, :2], axis=-1).min(1)
@@ -238,7 +234,7 @@ def test_chromium_shows_the_robots_moving(physics_run, tmp_path):
 
 @needs_chromium
 def test_chromium_switches_the_overlay_with_the_batch(physics_run, tmp_path):
-    from sim.replay import load_run, write_replay_html
+    from proactive.viz.replay import load_run, write_replay_html
 
     run_dir = with_batch_posteriors(physics_run, tmp_path / "run")
     page = write_replay_html(run_dir)
@@ -255,7 +251,7 @@ def test_chromium_switches_the_overlay_with_the_batch(physics_run, tmp_path):
 
 
 def test_serve_listens_on_localhost_until_interrupted(physics_run):
-    proc = subprocess.Popen([sys.executable, "-m", "scenarios.cli", "replay", str(physics_run),
+    proc = subprocess.Popen([sys.executable, "-m", "proactive.cli", "replay", str(physics_run),
                              "--serve"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
     try:

@@ -13,9 +13,9 @@ import sys
 import time
 from pathlib import Path
 
-from inference.result import FitError
-from scenarios.config import Scenario, ScenarioError, load_scenario
-from sim.abstraction import PhysicsBlowUp, PhysicsModelError
+from proactive.config import Scenario, ScenarioError, load_scenario
+from proactive.inference.result import FitError
+from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError
 
 USAGE_ERROR = 2
 
@@ -98,17 +98,6 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _progress(sc: Scenario, quiet: bool):
-    from tqdm import tqdm
-
-    batches = sc.loop.algorithm in ("multi", "single", "update")
-    total = sc.inference.max_iterations if sc.inference.estimator == "pgpe" else None
-    desc = (f"{sc.loop.algorithm} batches" if batches
-            else f"fit {sc.inference.estimator}+{sc.inference.likelihood}")
-    return tqdm(total=total, desc=desc, unit="batch" if batches else "it", disable=quiet,
-                file=sys.stderr, leave=False, delay=1.0)
-
-
 def _print_table(summary: dict, folder: Path) -> None:
     rows = [("scenario", summary["scenario"]), ("seed", summary["seed"]),
             ("estimator", f"{summary['estimator']} + {summary['likelihood']}"),
@@ -124,63 +113,27 @@ def _print_table(summary: dict, folder: Path) -> None:
 
 
 def _run(args, sc: Scenario) -> Path:
-    from planner.algorithms import run_scenario
-    from planner.loops import infer_batch
-    from planner.world import make_floor
-    from scenarios.data import load_trajectories
-    from scenarios.report import write_run
-    from scenarios.runfolder import atomic_folder
+    from proactive import api
 
-    t0 = time.perf_counter()
-    if getattr(args, "video", False):  # fail before the run, not after it
-        from sim.video import check_rendering
-
-        if sc.loop.backend != "physics":
-            raise ScenarioError(sc.source, "loop.backend", "--video needs recorded poses: set "
-                                "loop.backend = \"physics\"")
-        check_rendering("--video")
     if args.command == "infer":
-        if sc.robot1 is not None:
-            raise ScenarioError(sc.source, "robot1", "infer fits single-robot data; remove the "
-                                "[robot1] section")
-        states = load_trajectories(args.data, make_floor(sc.floor))
-        out_dir = Path(args.out)
+        run = api.infer(sc, args.data, args.out, force=args.force, progress=not args.quiet)
     else:
-        states = None
-        stamp = time.strftime("%Y%m%d-%H%M%S")
-        out_dir = Path(args.out) if args.out else Path("runs") / f"{sc.name}-{stamp}"
-    with atomic_folder(out_dir, force=args.force) as tmp:
-        with _progress(sc, args.quiet) as bar:
-            try:
-                out = run_scenario(sc, bar) if states is None else infer_batch(sc, states, bar)
-            except ValueError as err:  # data that no action can produce
-                if states is None:
-                    raise
-                raise ScenarioError(args.data, "states", str(err)) from None
-        out.timings["total"] = time.perf_counter() - t0
-        summary = write_run(tmp, sc, out)
-        if "poses" in out.extra:  # a physics run: its replay (and video) join the folder
-            from sim.replay import write_replay_html
-
-            write_replay_html(tmp, tmp / "replay.html")
-            if getattr(args, "video", False):
-                from sim.video import write_video
-
-                write_video(tmp, tmp / "video.mp4", quiet=args.quiet)
+        run = api.run(sc, args.out, force=args.force, video=args.video,
+                      progress=not args.quiet)
     if not args.quiet:
-        _print_table(summary, out_dir)
+        _print_table(run.summary, run.path)
         for name, label in (("replay.html", "replay:"), ("video.mp4", "video:")):
-            if (out_dir / name).exists():
-                print(f"{label:<8} {out_dir / name}")
-    return out_dir
+            if (run.path / name).exists():
+                print(f"{label:<8} {run.path / name}")
+    return run.path
 
 
 def _calibrate(args, sc: Scenario) -> Path:
     import numpy as np
 
-    from planner.world import make_floor
-    from scenarios.runfolder import atomic_folder
-    from sim.calibration import calibrate, calibration_table
+    from proactive.planner.world import make_floor
+    from proactive.runs.folder import atomic_folder
+    from proactive.sim.calibration import calibrate, calibration_table
 
     floor = make_floor(sc.floor)
     t0 = time.perf_counter()
@@ -198,30 +151,18 @@ def _calibrate(args, sc: Scenario) -> Path:
 
 
 def _plan(args, sc: Scenario) -> Path:
-    import numpy as np
+    from proactive import api
 
-    from planner.multi import plan
-    from planner.world import multi_world
-    from scenarios.runfolder import atomic_folder, write_summary
-
-    if sc.robot1 is None:
-        raise ScenarioError(sc.source, "robot1", "plan needs a [robot1] section")
-    world = multi_world(sc)
-    pi1, V, info = plan(world, world.pi2, sc.robot1)
-    with atomic_folder(args.out, force=args.force) as tmp:
-        np.savez_compressed(tmp / "plan.npz", V=V, pi1=pi1)
-        write_summary(tmp, {"scenario": sc.name, "seed": sc.seed, "planner": info["planner"],
-                            "iterations": info["iterations"], "seconds": info["seconds"],
-                            "value_at_start": float(np.append(world.starts, 0) @ V)})
+    p = api.plan(sc, args.out, force=args.force)
     if not args.quiet:
-        print(f"{info['planner']} plan: {info['iterations']} iterations, {info['seconds']:.3f} s, "
-              f"value at start {float(np.append(world.starts, 0) @ V):.4f}")
-        print(f"plan: {Path(args.out) / 'plan.npz'}")
-    return Path(args.out)
+        print(f"{p.info['planner']} plan: {p.info['iterations']} iterations, "
+              f"{p.info['seconds']:.3f} s, value at start {p.value:.4f}")
+        print(f"plan: {p.path / 'plan.npz'}")
+    return p.path
 
 
 def _sweep(args, sc: Scenario) -> Path:
-    from planner.sweep import make_executor, run_sweep
+    from proactive import api
 
     trials = sc.loop.trials if args.trials is None else args.trials
     if trials < 1:
@@ -229,9 +170,8 @@ def _sweep(args, sc: Scenario) -> Path:
     if args.workers < 1:
         raise ScenarioError(sc.source, "--workers", f"must be >= 1, got {args.workers}")
     out = Path(args.out)
-    executor = make_executor(args.executor, args.workers, args.address)
-    doc = run_sweep(sc, trials, out, executor=executor, progress=not args.quiet,
-                    force=args.force)
+    doc = api.sweep(sc, out, trials, workers=args.workers, executor=args.executor,
+                    address=args.address, force=args.force, progress=not args.quiet)
     if not args.quiet:
         print(f"sweep {doc['scenario']}: {trials} trials x 2 arms, {doc['reused']} runs reused, "
               f"{doc['timings']['total']:.1f} s")
@@ -252,7 +192,7 @@ def _sweep(args, sc: Scenario) -> Path:
 
 
 def _replay(args, sc: Scenario | None = None) -> Path:
-    from sim.replay import serve_replay, write_replay_html
+    from proactive.viz.replay import serve_replay, write_replay_html
 
     if args.serve:
         serve_replay(args.run_dir)
@@ -264,7 +204,7 @@ def _replay(args, sc: Scenario | None = None) -> Path:
 
 
 def _video(args, sc: Scenario | None = None) -> Path:
-    from sim.video import write_video
+    from proactive.viz.video import write_video
 
     out = write_video(args.run_dir, args.out, width=args.width, height=args.height,
                       fps=args.fps, camera=args.camera, batches=args.batches,

@@ -15,10 +15,11 @@ import time
 
 import pytest
 
-from planner.sweep import RAY_MISSING, RayExecutor, SerialExecutor, make_executor, run_sweep
-from scenarios import cli
-from scenarios.config import ScenarioError, load_scenario
-from tests.planner.test_sweep import TWO, kill_after_first_trial, numbers, proactive
+from proactive.runs.sweep import RAY_MISSING, RayExecutor, SerialExecutor, make_executor, run_sweep
+from proactive import cli
+from proactive.config import ScenarioError, load_scenario
+from tests.helpers import proactive
+from tests.runs.test_sweep import TWO, kill_after_first_trial, numbers
 
 pytestmark = pytest.mark.ray
 

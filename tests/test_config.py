@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scenarios.config import (
+from proactive.config import (
     _SPECS,
     Floor,
     Inference,
@@ -26,8 +26,8 @@ from scenarios.config import (
     scenario_from_dict,
     scenario_to_toml,
 )
+from tests.helpers import SCENARIOS
 
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 SHIPPED = sorted(SCENARIOS.glob("*.toml"))
 MINIMAL = "[floor]\nrows = 5\ncols = 5\n"
 

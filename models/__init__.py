@@ -1,0 +1,1 @@
+"""MJCF models, shipped as package data (``importlib.resources.files("proactive.models")``)."""

@@ -1,0 +1,326 @@
+"""The Python API of factory-floor scenario scripts; the ``proactive`` CLI is a thin layer
+over it.
+
+    import proactive
+    sc = proactive.load_scenario("ch4-multi", overrides={"loop.batches": 3})
+    run = proactive.run(sc, out="runs/ch4")
+    run.summary["final_l1"], run.path, run.trajectories["states"], run.posterior["mu"]
+
+Scenarios come from a TOML file, a bundled scenario's name (:func:`builtin_scenarios`), or
+code (``proactive.Scenario(floor=proactive.Floor(rows=5, cols=5), ...)``); all three are
+validated the same way, and every user mistake raises :class:`~proactive.config.ScenarioError`
+with a one-line message ``"<file>: <key>: <problem>"``.  Output folders are written
+atomically: a failed call leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from proactive.config import Scenario, ScenarioError, apply_overrides, scenario_from_dict
+from proactive.config import load_scenario as _load_file
+
+__all__ = ["Plan", "Run", "builtin_scenarios", "infer", "load_scenario", "open_run", "plan",
+           "run", "sweep"]
+
+
+# ----------------------------------------------------------------------------- scenarios
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenario files shipped with the package (``load_scenario(name)``)."""
+    folder = resources.files("proactive.scenarios")
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def _scenario_path(source: str | os.PathLike) -> Path:
+    """``source`` itself when it names a file; else the bundled scenario of that name."""
+    path = Path(source)
+    if path.exists() or path.suffix == ".toml" or len(path.parts) > 1:
+        return path
+    bundled = resources.files("proactive.scenarios") / f"{path.name}.toml"
+    if bundled.is_file():
+        return Path(str(bundled))
+    known = ", ".join(builtin_scenarios())
+    raise ScenarioError(str(source), "-", f"no such scenario file, and no bundled scenario of "
+                        f"that name (bundled: {known})")
+
+
+def load_scenario(source: str | os.PathLike | Mapping[str, Any],
+                  overrides: Mapping[str, Any] | Sequence[str] | None = None,
+                  seed: int | None = None) -> Scenario:
+    """A validated :class:`Scenario` from a TOML file, a bundled scenario's name or a dict.
+
+    ``overrides``: ``{"loop.batches": 3, "floor.obstacles": [12]}`` (Python values), or
+    ``["loop.batches=3"]`` (TOML text, as ``--set`` takes it), applied before validation;
+    ``seed`` replaces the root seed.  Raises ScenarioError on any mistake.
+    """
+    overrides = overrides or ()
+    if isinstance(source, Mapping):
+        raw = apply_overrides(source, overrides)
+        if seed is not None:
+            raw["seed"] = seed
+        return scenario_from_dict(raw)
+    return _load_file(_scenario_path(source), overrides, seed)
+
+
+def _as_scenario(scenario: Scenario | str | os.PathLike) -> Scenario:
+    return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+
+
+# ----------------------------------------------------------------------------- run folders
+
+
+def _npz(path: Path) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as err:
+        raise ScenarioError(str(path), "-", f"not a readable .npz file ({err})") from None
+
+
+@dataclass
+class Run:
+    """A run folder (DESIGN.md §6), as :func:`run` returns it or :func:`open_run` reads it.
+
+    path: the folder.  summary: summary.json (final L1 and error fraction, goal-reach,
+    collision and regret figures, ``batches`` with one dict per batch, ``timings``,
+    ``versions``).  The arrays load on first use: ``trajectories`` (``states`` (D, T+1) or
+    (D, T+1, 2), ``actions1``, ``poses`` for physics runs, ...), ``posterior`` (``mu``,
+    ``nu``, ``pi_hat`` (S, 5), ``pi_true``, ``omega``, the last fit's history).
+    ``scenario`` is the fully resolved scenario the run was made with.
+    """
+
+    path: Path
+    summary: dict = field(repr=False)
+
+    @cached_property
+    def scenario(self) -> Scenario:
+        return _load_file(self.path / "scenario.toml")
+
+    @cached_property
+    def trajectories(self) -> dict[str, np.ndarray]:
+        return _npz(self.path / "trajectories.npz")
+
+    @cached_property
+    def posterior(self) -> dict[str, np.ndarray]:
+        return _npz(self.path / "posterior.npz")
+
+    @property
+    def metrics(self) -> list[dict[str, str]]:
+        """metrics.csv, one dict of strings per batch (summary["batches"] holds the values)."""
+        with open(self.path / "metrics.csv", newline="") as fh:
+            return list(csv.DictReader(fh))
+
+    @property
+    def plots(self) -> Path:
+        """The folder of the run's plots (*.png)."""
+        return self.path / "plots"
+
+    @property
+    def replay_path(self) -> Path | None:
+        """replay.html when the run has one (physics runs), else None."""
+        p = self.path / "replay.html"
+        return p if p.is_file() else None
+
+    def replay(self, html: str | os.PathLike | None = None) -> Path:
+        """Write the self-contained MeshCat page (default ``path/replay.html``); physics runs."""
+        from proactive.viz.replay import write_replay_html
+
+        return write_replay_html(self.path, html)
+
+    def serve_replay(self, ready=None) -> None:
+        """Show the replay live in MeshCat on 127.0.0.1 until interrupted; physics runs."""
+        from proactive.viz.replay import serve_replay
+
+        serve_replay(self.path, ready=ready)
+
+    def video(self, out: str | os.PathLike | None = None, **options) -> Path:
+        """Render the recorded poses to an MP4 (default ``path/video.mp4``); physics runs.
+
+        options: width, height (multiples of 16), fps, camera ("top", "oblique",
+        "track"), batches (1-based), stride, quiet (see proactive.viz.video.write_video).
+        """
+        from proactive.viz.video import write_video
+
+        options.setdefault("quiet", True)
+        return write_video(self.path, out, **options)
+
+
+def open_run(path: str | os.PathLike) -> Run:
+    """The run folder at ``path`` (written by :func:`run`, :func:`infer` or the CLI)."""
+    folder = Path(path)
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError) as err:
+        raise ScenarioError(str(folder), "summary.json", f"not a run folder ({err})") from None
+    return Run(folder, summary)
+
+
+def _progress(sc: Scenario, show: bool):
+    import sys
+
+    from tqdm import tqdm
+
+    batches = sc.loop.algorithm in ("multi", "single", "update")
+    total = sc.inference.max_iterations if sc.inference.estimator == "pgpe" else None
+    desc = (f"{sc.loop.algorithm} batches" if batches
+            else f"fit {sc.inference.estimator}+{sc.inference.likelihood}")
+    return tqdm(total=total, desc=desc, unit="batch" if batches else "it", disable=not show,
+                file=sys.stderr, leave=False, delay=1.0)
+
+
+def _default_out(sc: Scenario) -> Path:
+    return Path("runs") / f"{sc.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _write(sc: Scenario, out_dir: Path, compute, *, force: bool, video: bool,
+           progress: bool) -> Run:
+    from proactive.runs.folder import atomic_folder
+    from proactive.runs.report import write_run
+    from proactive.viz.run_plots import write_run_plots
+
+    t0 = time.perf_counter()
+    with atomic_folder(out_dir, force=force) as tmp:
+        with _progress(sc, progress) as bar:
+            out = compute(bar)
+        out.timings["total"] = time.perf_counter() - t0
+        summary = write_run(tmp, sc, out)
+        write_run_plots(tmp, sc, out)
+        if "poses" in out.extra:  # a physics run: its replay (and video) join the folder
+            from proactive.viz.replay import write_replay_html
+
+            write_replay_html(tmp, tmp / "replay.html")
+            if video:
+                from proactive.viz.video import write_video
+
+                write_video(tmp, tmp / "video.mp4", quiet=not progress)
+    return Run(out_dir, summary)
+
+
+def run(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None = None, *,
+        force: bool = False, video: bool = False, progress: bool = False) -> Run:
+    """Run a scenario's loop end to end and write its run folder; returns the :class:`Run`.
+
+    out: the folder (default ``runs/<name>-<time>``); an existing one is an error unless
+    ``force``.  video: physics runs also write video.mp4 (needs offscreen rendering,
+    checked before the run starts).  progress: a tqdm bar on stderr.
+    """
+    from proactive.planner.algorithms import run_scenario
+
+    sc = _as_scenario(scenario)
+    if video:
+        from proactive.viz.video import check_rendering
+
+        if sc.loop.backend != "physics":
+            raise ScenarioError(sc.source or sc.name, "loop.backend", "a video needs recorded "
+                                "poses: set loop.backend = \"physics\"")
+        check_rendering(sc.source or sc.name)
+    out_dir = Path(out) if out is not None else _default_out(sc)
+    return _write(sc, out_dir, lambda bar: run_scenario(sc, bar), force=force, video=video,
+                  progress=progress)
+
+
+def infer(scenario: Scenario | str | os.PathLike, data: str | os.PathLike | np.ndarray,
+          out: str | os.PathLike, *, force: bool = False, progress: bool = False) -> Run:
+    """Fit robot2's policy to given single-robot trajectories and write a run folder.
+
+    data: a trajectory file (``.npz`` with ``states`` (D, T+1)) or the states array itself.
+    """
+    from proactive.planner.loops import infer_batch
+    from proactive.planner.world import make_floor
+    from proactive.runs.trajectories import check_states, load_trajectories
+
+    sc = _as_scenario(scenario)
+    if sc.robot1 is not None:
+        raise ScenarioError(sc.source or sc.name, "robot1", "infer fits single-robot data; "
+                            "remove the [robot1] section")
+    floor = make_floor(sc.floor)
+    if isinstance(data, np.ndarray):
+        where = "<array>"
+        states = check_states(data, floor, where)
+    else:
+        where = os.fsdecode(data)
+        states = load_trajectories(data, floor)
+
+    def compute(bar):
+        try:
+            return infer_batch(sc, states, bar)
+        except ValueError as err:  # data that no action can produce
+            raise ScenarioError(where, "states", str(err)) from None
+
+    return _write(sc, Path(out), compute, force=force, video=False, progress=progress)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Robot1's plan against robot2's true policy (the oracle's plan).
+
+    V: (S,) values; pi1: (S, 5) robot1's policy over joint states; value: the value at
+    robot1's start distribution; info: planner, iterations, seconds; path: plan.npz's
+    folder when written.
+    """
+
+    V: np.ndarray
+    pi1: np.ndarray
+    value: float
+    info: dict
+    path: Path | None = None
+
+
+def plan(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None = None, *,
+         force: bool = False) -> Plan:
+    """Robot1's plan against robot2's true policy; with ``out``, also plan.npz and summary.json."""
+    from proactive.planner.multi import plan as plan_against
+    from proactive.planner.world import multi_world
+    from proactive.runs.folder import atomic_folder, write_summary
+
+    sc = _as_scenario(scenario)
+    if sc.robot1 is None:
+        raise ScenarioError(sc.source or sc.name, "robot1", "plan needs a [robot1] section")
+    world = multi_world(sc)
+    pi1, V, info = plan_against(world, world.pi2, sc.robot1)
+    value = float(np.append(world.starts, 0) @ V)
+    if out is None:
+        return Plan(V, pi1, value, info)
+    with atomic_folder(out, force=force) as tmp:
+        np.savez_compressed(tmp / "plan.npz", V=V, pi1=pi1)
+        write_summary(tmp, {"scenario": sc.name, "seed": sc.seed, "planner": info["planner"],
+                            "iterations": info["iterations"], "seconds": info["seconds"],
+                            "value_at_start": value})
+    return Plan(V, pi1, value, info, Path(out))
+
+
+def sweep(scenario: Scenario | str | os.PathLike, out: str | os.PathLike,
+          trials: int | None = None, *, workers: int = 1, executor: str = "local",
+          address: str | None = None, force: bool = False, progress: bool = False) -> dict:
+    """Trials of a scenario in its arms on the same seeds; writes and returns sweep.json.
+
+    trials: default the scenario's ``loop.trials``.  workers: parallel runs (1: in this
+    process).  executor: "local" (a process pool) or "ray" (a local Ray instance, or the
+    cluster at ``address``).  Rerunning into the same folder reuses finished trials.
+    """
+    from proactive.runs.sweep import make_executor, run_sweep
+    from proactive.viz.sweep_plots import write_sweep_plots
+
+    sc = _as_scenario(scenario)
+    trials = sc.loop.trials if trials is None else trials
+    if not isinstance(trials, int) or trials < 1:
+        raise ScenarioError(sc.source or sc.name, "trials", f"must be >= 1, got {trials}")
+    if not isinstance(workers, int) or workers < 1:
+        raise ScenarioError(sc.source or sc.name, "workers", f"must be >= 1, got {workers}")
+    doc = run_sweep(sc, trials, Path(out), executor=make_executor(executor, workers, address),
+                    progress=progress, force=force)
+    write_sweep_plots(out, sc, doc)
+    return doc

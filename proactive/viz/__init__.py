@@ -1,0 +1,1 @@
+"""Looking at runs: plots, the MeshCat replay and the MuJoCo video."""

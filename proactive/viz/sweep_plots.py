@@ -1,0 +1,86 @@
+"""The plots of a sweep folder: per-batch curves with 95% bands over trials, mean maps of
+uncertainty and error, and trial 0's inferred policy."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from proactive.config import Scenario
+from proactive.planner.world import make_floor, multi_world, single_world
+from proactive.runs.sweep import ARMS, sweep_records
+from proactive.viz import plots
+
+
+def write_sweep_plots(folder: str | os.PathLike, sc: Scenario, doc: dict) -> None:
+    """Write ``folder/plots/*.png`` for sweep.json ``doc`` (its runs' arrays read from
+    ``folder/trials``), replacing the plots there."""
+    folder = Path(folder)
+    records = sweep_records(folder, doc)
+    aggregates = doc["aggregates"]
+    p = folder / "plots"
+    p.mkdir(parents=True, exist_ok=True)
+    for old in p.glob("*.png"):
+        old.unlink()
+    fl = make_floor(sc.floor)
+    R, C, n = sc.floor.rows, sc.floor.cols, fl.n
+    geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
+    multi = sc.robot1 is not None
+    arms = [a for a in ARMS if a in aggregates]
+    N = {a: aggregates[a]["runs"] for a in arms}
+    x = np.asarray(aggregates[arms[0]]["batch"])
+
+    def band(arm, key):
+        d = aggregates[arm][key]
+        return np.asarray(d["mean"]), np.asarray(d["lo"]), np.asarray(d["hi"])
+
+    for key, ylabel in (("l1", "||pi2 - pi2_hat||_1"), ("error_fraction", "error fraction")):
+        plots.plot_curves(p / f"{key}.png", x, {f"{a} (N={N[a]})": band(a, key) for a in arms},
+                          ylabel=ylabel, title=f"{sc.name}: {key.replace('_', ' ')}, mean "
+                          "and 95% CI over trials")
+    if multi:
+        series = {f"{a} goal reached": band(a, "goal_fraction") for a in arms}
+        series |= {f"{a} collision": band(a, "collision_fraction") for a in arms}
+        plots.plot_curves(p / "goals.png", x, series, ylabel="fraction of the batch's "
+                          "trajectories", ylim=(0, 1.05), title=f"{sc.name}: robot1's task")
+
+    def mean_map(arm, key):
+        maps = [r["arrays"][key] for r in records if r["arm"] == arm and key in r["arrays"]]
+        return np.nan_to_num(np.mean(maps, axis=0)) if maps else None
+
+    label = "mean over robot1's cell and trials" if multi else "mean over trials"
+    om_arm = "active" if "active" in arms else arms[0]
+    plots.plot_heatmap(p / "omega.png", R, C, mean_map(om_arm, "omega_map"), label=label,
+                       title=f"final uncertainty sum_a Omega, {om_arm} arm", **geo)
+    if not multi:
+        plots.plot_heatmap(p / "start_distribution.png", R, C,
+                           mean_map(om_arm, "start_distribution"), label="I0(s)",
+                           title=f"next start distribution (Eq. 4.3), {om_arm} arm", **geo)
+    for arm in arms:
+        plots.plot_heatmap(p / f"error_map_{arm}.png", R, C, mean_map(arm, "error_map"),
+                           label=f"sum_a |pi2 - pi2_hat|, {label}",
+                           title=f"per-cell error of pi2_hat, {arm} arm", **geo)
+    first = next((r for r in records if r["trial"] == 0 and r["arm"] == om_arm
+                  and "pi_hat" in r["arrays"]), None)
+    if first is None:
+        return
+    pi_hat = np.asarray(first["arrays"]["pi_hat"])
+    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck", "repulsive",
+                                                  "attracted") else None
+    title = f"inferred (trial 0, {om_arm} arm)"
+    if multi:
+        w = multi_world(sc)
+        c1 = sc.robot1.start if isinstance(sc.robot1.start, int) else n - 1
+        rows = slice(c1 * n, (c1 + 1) * n)
+        pt, ph = w.pi2[rows].copy(), pi_hat[rows].copy()
+        pt[c1] = ph[c1] = 0.2  # robot2 is never on robot1's cell
+        plots.plot_policy_pair(p / "policy.png", R, C, pt, ph, goal=goal, highlight=c1,
+                               kernels=tuple(int(c) for c in w.centres), **geo,
+                               titles=(f"hidden pi2, robot1 at {c1}", title))
+    else:
+        w = single_world(sc)
+        plots.plot_policy_pair(p / "policy.png", R, C, w.pi2, pi_hat, goal=goal,
+                               kernels=tuple(int(c) for c in w.centres), **geo,
+                               titles=("hidden policy of robot2", title))
