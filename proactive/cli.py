@@ -13,7 +13,8 @@ import sys
 import time
 from pathlib import Path
 
-from proactive.config import Scenario, ScenarioError, load_scenario
+from proactive.api import load_scenario
+from proactive.config import Scenario, ScenarioError
 from proactive.inference.result import FitError
 from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError
 
@@ -26,7 +27,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _scenario_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", help="scenario TOML file")
+    p.add_argument("scenario", help="scenario TOML file, or a bundled scenario's name (ch4-multi)")
     p.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="SECTION.KEY=VALUE",

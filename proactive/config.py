@@ -1,11 +1,15 @@
 """Scenario files: TOML text -> validated, frozen dataclasses (DESIGN.md §6).
 
 This module is the only place that validates a scenario; code downstream trusts a
-:class:`Scenario`.  Every field is checked by one row of a small table (``_SPECS``):
-a parser that takes the raw TOML value and returns the stored value or raises.  Defaults
-come from the dataclasses themselves, except the two that depend on the floor
-(``robot2.goal`` = ``cols - 1``, the north-east corner, and ``robot1.start`` = ``n - 1``).
-Cross-field rules run after every field has passed, in a fixed order.
+:class:`Scenario`.  Each field holds its type, its doc string and its check in one place:
+``_spec(parser, default)`` puts a parser on the field, which takes the raw value (TOML's,
+or a Python value from code) and returns the value to store or raises.  A section checks
+its own fields when it is constructed; the :class:`Scenario` then checks every cell
+against the floor and the rules across fields, in a fixed order.  So a scenario built in
+code (``Scenario(floor=Floor(rows=3, cols=3), ...)``) is refused exactly where the same
+values in a TOML file are.  Two defaults depend on the floor and are filled in by the
+Scenario: ``robot2.goal`` = ``cols - 1`` (the north-east corner) and ``robot1.start`` =
+``n - 1`` (the south-east corner).
 
 Bad input raises :class:`ScenarioError`, whose text is one line
 ``"<file>: <section.key>: <problem>"``.
@@ -18,11 +22,12 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
 import os
 import re
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -58,227 +63,19 @@ class ScenarioError(Exception):
         return type(self), (self.file, self.key, self.problem)
 
 
-# ----------------------------------------------------------------------------- dataclasses
-
-
-@dataclass(frozen=True)
-class Floor:
-    """The factory floor: a rows x cols grid of cells, cell 0 north-west, row-major."""
-
-    rows: int
-    """Number of rows, north to south (>= 1; rows * cols >= 2). Required."""
-    cols: int
-    """Number of columns, west to east (>= 1). Required."""
-    obstacles: tuple[int, ...] = ()
-    """Hazard cells; they are sinks: a robot that enters one stays there forever."""
-    shelves: tuple[int, ...] = ()
-    """Blocking cells: a move into one is a Stay; never occupied."""
-    slip: float = 0.2
-    """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2)."""
-    cell_size: float = 0.5
-    """Side of one cell in metres (physics backend), > 0."""
-
-    @property
-    def n(self) -> int:
-        """Number of cells, rows * cols."""
-        return self.rows * self.cols
-
-
-@dataclass(frozen=True, kw_only=True)
-class Robot2:
-    """The uncontrollable robot: its hidden policy is the ground truth for evaluation."""
-
-    policy: str = "goal"
-    """Hidden policy: goal | repulsive | attracted | stuck | theta (DESIGN.md §4)."""
-    goal: int
-    """robot2's goal cell; when loaded and absent, cols - 1 (the north-east corner)."""
-    temperature: float = 0.0
-    """Softmax temperature of the hidden policy, >= 0; 0 takes the argmax."""
-    gamma: float = 0.9
-    """Discount of robot2's own value iteration, in (0, 1)."""
-    start: int | str = "uniform"
-    """Start cell of every trajectory, or "uniform" over all cells but shelves (hazards
-    included, as in the thesis's Fig. 2.2)."""
-    stuck_cells: tuple[int, ...] = ()
-    """Cells where robot2 Stays with probability 1 (policy "stuck", which needs them)."""
-    kernels: str | tuple[int, ...] = "all"
-    """Centres of the fixed kernels of the theta/repulsive/attracted policies: "all" or cells."""
-    sigma: float = 2.0
-    """Width of those kernels, > 0 (Table 3.1: 2.0)."""
-    mobile_sigma: float = 1.0
-    """Width of the mobile kernel centred on robot1, > 0 (Table 3.1: 1.0)."""
-    mobile_theta: tuple[float, ...] = (0.0, -0.9, -0.9, -0.9, -0.9)
-    """Mobile-kernel weights for Stay, North, South, East, West (Table 3.1); 5 numbers."""
-    theta: tuple[float, ...] | None = None
-    """Policy "theta": K*5 weights, kernel-major (index l*5 + a), K = number of kernels."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class Robot1:
-    """The controllable robot (two-robot scenarios only)."""
-
-    start: int | str
-    """Start cell, or "uniform" (with robot2's start, uniform over distinct cell pairs);
-    when loaded and absent, n - 1 (the south-east corner)."""
-    goal: int = 0
-    """Goal cell: reward 1 for Stay on it."""
-    planner: str = "em"
-    """Planner: em (Toussaint & Storkey) | vi (value iteration)."""
-    gamma: float = 0.9
-    """Discount, in (0, 1) (Table 3.2: 0.9)."""
-    em_iterations: int = 100
-    """EM iterations Z, >= 1 (Table 3.2: 100)."""
-    horizon: int = 15
-    """EM planning horizon H, >= 1 (Table 3.2: 15)."""
-    em_tolerance: float = 1e-3
-    """EM stops early once an iteration raises the reward likelihood by less than this
-    fraction of it, >= 0 (0: always Z iterations, as the thesis; its scenarios set 0)."""
-
-
-@dataclass(frozen=True)
-class Inference:
-    """How robot1 infers robot2's policy (Ch. 2 and 4)."""
-
-    kernels: str | tuple[int, ...] = "all"
-    """Centres of the fixed Gaussian kernels: "all" (every cell) or a list of cells."""
-    sigma: float | tuple[float, ...] = 1.1
-    """Kernel width sigma_l, > 0 (Table 2.2: 1.1): one number for every kernel, or one per
-    kernel listed in ``kernels`` (kernels of several sizes, App. A.2)."""
-    mobile_kernel: bool = False
-    """Add the mobile kernel centred on robot1's cell (§3.2.1); needs [robot1]."""
-    mobile_sigma: float = 2.0
-    """Width of the mobile kernel, > 0."""
-    temperature: float = 0.1
-    """Temperature kappa of the inferred policy (Eq. 2.4), > 0."""
-    likelihood: str = "exact"
-    """exact (hidden action summed out) | outcome (the thesis's Eq. 2.10)."""
-    estimator: str = "laplace"
-    """laplace (MAP + curvature) | pgpe (the thesis's Sect. 2.3.1)."""
-    samples: int = 5000
-    """PGPE samples m per iteration, >= 1."""
-    step: float | str = 1e-5
-    """PGPE step lambda, > 0, or "auto" (Eq. 4.4)."""
-    step_scale: float = 10.0
-    """Gamma of Eq. 4.4 (used when step = "auto"), > 0."""
-    momentum: float = 0.0
-    """PGPE momentum eta, in [0, 1)."""
-    mu0: float = 0.0
-    """Prior / initial parameter mean."""
-    nu0: float = 1.0
-    """Prior / initial parameter standard deviation, > 0."""
-    nu_min: float = 0.2
-    """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
-    history: int = 60
-    """Moving-average buffer Lambda of HIST(L), >= 1."""
-    tolerance: float = 0.001
-    """Termination when the change of HIST(L) is below zeta, >= 0."""
-    min_iterations: int = 120
-    """Iterations before termination may trigger, >= 1."""
-    max_iterations: int = 5000
-    """Hard cap on iterations, >= min_iterations."""
-    known_threshold: float = 0.4
-    """vartheta of Eq. 4.2: a parameter is unknown when nu_w > vartheta, >= 0."""
-    prior_start: bool = True
-    """laplace + exact: also start Newton from the prior mean (theta = mu0), besides the
-    outcome fit and the last posterior, and keep the best posterior of all starts (false:
-    faster, but on ch2 and ch4-multi it ends in worse modes; see EXPERIMENTS.md)."""
-
-
-@dataclass(frozen=True)
-class Loop:
-    """The closed loop around inference (Alg. 1, 3, 4, or one batch of data)."""
-
-    algorithm: str = "batch"
-    """single (Alg. 1) | update (Alg. 3) | multi (Alg. 4, needs [robot1]) | batch (one data set)."""
-    batches: int = 1
-    """Number of batches B, >= 1."""
-    trajectories: int = 5000
-    """Trajectories per batch, >= 1."""
-    length: int = 10
-    """Steps per trajectory tau, >= 1."""
-    active: bool = True
-    """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
-    bonus: str = "variance"
-    """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
-    parameters) | info (expected information gain about theta from robot2's next move) |
-    variance (expected reduction of the policy's posterior variance summed over states)."""
-    bonus_weight: float = 1.0
-    """epsilon of Eq. 4.5, >= 0."""
-    backend: str = "discrete"
-    """discrete (sampled T) | physics (MuJoCo)."""
-    trials: int = 1
-    """Independent trials (sweeps), >= 1."""
-
-
-@dataclass(frozen=True)
-class Physics:
-    """The MuJoCo backend (loop.backend = "physics" and ``calibrate``); see sim/physics.py."""
-
-    move_time: float = 1.0
-    """Seconds one grid move takes (departure, drive, settling), > 0."""
-    timestep: float = 0.005
-    """Physics step in seconds, > 0 and at most move_time / 20."""
-    frame_rate: float = 20.0
-    """Rate (Hz) at which robot poses are recorded for replays, > 0 and at most 1 / timestep."""
-    max_force: float = 100.0
-    """Force limit (N) of each drive axis of a robot, > 0."""
-    disturbance: float = 1.0
-    """Scale of the slip shove, >= 0: 1 is the shove sized to carry a robot into the
-    perpendicular neighbour cell (it happens with probability floor.slip); 0 turns slips off."""
-    noise: float = 0.05
-    """Standard deviation of the small random force on every robot, as a fraction of
-    max_force, >= 0."""
-    calibration_samples: int = 800
-    """Physics moves per (cell class, action) when calibrating T, >= 1 (800 gives +-0.03 on
-    interior rates at 95%)."""
-    threads: int = 0
-    """Simulation threads (one MjData each), >= 0; 0 uses one per CPU core."""
-    cache: str = "~/.cache/proactive/calibration"
-    """Folder of cached calibrations (keyed by a hash of floor and physics); "" disables."""
-    robot_xml: str = ""
-    """The robot MJCF (a path; relative paths start at the working directory); "" is the
-    bundled models/robot.xml."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class Scenario:
-    """One fully resolved scenario."""
-
-    name: str = "scenario"
-    """Run-folder prefix; when loaded and absent, the file's stem."""
-    seed: int = 0
-    """Root seed of every random stream, >= 0."""
-    floor: Floor
-    """The floor."""
-    robot2: Robot2
-    """The uncontrollable robot."""
-    robot1: Robot1 | None = None
-    """The controllable robot; None in single-robot scenarios."""
-    inference: Inference = Inference()
-    """Inference settings."""
-    loop: Loop = Loop()
-    """Loop settings."""
-    physics: Physics = Physics()
-    """Physics backend settings."""
-    source: str = field(default="", compare=False)
-    """The path the scenario was read from ("" for a dict); not part of equality."""
-
-
-def resolve_kernels(kernels: str | Sequence[int], n: int) -> tuple[int, ...]:
-    """Kernel centre cells: every cell for "all", else the given cells."""
-    return tuple(range(n)) if kernels == "all" else tuple(kernels)
-
-
 # ----------------------------------------------------------------------------- parsers
-# A parser takes (raw value, env) and returns the value to store or raises _Bad(problem).
-# env maps dotted keys already parsed ("floor.rows", ...) to their values.
+# A parser takes (raw value, floor) and returns the value to store or raises _Bad(problem).
+# floor is the scenario's Floor section, or None while a section checks itself alone (then
+# cells are checked for type only; the Scenario checks them against its floor).
 
 
 class _Bad(Exception):
     """One value's problem; the caller adds file and key."""
 
 
-Parser = Callable[[Any, Mapping[str, Any]], Any]
+Parser = Callable[[Any, Any], Any]
+CODE = "<code>"
+"""The file named in messages about a scenario built in code."""
 
 
 def _one_line(text: str) -> str:
@@ -303,11 +100,18 @@ def _show(v: Any) -> str:
 
 
 def _is_int(v: Any) -> bool:
-    return type(v) is int
+    """An integer, not a boolean (NumPy integers count)."""
+    return isinstance(v, numbers.Integral) and not isinstance(v, bool)
 
 
 def _is_num(v: Any) -> bool:
-    return type(v) in (int, float)
+    """A real number, not a boolean (NumPy numbers count)."""
+    return isinstance(v, numbers.Real) and not isinstance(v, bool)
+
+
+def _is_list(v: Any) -> bool:
+    """An array: TOML gives lists, code may give tuples."""
+    return isinstance(v, (list, tuple))
 
 
 def _bounds(gt=None, ge=None, lt=None, le=None) -> str:
@@ -335,7 +139,7 @@ def _integer(ge: int | None = None) -> Parser:
             raise _Bad(f"must be an integer{' ' * bool(rng)}{rng}, got {_show(v)}")
         if not _in_bounds(v, ge=ge):
             raise _Bad(f"must be {rng}, got {v}")
-        return v
+        return int(v)
     return parse
 
 
@@ -352,7 +156,7 @@ def _number(gt=None, ge=None, lt=None, le=None) -> Parser:
 
 
 def _boolean(v, env):
-    if type(v) is not bool:
+    if not isinstance(v, bool):
         raise _Bad(f"must be true or false, got {_show(v)}")
     return v
 
@@ -380,14 +184,10 @@ def _text(v, env):
     return v
 
 
-def _n(env: Mapping[str, Any]) -> int:
-    return env["floor.rows"] * env["floor.cols"]
-
-
-def _on_floor(c: int, env) -> int:
-    n = _n(env)
-    if not 0 <= c < n:
-        raise _Bad(f"cell {c} is off the floor (cells are 0..{n - 1})")
+def _on_floor(c, floor) -> int:
+    c = int(c)
+    if floor is not None and not 0 <= c < floor.n:
+        raise _Bad(f"cell {c} is off the floor (cells are 0..{floor.n - 1})")
     return c
 
 
@@ -399,7 +199,7 @@ def _cell(v, env):
 
 def _cells(nonempty: bool = False) -> Parser:
     def parse(v, env):
-        if not isinstance(v, list) or not all(_is_int(c) for c in v):
+        if not _is_list(v) or not all(_is_int(c) for c in v):
             raise _Bad(f"must be an array of cells (integers), got {_show(v)}")
         if nonempty and not v:
             raise _Bad("must not be empty")
@@ -409,7 +209,7 @@ def _cells(nonempty: bool = False) -> Parser:
             if c in seen:
                 raise _Bad(f"cell {c} is listed twice")
             seen.add(c)
-        return tuple(v)
+        return tuple(int(c) for c in v)
     return parse
 
 
@@ -429,7 +229,7 @@ def _cells_or(word: str) -> Parser:
     def parse(v, env):
         if v == word:
             return word
-        if not isinstance(v, list):
+        if not _is_list(v):
             raise _Bad(f'must be an array of cells or "{word}", got {_show(v)}')
         return cells(v, env)
     return parse
@@ -448,7 +248,7 @@ def _number_or(word: str, gt: float) -> Parser:
 
 
 def _finite_list(v: Any) -> bool:
-    return isinstance(v, list) and all(_is_num(x) and math.isfinite(x) for x in v)
+    return _is_list(v) and all(_is_num(x) and math.isfinite(x) for x in v)
 
 
 def _floats(length: int) -> Parser:
@@ -463,7 +263,7 @@ def _theta(v, env):
     """A flat array of numbers, or an array of arrays of 5 numbers (one per kernel)."""
     if _finite_list(v):
         return tuple(float(x) for x in v)
-    if isinstance(v, list) and all(_finite_list(r) and len(r) == N_ACTIONS for r in v):
+    if _is_list(v) and all(_finite_list(r) and len(r) == N_ACTIONS for r in v):
         return tuple(float(x) for r in v for x in r)
     raise _Bad(f"must be an array of finite numbers or an array of arrays of {N_ACTIONS} "
                f"numbers, got {_show(v)}")
@@ -483,57 +283,296 @@ _POSITIVE = _number(gt=0)
 _NONNEG = _number(ge=0)
 _COUNT = _integer(ge=1)
 
-_SPECS: dict[type, dict[str, Parser]] = {
-    Scenario: {"name": _name, "seed": _integer(ge=0)},
-    Floor: {
-        "rows": _COUNT, "cols": _COUNT, "obstacles": _cells(), "shelves": _cells(),
-        "slip": _number(ge=0, le=1), "cell_size": _POSITIVE,
-    },
-    Robot2: {
-        "policy": _choice(*POLICIES), "goal": _cell, "temperature": _NONNEG,
-        "gamma": _UNIT_OPEN, "start": _cell_or("uniform"), "stuck_cells": _cells(),
-        "kernels": _cells_or("all"), "sigma": _POSITIVE, "mobile_sigma": _POSITIVE,
-        "mobile_theta": _floats(N_ACTIONS), "theta": _theta,
-    },
-    Robot1: {
-        "start": _cell_or("uniform"), "goal": _cell, "planner": _choice(*PLANNERS),
-        "gamma": _UNIT_OPEN,
-        "em_iterations": _COUNT, "horizon": _COUNT, "em_tolerance": _NONNEG,
-    },
-    Inference: {
-        "kernels": _cells_or("all"), "sigma": _widths, "mobile_kernel": _boolean,
-        "mobile_sigma": _POSITIVE, "temperature": _POSITIVE,
-        "likelihood": _choice(*LIKELIHOODS), "estimator": _choice(*ESTIMATORS),
-        "samples": _COUNT, "step": _number_or("auto", gt=0), "step_scale": _POSITIVE,
-        "momentum": _number(ge=0, lt=1), "mu0": _number(), "nu0": _POSITIVE,
-        "nu_min": _NONNEG, "history": _COUNT, "tolerance": _NONNEG,
-        "min_iterations": _COUNT, "max_iterations": _COUNT, "known_threshold": _NONNEG,
-        "prior_start": _boolean,
-    },
-    Loop: {
-        "algorithm": _choice(*ALGORITHMS), "batches": _COUNT, "trajectories": _COUNT,
-        "length": _COUNT, "active": _boolean, "bonus": _choice(*BONUSES),
-        "bonus_weight": _NONNEG, "backend": _choice(*BACKENDS), "trials": _COUNT,
-    },
-    Physics: {
-        "move_time": _POSITIVE, "timestep": _POSITIVE, "frame_rate": _POSITIVE,
-        "max_force": _POSITIVE, "disturbance": _NONNEG, "noise": _NONNEG,
-        "calibration_samples": _COUNT, "threads": _integer(ge=0), "cache": _text,
-        "robot_xml": _text,
-    },
-}
-"""Per dataclass: its file keys, in validation order, and their parsers."""
+
+
+def _spec(parse: Parser, default: Any = MISSING):
+    """A dataclass field whose value ``parse`` checks (and normalises) on construction."""
+    return field(default=default, metadata={"parse": parse})
+
+
+class _Section:
+    """Checks its fields on construction, each by the parser on its field.  Cells are
+    checked against the floor later, by the Scenario that holds the section."""
+
+    SECTION = ""
+    """The scenario table this section is ("floor", "robot2", ...)."""
+
+    def __post_init__(self) -> None:
+        _check_fields(self, None)
+
+
+def _check_fields(obj, floor, file: str = CODE) -> None:
+    """Run each field's parser on its value and store what it returns; a field that is
+    None by default may stay None.  A problem raises ScenarioError(file, section.key)."""
+    for f in fields(obj):
+        parse = f.metadata.get("parse")
+        v = getattr(obj, f.name)
+        if parse is None or (v is None and f.default is None):
+            continue
+        try:
+            value = parse(v, floor)
+        except _Bad as err:
+            raise ScenarioError(file, _dotted(obj.SECTION, f.name), str(err)) from None
+        object.__setattr__(obj, f.name, value)
+
+
+# ----------------------------------------------------------------------------- dataclasses
+
+
+@dataclass(frozen=True)
+class Floor(_Section):
+    """The factory floor: a rows x cols grid of cells, cell 0 north-west, row-major."""
+
+    SECTION = "floor"
+
+    rows: int = _spec(_COUNT)
+    """Number of rows, north to south (>= 1; rows * cols >= 2). Required."""
+    cols: int = _spec(_COUNT)
+    """Number of columns, west to east (>= 1). Required."""
+    obstacles: tuple[int, ...] = _spec(_cells(), ())
+    """Hazard cells; they are sinks: a robot that enters one stays there forever."""
+    shelves: tuple[int, ...] = _spec(_cells(), ())
+    """Blocking cells: a move into one is a Stay; never occupied."""
+    slip: float = _spec(_number(ge=0, le=1), 0.2)
+    """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2)."""
+    cell_size: float = _spec(_POSITIVE, 0.5)
+    """Side of one cell in metres (physics backend), > 0."""
+
+    @property
+    def n(self) -> int:
+        """Number of cells, rows * cols."""
+        return self.rows * self.cols
+
+
+@dataclass(frozen=True)
+class Robot2(_Section):
+    """The uncontrollable robot: its hidden policy is the ground truth for evaluation."""
+
+    SECTION = "robot2"
+
+    policy: str = _spec(_choice(*POLICIES), "goal")
+    """Hidden policy: goal | repulsive | attracted | stuck | theta (DESIGN.md §4)."""
+    goal: int | None = _spec(_cell, None)
+    """robot2's goal cell; None (absent) is cols - 1, the north-east corner."""
+    temperature: float = _spec(_NONNEG, 0.0)
+    """Softmax temperature of the hidden policy, >= 0; 0 takes the argmax."""
+    gamma: float = _spec(_UNIT_OPEN, 0.9)
+    """Discount of robot2's own value iteration, in (0, 1)."""
+    start: int | str = _spec(_cell_or("uniform"), "uniform")
+    """Start cell of every trajectory, or "uniform" over all cells but shelves (hazards
+    included, as in the thesis's Fig. 2.2)."""
+    stuck_cells: tuple[int, ...] = _spec(_cells(), ())
+    """Cells where robot2 Stays with probability 1 (policy "stuck", which needs them)."""
+    kernels: str | tuple[int, ...] = _spec(_cells_or("all"), "all")
+    """Centres of the fixed kernels of the theta/repulsive/attracted policies: "all" or cells."""
+    sigma: float = _spec(_POSITIVE, 2.0)
+    """Width of those kernels, > 0 (Table 3.1: 2.0)."""
+    mobile_sigma: float = _spec(_POSITIVE, 1.0)
+    """Width of the mobile kernel centred on robot1, > 0 (Table 3.1: 1.0)."""
+    mobile_theta: tuple[float, ...] = _spec(_floats(N_ACTIONS), (0.0, -0.9, -0.9, -0.9, -0.9))
+    """Mobile-kernel weights for Stay, North, South, East, West (Table 3.1); 5 numbers."""
+    theta: tuple[float, ...] | None = _spec(_theta, None)
+    """Policy "theta": K*5 weights, kernel-major (index l*5 + a), K = number of kernels."""
+
+
+@dataclass(frozen=True)
+class Robot1(_Section):
+    """The controllable robot (two-robot scenarios only)."""
+
+    SECTION = "robot1"
+
+    start: int | str | None = _spec(_cell_or("uniform"), None)
+    """Start cell, or "uniform" (with robot2's start, uniform over distinct cell pairs);
+    None (absent) is n - 1, the south-east corner."""
+    goal: int = _spec(_cell, 0)
+    """Goal cell: reward 1 for Stay on it."""
+    planner: str = _spec(_choice(*PLANNERS), "em")
+    """Planner: em (Toussaint & Storkey) | vi (value iteration)."""
+    gamma: float = _spec(_UNIT_OPEN, 0.9)
+    """Discount, in (0, 1) (Table 3.2: 0.9)."""
+    em_iterations: int = _spec(_COUNT, 100)
+    """EM iterations Z, >= 1 (Table 3.2: 100)."""
+    horizon: int = _spec(_COUNT, 15)
+    """EM planning horizon H, >= 1 (Table 3.2: 15)."""
+    em_tolerance: float = _spec(_NONNEG, 1e-3)
+    """EM stops early once an iteration raises the reward likelihood by less than this
+    fraction of it, >= 0 (0: always Z iterations, as the thesis; its scenarios set 0)."""
+
+
+@dataclass(frozen=True)
+class Inference(_Section):
+    """How robot1 infers robot2's policy (Ch. 2 and 4)."""
+
+    SECTION = "inference"
+
+    kernels: str | tuple[int, ...] = _spec(_cells_or("all"), "all")
+    """Centres of the fixed Gaussian kernels: "all" (every cell) or a list of cells."""
+    sigma: float | tuple[float, ...] = _spec(_widths, 1.1)
+    """Kernel width sigma_l, > 0 (Table 2.2: 1.1): one number for every kernel, or one per
+    kernel listed in ``kernels`` (kernels of several sizes, App. A.2)."""
+    mobile_kernel: bool = _spec(_boolean, False)
+    """Add the mobile kernel centred on robot1's cell (§3.2.1); needs [robot1]."""
+    mobile_sigma: float = _spec(_POSITIVE, 2.0)
+    """Width of the mobile kernel, > 0."""
+    temperature: float = _spec(_POSITIVE, 0.1)
+    """Temperature kappa of the inferred policy (Eq. 2.4), > 0."""
+    likelihood: str = _spec(_choice(*LIKELIHOODS), "exact")
+    """exact (hidden action summed out) | outcome (the thesis's Eq. 2.10)."""
+    estimator: str = _spec(_choice(*ESTIMATORS), "laplace")
+    """laplace (MAP + curvature) | pgpe (the thesis's Sect. 2.3.1)."""
+    samples: int = _spec(_COUNT, 5000)
+    """PGPE samples m per iteration, >= 1."""
+    step: float | str = _spec(_number_or("auto", gt=0), 1e-5)
+    """PGPE step lambda, > 0, or "auto" (Eq. 4.4)."""
+    step_scale: float = _spec(_POSITIVE, 10.0)
+    """Gamma of Eq. 4.4 (used when step = "auto"), > 0."""
+    momentum: float = _spec(_number(ge=0, lt=1), 0.0)
+    """PGPE momentum eta, in [0, 1)."""
+    mu0: float = _spec(_number(), 0.0)
+    """Prior / initial parameter mean."""
+    nu0: float = _spec(_POSITIVE, 1.0)
+    """Prior / initial parameter standard deviation, > 0."""
+    nu_min: float = _spec(_NONNEG, 0.2)
+    """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
+    history: int = _spec(_COUNT, 60)
+    """Moving-average buffer Lambda of HIST(L), >= 1."""
+    tolerance: float = _spec(_NONNEG, 0.001)
+    """Termination when the change of HIST(L) is below zeta, >= 0."""
+    min_iterations: int = _spec(_COUNT, 120)
+    """Iterations before termination may trigger, >= 1."""
+    max_iterations: int = _spec(_COUNT, 5000)
+    """Hard cap on iterations, >= min_iterations."""
+    known_threshold: float = _spec(_NONNEG, 0.4)
+    """vartheta of Eq. 4.2: a parameter is unknown when nu_w > vartheta, >= 0."""
+    prior_start: bool = _spec(_boolean, True)
+    """laplace + exact: also start Newton from the prior mean (theta = mu0), besides the
+    outcome fit and the last posterior, and keep the best posterior of all starts (false:
+    faster, but on ch2 and ch4-multi it ends in worse modes; see EXPERIMENTS.md)."""
+
+
+@dataclass(frozen=True)
+class Loop(_Section):
+    """The closed loop around inference (Alg. 1, 3, 4, or one batch of data)."""
+
+    SECTION = "loop"
+
+    algorithm: str = _spec(_choice(*ALGORITHMS), "batch")
+    """single (Alg. 1) | update (Alg. 3) | multi (Alg. 4, needs [robot1]) | batch (one data set)."""
+    batches: int = _spec(_COUNT, 1)
+    """Number of batches B, >= 1."""
+    trajectories: int = _spec(_COUNT, 5000)
+    """Trajectories per batch, >= 1."""
+    length: int = _spec(_COUNT, 10)
+    """Steps per trajectory tau, >= 1."""
+    active: bool = _spec(_boolean, True)
+    """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
+    bonus: str = _spec(_choice(*BONUSES), "variance")
+    """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
+    parameters) | info (expected information gain about theta from robot2's next move) |
+    variance (expected reduction of the policy's posterior variance summed over states)."""
+    bonus_weight: float = _spec(_NONNEG, 1.0)
+    """epsilon of Eq. 4.5, >= 0."""
+    backend: str = _spec(_choice(*BACKENDS), "discrete")
+    """discrete (sampled T) | physics (MuJoCo)."""
+    trials: int = _spec(_COUNT, 1)
+    """Independent trials (sweeps), >= 1."""
+
+
+@dataclass(frozen=True)
+class Physics(_Section):
+    """The MuJoCo backend (loop.backend = "physics" and ``calibrate``); see sim/physics.py."""
+
+    SECTION = "physics"
+
+    move_time: float = _spec(_POSITIVE, 1.0)
+    """Seconds one grid move takes (departure, drive, settling), > 0."""
+    timestep: float = _spec(_POSITIVE, 0.005)
+    """Physics step in seconds, > 0 and at most move_time / 20."""
+    frame_rate: float = _spec(_POSITIVE, 20.0)
+    """Rate (Hz) at which robot poses are recorded for replays, > 0 and at most 1 / timestep."""
+    max_force: float = _spec(_POSITIVE, 100.0)
+    """Force limit (N) of each drive axis of a robot, > 0."""
+    disturbance: float = _spec(_NONNEG, 1.0)
+    """Scale of the slip shove, >= 0: 1 is the shove sized to carry a robot into the
+    perpendicular neighbour cell (it happens with probability floor.slip); 0 turns slips off."""
+    noise: float = _spec(_NONNEG, 0.05)
+    """Standard deviation of the small random force on every robot, as a fraction of
+    max_force, >= 0."""
+    calibration_samples: int = _spec(_COUNT, 800)
+    """Physics moves per (cell class, action) when calibrating T, >= 1 (800 gives +-0.03 on
+    interior rates at 95%)."""
+    threads: int = _spec(_integer(ge=0), 0)
+    """Simulation threads (one MjData each), >= 0; 0 uses one per CPU core."""
+    cache: str = _spec(_text, "~/.cache/proactive/calibration")
+    """Folder of cached calibrations (keyed by a hash of floor and physics); "" disables."""
+    robot_xml: str = _spec(_text, "")
+    """The robot MJCF (a path; relative paths start at the working directory); "" is the
+    bundled models/robot.xml."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """One fully resolved scenario; constructing one validates it (ScenarioError)."""
+
+    SECTION = ""
+
+    name: str = _spec(_name, "scenario")
+    """Run-folder prefix; when loaded and absent, the file's stem."""
+    seed: int = _spec(_integer(ge=0), 0)
+    """Root seed of every random stream, >= 0."""
+    floor: Floor
+    """The floor."""
+    robot2: Robot2 = Robot2()
+    """The uncontrollable robot."""
+    robot1: Robot1 | None = None
+    """The controllable robot; None in single-robot scenarios."""
+    inference: Inference = Inference()
+    """Inference settings."""
+    loop: Loop = Loop()
+    """Loop settings."""
+    physics: Physics = Physics()
+    """Physics backend settings."""
+    source: str = field(default="", compare=False)
+    """The path the scenario was read from ("" for a dict); not part of equality."""
+
+    def __post_init__(self) -> None:
+        file = self.source or CODE
+        for section, cls in _SECTION_TYPES.items():
+            obj = getattr(self, section)
+            if not isinstance(obj, cls) and not (obj is None and section == "robot1"):
+                raise ScenarioError(file, section, f"must be a {cls.__name__}, got "
+                                    f"{type(obj).__name__}")
+        f = self.floor
+        filled = set()
+        if self.robot2.goal is None:
+            object.__setattr__(self, "robot2", replace(self.robot2, goal=f.cols - 1))
+            filled.add("robot2.goal")
+        if self.robot1 is not None and self.robot1.start is None:
+            object.__setattr__(self, "robot1", replace(self.robot1, start=f.n - 1))
+            filled.add("robot1.start")
+        _check_fields(self, f, file)
+        for section in SECTIONS:
+            obj = getattr(self, section)
+            if obj is not None:
+                _check_fields(obj, f, file)
+        _cross_checks(self, file, filled)
+
+
+def resolve_kernels(kernels: str | Sequence[int], n: int) -> tuple[int, ...]:
+    """Kernel centre cells: every cell for "all", else the given cells."""
+    return tuple(range(n)) if kernels == "all" else tuple(kernels)
+
 
 _SECTION_TYPES: dict[str, type] = {
     "floor": Floor, "robot2": Robot2, "robot1": Robot1, "inference": Inference, "loop": Loop,
     "physics": Physics,
 }
 
-_FLOOR_DEFAULTS: dict[str, Callable[[Mapping[str, Any]], Any]] = {
-    "robot2.goal": lambda env: env["floor.cols"] - 1,
-    "robot1.start": lambda env: _n(env) - 1,
+_SPECS: dict[type, dict[str, Parser]] = {
+    cls: {f.name: f.metadata["parse"] for f in fields(cls) if "parse" in f.metadata}
+    for cls in (Scenario, *_SECTION_TYPES.values())
 }
-"""Defaults that depend on the floor (dotted key -> env -> value)."""
+"""Per dataclass: its keys, in field (and validation) order, and their parsers."""
 
 
 # ----------------------------------------------------------------------------- validation
@@ -556,38 +595,20 @@ def _table(file: str, key: str, v: Any) -> Mapping[str, Any]:
     return v
 
 
-def _parse_fields(cls: type, section: str, raw: Mapping[str, Any], file: str,
-                 env: dict[str, Any], filled: set[str],
-                 defaults: Mapping[str, Any] | None = None) -> dict:
-    """Check keys, then parse each field of cls in table order.
-
-    Each value is also recorded in env under its dotted key; keys that took their
-    default are added to filled.
-    """
-    spec = _SPECS[cls]
+def _section(cls: type, section: str, raw: Mapping[str, Any], file: str):
+    """The section ``cls`` of a scenario table: unknown and missing keys, then the fields'
+    own checks (as ScenarioError naming ``file``)."""
+    known = list(_SPECS[cls])
     for key in raw:
-        if key not in spec:
-            raise _unknown(file, section, key, list(spec))
-    defaults = {**{f.name: f.default for f in fields(cls) if f.default is not MISSING},
-                **(defaults or {})}
-    values = {}
-    for key, parse in spec.items():
-        dotted = _dotted(section, key)
-        if key in raw:
-            try:
-                value = parse(raw[key], env)
-            except _Bad as err:
-                raise ScenarioError(file, dotted, str(err)) from None
-        elif dotted in _FLOOR_DEFAULTS:
-            value = _FLOOR_DEFAULTS[dotted](env)
-        elif key in defaults:
-            value = defaults[key]
-        else:
-            raise ScenarioError(file, dotted, "missing (required)")
-        if key not in raw:
-            filled.add(dotted)
-        values[key] = env[dotted] = value
-    return values
+        if key not in known:
+            raise _unknown(file, section, key, known)
+    for f in fields(cls):
+        if f.default is MISSING and f.name not in raw:
+            raise ScenarioError(file, _dotted(section, f.name), "missing (required)")
+    try:
+        return cls(**raw)
+    except ScenarioError as err:
+        raise ScenarioError(file, err.key, err.problem) from None
 
 
 def _free(file: str, key: str, cell: int, floor: Floor, filled: set[str]) -> None:
@@ -669,20 +690,18 @@ def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario
     for key in raw:
         if key not in _SPECS[Scenario] and key not in _SECTION_TYPES:
             raise _unknown(file, "", key, [*_SPECS[Scenario], *SECTIONS])
-    env: dict[str, Any] = {}
-    filled: set[str] = set()
-    top = {k: v for k, v in raw.items() if k in _SPECS[Scenario]}
-    values = _parse_fields(Scenario, "", top, file, env, filled,
-                           {"name": Path(file).stem if is_path else "scenario"})
     if "floor" not in raw:
         raise ScenarioError(file, "floor", "missing required section [floor] (rows and cols)")
+    values: dict[str, Any] = {"name": Path(file).stem if is_path else "scenario"}
+    values |= {k: v for k, v in raw.items() if k in _SPECS[Scenario]}
     for section, cls in _SECTION_TYPES.items():
         if section in raw or section != "robot1":  # [robot1] is the one optional section
             table = _table(file, section, raw.get(section, {}))
-            values[section] = cls(**_parse_fields(cls, section, table, file, env, filled))
-    s = Scenario(**values, source=file if is_path else "")
-    _cross_checks(s, file, filled)
-    return s
+            values[section] = _section(cls, section, table, file)
+    try:
+        return Scenario(**values, source=file if is_path else "")
+    except ScenarioError as err:
+        raise ScenarioError(file, err.key, err.problem) from None
 
 
 # ----------------------------------------------------------------------------- files and --set
@@ -711,19 +730,31 @@ def _override_value(text: str) -> Any:
     return doc["v"] if list(doc) == ["v"] else text
 
 
-def apply_overrides(raw: Mapping[str, Any], overrides: Sequence[str],
-                    file: str = "<dict>") -> dict:
-    """A copy of raw with each "section.key=value" (or "name=x", "seed=3") applied in order.
-
-    A malformed override raises ScenarioError with file "--set"; the values themselves
-    are validated later, with the rest of the scenario.
-    """
-    out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in raw.items()}
+def _override_items(overrides: Mapping[str, Any] | Sequence[str]) -> list[tuple[str, Any]]:
+    """(dotted key, value) pairs: a mapping's values as they are; each "section.key=value"
+    string's value parsed as TOML (a bare word stays a string)."""
+    if isinstance(overrides, Mapping):
+        return [(str(k).strip(), v) for k, v in overrides.items()]
+    items = []
     for item in [overrides] if isinstance(overrides, str) else overrides:
         key, eq, text = str(item).partition("=")
         key = key.strip()
         if not eq or not key:
             raise ScenarioError("--set", key or "-", f"expected section.key=value, got {item!r}")
+        items.append((key, _override_value(text.strip())))
+    return items
+
+
+def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any] | Sequence[str],
+                    file: str = "<dict>") -> dict:
+    """A copy of raw with each override applied in order: "section.key=value" strings (or
+    "name=x", "seed=3"), as ``--set`` takes them, or a mapping {"section.key": value}.
+
+    A malformed override raises ScenarioError with file "--set"; the values themselves
+    are validated later, with the rest of the scenario.
+    """
+    out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in raw.items()}
+    for key, value in _override_items(overrides):
         parts = key.split(".")
         if len(parts) == 1:
             if key in SECTIONS:
@@ -732,7 +763,7 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Sequence[str],
             if key not in _SPECS[Scenario]:
                 raise ScenarioError("--set", key, "unknown top-level key (top-level keys: "
                                     f"{', '.join(_SPECS[Scenario])})")
-            out[key] = _override_value(text.strip())
+            out[key] = value
             continue
         section, name = parts[0], ".".join(parts[1:])
         if section not in _SECTION_TYPES:
@@ -742,11 +773,11 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Sequence[str],
             raise _unknown("--set", section, name, list(_SPECS[_SECTION_TYPES[section]]))
         table = out.setdefault(section, {})
         _table(file, section, table)  # the file's [section] may not be a table
-        table[name] = _override_value(text.strip())
+        table[name] = value
     return out
 
 
-def load_scenario(path: str | os.PathLike, overrides: Sequence[str] = (),
+def load_scenario(path: str | os.PathLike, overrides: Mapping[str, Any] | Sequence[str] = (),
                   seed: int | None = None) -> Scenario:
     """Read a scenario file, apply --set overrides and --seed, validate, fill defaults."""
     file = os.fsdecode(path)
