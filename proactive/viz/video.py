@@ -76,7 +76,7 @@ def check_rendering(where: str = "video") -> None:
 
 def _camera(kind: str, model, run) -> mujoco.MjvCamera:
     """A free camera on the floor's centre (track: on robot2); sets the model's
-    projection (orthographic for top) and tones its headlight down, since the floor's
+    projection (nearly orthographic for top) and tones its headlight down, since the floor's
     own light already shines straight down."""
     grid = run.physics.grid
     h = grid.cell_size
@@ -91,9 +91,12 @@ def _camera(kind: str, model, run) -> mujoco.MjvCamera:
     aspect = model.vis.global_.offwidth / model.vis.global_.offheight  # set by the caller
     half = 1.04 * max(depth / 2 + 0.4 * h, (width / 2 + 0.4 * h) / aspect)  # walls included
     if kind == "top":
-        model.vis.global_.orthographic = 1
-        model.vis.global_.fovy = 2 * half  # orthographic: the view's height in metres
-        cam.elevation, cam.distance = -90.0, 4 * max(width, depth)
+        # nearly orthographic: a 10-degree perspective from far above (MuJoCo 3 and 4 read
+        # an orthographic free camera's fovy differently; a perspective fovy means the same)
+        model.vis.global_.orthographic = 0
+        model.vis.global_.fovy = 10.0
+        cam.elevation, cam.distance = -90.0, half / math.tan(math.radians(5.0))
+        model.vis.map.zfar = max(float(model.vis.map.zfar), 2.0 * cam.distance / model.stat.extent)
         return cam
     model.vis.global_.orthographic = 0
     model.vis.global_.fovy = 45.0

@@ -261,7 +261,9 @@ def quiet_mujoco():
     mujoco.set_mju_user_warning(previous)
 
 
-@pytest.mark.parametrize("force", [1e5, 1e12])
+# 1e7 N drives a robot through the border wall on MuJoCo 3 and 4 alike (MuJoCo 4's walls
+# hold 1e5 N, MuJoCo 3.17's do not); 1e12 N stops the solver
+@pytest.mark.parametrize("force", [1e7, 1e12])
 @pytest.mark.usefixtures("quiet_mujoco")
 def test_a_huge_force_is_a_physics_blow_up(force):
     pf = PhysicsFloor(SMALL, FAST, seed=0)
