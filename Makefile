@@ -3,14 +3,20 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
 DEMO_OUT ?= runs/demo
 
 .PHONY: demo test test-all bench clean
 
+# the demo needs only the package; the tests add their extra (pytest, hypothesis, ray, ...)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -e .
 	touch $(STAMP)
+
+$(TEST_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(TEST_STAMP)
 
 # the main job: ch4-multi (Algorithm 4) with both robots as MuJoCo bodies
 demo: $(STAMP)
@@ -22,14 +28,14 @@ demo: $(STAMP)
 	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/,"
 	@echo "           replay $(DEMO_OUT)/replay.html, video (last batch) $(DEMO_OUT)/video.mp4"
 
-test: $(STAMP)
+test: $(TEST_STAMP)
 	$(BIN)/python -m pytest -q
 
-test-all: $(STAMP)
+test-all: $(TEST_STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
 # every script in bench/, each printing ratios against a baseline run in the same process
-bench: $(STAMP)
+bench: $(TEST_STAMP)
 	$(BIN)/pip install --quiet -e '.[test,bench]'
 	@{ echo "# Benchmarks ($$(date -u +%F), $$(nproc) CPUs; written by make bench)"; \
 	  for s in bench/*.py; do echo; echo "## $$s"; echo; $(BIN)/python $$s || exit 1; done; \
