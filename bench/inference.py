@@ -24,6 +24,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
+from proactive.config import load_scenario  # noqa: E402
 from proactive.inference.data import single_transitions  # noqa: E402
 from proactive.inference.fit import fit  # noqa: E402
 from proactive.inference.likelihood import loglik_batch  # noqa: E402
@@ -32,8 +33,6 @@ from proactive.inference.policy import softmax_policy  # noqa: E402
 from proactive.planner.loops import streams  # noqa: E402
 from proactive.planner.world import single_world, start_weights  # noqa: E402
 from proactive.sim.rollout import rollout, sample_starts  # noqa: E402
-
-from proactive.config import load_scenario  # noqa: E402
 
 PAIRS = ["pgpe+outcome", "pgpe+exact", "laplace+outcome", "laplace+exact"]
 THESIS_L1 = {"ch2": "≈ 0.7 (0.01–5)", "ch2-k7": "≈ 6.5"}

@@ -123,9 +123,8 @@ def a2_fit(pairs=("laplace+exact", "pgpe+outcome")) -> dict:
     estimator+likelihood pair (default: ours and the thesis's)."""
     import dataclasses
 
-    from proactive.planner.algorithms import run_scenario
-
     from proactive.config import load_scenario
+    from proactive.planner.algorithms import run_scenario
 
     sc = load_scenario(ROOT / "scenarios" / "a2-large.toml")
     out = {}

@@ -43,6 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+
 from proactive.sim.grid import Grid  # noqa: E402
 from proactive.sim.motion import Floor  # noqa: E402
 from proactive.sim.physics import PhysicsFloor, PhysicsParams  # noqa: E402
@@ -118,10 +119,9 @@ def joint(pf: PhysicsFloor, batch: int, length: int, seed: int = 0, lanes: bool 
 
 def scenario_rows(args) -> list[str]:
     """(d): one trial on physics (and on the discrete backend) of args.scenario."""
+    from proactive.config import load_scenario
     from proactive.planner.algorithms import run_scenario
     from proactive.planner.world import make_floor
-
-    from proactive.config import load_scenario
 
     rows = []
     try:

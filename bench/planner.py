@@ -36,9 +36,8 @@ def _rss_mb() -> float:
 
 
 def _world(size: int):
-    from proactive.planner.world import multi_world
-
     from proactive.config import scenario_from_dict
+    from proactive.planner.world import multi_world
 
     return multi_world(scenario_from_dict({
         "floor": {"rows": size, "cols": size, "slip": 0.0},
@@ -60,6 +59,7 @@ def _best(f, repeats: int):
 
 def ours(size: int, repeats: int, q) -> None:
     import numpy as np
+
     from proactive.planner.em import em_plan
     from proactive.planner.vi import sparse_value_iteration
 
@@ -88,6 +88,7 @@ def ours(size: int, repeats: int, q) -> None:
 def run_hiive(size: int, skip_check: bool, q) -> None:
     import hiive.mdptoolbox.mdp as mdp
     import numpy as np
+
     from proactive.planner.vi import sparse_value_iteration, stack_actions
 
     w = _world(size)

@@ -13,10 +13,10 @@ import time
 
 import mujoco
 import numpy as np
-from proactive.planner.world import make_floor
-from proactive.sim.calibration import calibrate
 
 import proactive
+from proactive.planner.world import make_floor
+from proactive.sim.calibration import calibrate
 
 
 def main() -> None:

@@ -21,9 +21,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
-from proactive.planner.multi import run_multi  # noqa: E402
-
 from proactive.config import load_scenario  # noqa: E402
+from proactive.planner.multi import run_multi  # noqa: E402
 from proactive.runs.sweep import arm_scenario, trial_seeds  # noqa: E402
 
 

@@ -19,6 +19,7 @@ Both fade as the posterior tightens, so robot1 returns to its task.
 from __future__ import annotations
 
 import numpy as np
+
 from proactive.inference.features import q_values
 from proactive.inference.policy import log_softmax_policy
 

@@ -14,6 +14,7 @@ F over joint states; ``kernel_values`` is the seam it plugs into.
 from __future__ import annotations
 
 import numpy as np
+
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.motion import Floor
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from proactive.inference.data import Transitions
 from proactive.inference.laplace import fit_laplace
 from proactive.inference.pgpe import auto_step, fit_pgpe

@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from proactive.inference.data import Transitions
 from proactive.inference.likelihood import derivatives
 from proactive.inference.result import FitError, FitResult

@@ -17,6 +17,7 @@ which is negative semi-definite for outcome (concave) but not for exact.
 from __future__ import annotations
 
 import numpy as np
+
 from proactive.inference.data import Transitions
 from proactive.inference.policy import log_softmax_policy
 

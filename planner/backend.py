@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from proactive.sim.joint import JointFloor, joint_rollout
 from proactive.sim.motion import Floor
 from proactive.sim.rollout import rollout

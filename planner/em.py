@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix, diags, identity, vstack
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import splu
 
 try:  # scipy's compiled CSR/CSC mat-vec kernels (private, stable since scipy 0.x)
     from scipy.sparse._sparsetools import csc_matvec as _csc_matvec
@@ -224,8 +224,10 @@ def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.n
     gamma / (1 - gamma) |V_new - V| <= tol * max(1, |V|)."""
     S = len(r)
     if S <= DIRECT_MAX_STATES:
+        # joint states s1 * n + s2 keep P_pi banded, so the natural order factors with
+        # little fill: 0.7 ms at 626 states against spsolve's 6 ms (COLAMD and checks)
         M = identity(S, format="csc") - gamma * P_pi.tocsc()
-        return np.asarray(spsolve(M, r), dtype=float)
+        return np.asarray(splu(M, permc_spec="NATURAL").solve(r), dtype=float)
     V = r.copy()
     while True:
         V_new = r + gamma * (P_pi @ V)
@@ -247,9 +249,34 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
     """
     if not 0.0 <= gamma < 1.0:
         raise ValueError("gamma must lie in [0, 1)")
-    P_pi = (_Messages(P).set_policy(np.ascontiguousarray(np.asarray(pi, dtype=float).T))
-            if hasattr(P, "weights") else policy_matrix(P, pi))
-    return _evaluate(P_pi, (pi * R).sum(axis=1), gamma, tol)
+    return _evaluate(policy_transitions(P, pi), (pi * R).sum(axis=1), gamma, tol)
+
+
+def policy_transitions(P, pi: np.ndarray) -> csr_matrix:
+    """P_pi (S, S) = sum_a diag(pi[:, a]) P[a] for per-action matrices P or a joint
+    floor's SlotModel (sim.joint), pi (S, A)."""
+    if hasattr(P, "weights"):
+        return PolicyEvaluator(P).transitions(pi)
+    return policy_matrix(P, pi)
+
+
+class PolicyEvaluator:
+    """Many policies on one model (per-action matrices or a SlotModel): the union
+    sparsity pattern is built once, each policy only refills P_pi's values."""
+
+    def __init__(self, P):
+        self._m = _Messages(P)
+
+    def transitions(self, pi: np.ndarray) -> csr_matrix:
+        """P_pi (S, S) for pi (S, A); the returned matrix is refilled by the next call."""
+        return self._m.set_policy(np.ascontiguousarray(np.asarray(pi, dtype=float).T))
+
+    def value(self, R: np.ndarray, gamma: float, pi: np.ndarray, *,
+              tol: float = 1e-10) -> np.ndarray:
+        """Exact value (S,) of pi (S, A) under reward R (S, A), as policy_value."""
+        if not 0.0 <= gamma < 1.0:
+            raise ValueError("gamma must lie in [0, 1)")
+        return _evaluate(self.transitions(pi), (pi * R).sum(axis=1), gamma, tol)
 
 
 def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: int,

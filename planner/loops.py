@@ -9,6 +9,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from proactive.inference.data import single_transitions
 from proactive.inference.fit import fit
 from proactive.inference.metrics import error_fraction, l1, outcome_l1

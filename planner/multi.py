@@ -7,6 +7,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from proactive.inference.activity import omega
 from proactive.inference.bonus import (
     information_gain,
@@ -18,6 +19,7 @@ from proactive.inference.data import joint_transitions
 from proactive.inference.fit import fit
 from proactive.inference.policy import softmax_policy
 from proactive.planner.em import em_plan
+from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
 from proactive.planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.world import MultiWorld, multi_world
@@ -71,6 +73,15 @@ def _starts(world: MultiWorld, count: int, rng) -> np.ndarray:
     return np.stack(world.joint.split(s), axis=1)
 
 
+def task_record(oracle: TaskOracle, world: MultiWorld, pi1: np.ndarray,
+                pi2_hat: np.ndarray) -> dict:
+    """A batch's task metrics: ``value`` of the executed pi1 on the true model,
+    ``oracle_value``, ``regret`` and the ``decision_error`` of pi2_hat."""
+    value, regret = oracle.regret(pi1)
+    return {"value": value, "oracle_value": oracle.value, "regret": regret,
+            "decision_error": decision_error(oracle, world.pi2, pi2_hat, world.scored)}
+
+
 def _goal_reached(states: np.ndarray, collision_step: np.ndarray, goal: int) -> np.ndarray:
     """(D,) robot1 stood on its goal at some step before any collision."""
     T1 = states.shape[1]
@@ -84,6 +95,7 @@ def run_multi(sc, progress=None) -> RunOutput:
     started from the last posterior (step by Eq. 4.4 when "auto")."""
     t_start = time.perf_counter()
     world = multi_world(sc)
+    oracle = task_oracle(world, sc.robot1)
     r_roll, r_fit = streams(sc.seed, 2)
     n2 = world.floor.n ** 2
     kappa = sc.inference.temperature
@@ -93,7 +105,8 @@ def run_multi(sc, progress=None) -> RunOutput:
     chunks: list[dict] = []
     batches = []
     per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
-    timings = {"planning": 0.0, "rollout": 0.0, "inference": 0.0}
+    timings = {"planning": 0.0, "rollout": 0.0, "inference": 0.0,
+               "oracle": time.perf_counter() - t_start, "evaluation": 0.0}
     if progress is not None:
         progress.total = sc.loop.batches
     for b in range(1, sc.loop.batches + 1):
@@ -118,10 +131,13 @@ def run_multi(sc, progress=None) -> RunOutput:
             per_batch["omega_batches"].append(om.astype(np.float32))
         bonus = make_bonus(world, res, sc) if sc.loop.active else None
         reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+        t0 = time.perf_counter()
+        task = task_record(oracle, world, pi1, pi2_hat)
+        timings["evaluation"] += time.perf_counter() - t0
         batches.append(batch_record(
             b, world, pi2_hat, res, data, states.shape[0], int(reached.sum()),
             int((roll["collision_step"] >= 0).sum()), planner_iterations=pinfo["iterations"],
-            bonus_max=float(bonus.max()) if bonus is not None else 0.0))
+            bonus_max=float(bonus.max()) if bonus is not None else 0.0, **task))
         if progress is not None:
             progress.update(1)
     timings["total"] = time.perf_counter() - t_start
@@ -149,9 +165,10 @@ def run_joint_batch(sc, progress=None) -> RunOutput:
     kappa = sc.inference.temperature
     pi2_hat = softmax_policy(world.F, res.mu, kappa)
     reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+    task = task_record(task_oracle(world, sc.robot1), world, pi1, pi2_hat)
     batch = batch_record(1, world, pi2_hat, res, data, sc.loop.trajectories, int(reached.sum()),
                          int((roll["collision_step"] >= 0).sum()),
-                         planner_iterations=pinfo["iterations"], bonus_max=0.0)
+                         planner_iterations=pinfo["iterations"], bonus_max=0.0, **task)
     timings = {"planning": pinfo["seconds"], "rollout": t_roll, "inference": res.seconds,
                "total": time.perf_counter() - t_start}
     out = RunOutput(world, roll["states"], roll["actions2"], [batch], res, pi2_hat,

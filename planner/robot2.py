@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+
 from proactive.inference.features import fixed_features, kernel_centres
 from proactive.inference.policy import greedy_policy, log_softmax_policy, softmax_policy
 from proactive.planner.vi import sparse_value_iteration

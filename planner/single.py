@@ -44,6 +44,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from proactive.inference.activity import omega, start_distribution
 from proactive.inference.data import single_transitions
 from proactive.inference.fit import fit

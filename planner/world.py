@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from proactive.inference.features import fixed_features, joint_features, kernel_centres
 from proactive.planner.backend import make_backend
 from proactive.planner.robot2 import joint_robot_policy, single_robot_policy

@@ -41,6 +41,7 @@ ESTIMATORS = ("laplace", "pgpe")
 ALGORITHMS = ("single", "update", "multi", "batch")
 BACKENDS = ("discrete", "physics")
 BONUSES = ("thesis", "info", "variance")
+EXPLORATIONS = ("bonus", "thompson", "voi")
 SECTIONS = ("floor", "robot2", "robot1", "inference", "loop", "physics")
 """The scenario's tables, in file (and validation) order; only ``floor`` is required."""
 
@@ -466,6 +467,11 @@ class Loop(_Section):
     """Steps per trajectory tau, >= 1."""
     active: bool = _spec(_boolean, True)
     """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
+    exploration: str = _spec(_choice(*EXPLORATIONS), "bonus")
+    """How the active multi-robot arm explores: bonus (plan with a reward bonus, of kind
+    loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
+    voi (value of information: a bonus only where observing robot2 could change robot1's
+    plan)."""
     bonus: str = _spec(_choice(*BONUSES), "variance")
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |

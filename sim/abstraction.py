@@ -9,6 +9,7 @@ outcomes become nominal actions with ``Floor.nominal_action``.
 from __future__ import annotations
 
 import numpy as np
+
 from proactive.sim.grid import Grid
 
 CENTRE_TOLERANCE = 0.25

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+
 from proactive.sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
 from proactive.sim.physics import LEFT, RIGHT, ROBOT_XML, PhysicsFloor, PhysicsParams

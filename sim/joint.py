@@ -19,10 +19,11 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.sparse import csr_matrix, diags
+
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.motion import Floor
 from proactive.sim.rollout import sample_categorical
-from scipy.sparse import csr_matrix, diags
 
 
 @dataclass(frozen=True)

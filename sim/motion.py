@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from proactive.sim.grid import EAST, MOVES, N_ACTIONS, NORTH, PERPENDICULAR, SOUTH, STAY, WEST, Grid
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import shortest_path
+
+from proactive.sim.grid import EAST, MOVES, N_ACTIONS, NORTH, PERPENDICULAR, SOUTH, STAY, WEST, Grid
 
 #: Outcome slots per (cell, action): the intended move and the two perpendicular slips.
 SLOTS = 3

@@ -55,6 +55,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+
 from proactive.sim.grid import N_ACTIONS, STAY
 from proactive.sim.motion import Floor
 from proactive.sim.physics import PhysicsFloor, PhysicsParams

@@ -38,6 +38,7 @@ from pathlib import Path
 import mujoco
 import mujoco.rollout
 import numpy as np
+
 from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
 from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
 from proactive.sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid

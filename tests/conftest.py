@@ -8,6 +8,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads; see si
 
 import numpy as np
 import pytest
+
 from proactive.sim.grid import Grid
 from proactive.sim.motion import Floor
 

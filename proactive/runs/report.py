@@ -33,6 +33,8 @@ def summary_of(sc: Scenario, out: RunOutput) -> dict:
         "final_error_fraction": last["error_fraction"],
         "goal_reach_rate": sum(b["goal_reached"] for b in out.batches) / n_traj if multi else None,
         "collision_rate": sum(b["collisions"] for b in out.batches) / n_traj if multi else None,
+        "cumulative_regret": sum(b["regret"] for b in out.batches) if multi else None,
+        "final_decision_error": last["decision_error"] if multi else None,
         "iterations": out.fit.iterations,
         "converged": out.fit.converged,
         "batches": out.batches,

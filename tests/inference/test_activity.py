@@ -3,6 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+
 from proactive.inference.activity import bonus, omega, start_distribution, unknown
 from proactive.inference.metrics import error_fraction, l1
 

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from proactive.inference.data import single_transitions
 from proactive.inference.features import fixed_features, kernel_centres
 from proactive.inference.laplace import fit_laplace

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from proactive.inference.features import fixed_features, kernel_values, q_values
 from proactive.sim.grid import Grid
 from proactive.sim.motion import Floor

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from proactive.inference.data import single_transitions
 from proactive.inference.features import fixed_features
 from proactive.inference.likelihood import derivatives, loglik, loglik_batch

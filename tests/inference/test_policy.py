@@ -2,6 +2,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+
 from proactive.inference.policy import greedy_policy, log_softmax_policy, softmax_policy
 
 

@@ -1,8 +1,10 @@
 import numpy as np
-import proactive.planner.em as em
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.sparse import csr_matrix
+
+import proactive.planner.em as em
 from proactive.planner.em import (
     EMResult,
     backward_messages,
@@ -13,7 +15,6 @@ from proactive.planner.em import (
     reward_probability,
 )
 from proactive.planner.vi import value_iteration
-from scipy.sparse import csr_matrix
 
 GAMMA = 0.9
 STAY = 0

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
+from proactive.config import scenario_from_dict
 from proactive.inference.bonus import (
     information_gain,
     outcome_scores,
@@ -15,8 +17,6 @@ from proactive.inference.likelihood import derivatives
 from proactive.planner.multi import make_bonus, plan, run_joint_batch, run_multi
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.world import multi_world
-
-from proactive.config import scenario_from_dict
 
 BASE = {
     "name": "tiny",

@@ -1,4 +1,5 @@
 import numpy as np
+
 from proactive.planner.robot2 import goal_policy, goal_q, stuck_policy, theta_policy
 from proactive.planner.vi import value_iteration
 from proactive.sim.grid import EAST, NORTH, STAY, WEST, Grid

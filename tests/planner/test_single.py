@@ -5,15 +5,15 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import proactive.planner.single as single
 import pytest
+
+import proactive.planner.single as single
+from proactive.config import load_scenario
 from proactive.inference.metrics import l1
 from proactive.inference.result import FitResult
 from proactive.planner.loops import run_batch
 from proactive.planner.single import active_starts, entropy, run_single, run_update
 from proactive.planner.world import single_world
-
-from proactive.config import load_scenario
 from tests.helpers import SCENARIOS
 
 KEYS = {"batch", "l1", "error_fraction", "goal_reached", "collisions", "trajectories",

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from proactive.planner.world import single_world
 
 from proactive.config import load_scenario
+from proactive.planner.world import single_world
 from tests.helpers import SCENARIOS, proactive
 
 A2 = SCENARIOS / "a2-large.toml"

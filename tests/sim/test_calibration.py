@@ -5,8 +5,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 import numpy as np  # noqa: E402
-import proactive.sim.calibration as calibration  # noqa: E402
 import pytest  # noqa: E402
+
+import proactive.sim.calibration as calibration  # noqa: E402
 from proactive.sim.calibration import (  # noqa: E402
     calibrate,
     calibration_rows,

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+
 from proactive.sim.grid import EAST, STAY, WEST, Grid
 from proactive.sim.joint import JointFloor, joint_rollout
 from proactive.sim.motion import Floor

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid
 from proactive.sim.motion import Floor
 

@@ -7,14 +7,14 @@ import os
 os.environ.setdefault("MUJOCO_GL", "disable")
 
 import numpy as np  # noqa: E402
-import proactive.sim.pettingzoo_env as pz_env  # noqa: E402
 import pytest  # noqa: E402
+
+import proactive.sim.pettingzoo_env as pz_env  # noqa: E402
+from proactive.config import scenario_from_dict  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
 from proactive.sim.motion import Floor  # noqa: E402
 from proactive.sim.pettingzoo_env import FloorParallelEnv  # noqa: E402
 from proactive.sim.physics import PhysicsParams  # noqa: E402
-
-from proactive.config import scenario_from_dict  # noqa: E402
 
 HAVE_PETTINGZOO = all(importlib.util.find_spec(m) for m in ("pettingzoo", "gymnasium"))
 needs_pettingzoo = pytest.mark.skipif(

@@ -10,6 +10,8 @@ import dataclasses  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+
+from proactive.config import Physics, scenario_from_dict  # noqa: E402
 from proactive.sim.abstraction import read_cells  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
 from proactive.sim.joint import JointFloor, joint_rollout  # noqa: E402
@@ -24,8 +26,6 @@ from proactive.sim.physics import (  # noqa: E402
     PhysicsParams,
     home_cells,
 )
-
-from proactive.config import Physics, scenario_from_dict  # noqa: E402
 
 FAST = PhysicsParams(threads=1)
 # 4 x 4:  0  1  2  3      shelf 5, hazard 10
@@ -332,6 +332,7 @@ def test_a_cell_too_small_for_the_robot_is_refused(tmp_path):
 def test_rollout_joint_continues_after_every_trajectory_collided():
     """A batch whose every trajectory collided early keeps both robots put."""
     import numpy as np
+
     from proactive.sim.grid import EAST, WEST, Grid
     from proactive.sim.motion import Floor
     from proactive.sim.physics import PhysicsFloor
@@ -354,9 +355,8 @@ def test_physics_params_mirror_the_scenario_section():
     two in step (same fields, same defaults)."""
     import dataclasses
 
-    from proactive.sim.physics import PhysicsParams
-
     from proactive.config import Physics
+    from proactive.sim.physics import PhysicsParams
 
     ours = {f.name: f.default for f in dataclasses.fields(PhysicsParams)}
     theirs = {f.name: f.default for f in dataclasses.fields(Physics)}

@@ -1,4 +1,5 @@
 import numpy as np
+
 from proactive.sim.grid import Grid
 from proactive.sim.motion import Floor
 from proactive.sim.rollout import rollout, sample_starts

@@ -1,0 +1,109 @@
+"""Robot1's task measured exactly: policy values against rollouts, regret against the
+oracle, occupancy and the decision-relevant error."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from proactive.planner.evaluation import decision_error, task_oracle
+from proactive.planner.multi import plan, run_multi
+from proactive.planner.world import multi_world
+from proactive.sim.joint import joint_rollout
+from tests.planner.test_multi import scenario
+
+SLIPPY = {"slip": 0.2}
+
+
+@pytest.fixture(scope="module")
+def world_and_oracle():
+    sc = scenario(floor=SLIPPY)
+    w = multi_world(sc)
+    return sc, w, task_oracle(w, sc.robot1)
+
+
+def _random_policy(rng, S):
+    p = rng.random((S, 5)) ** 3
+    return p / p.sum(axis=1, keepdims=True)
+
+
+def test_value_matches_the_mean_discounted_return_of_rollouts(world_and_oracle):
+    sc, w, oracle = world_and_oracle
+    rng = np.random.default_rng(3)
+    pi1 = _random_policy(rng, w.joint.S)
+    exact = oracle.value_of(pi1)
+    D, T, g = 40_000, 160, sc.robot1.gamma  # g^T ~ 5e-8
+    starts = np.stack(w.joint.split(rng.choice(len(w.starts), D, p=w.starts)), axis=1)
+    roll = joint_rollout(w.joint, pi1, w.pi2, starts, T, rng)
+    s = w.joint.index(roll["states"][:, :-1, 0], roll["states"][:, :-1, 1])
+    alive = (roll["collision_step"][:, None] < 0) | (
+        np.arange(T)[None] <= roll["collision_step"][:, None])
+    r = w.R[s, roll["actions1"]] * alive
+    returns = (r * g ** np.arange(T)).sum(axis=1)
+    se = returns.std() / np.sqrt(D)
+    assert exact == pytest.approx(returns.mean(), abs=4 * se)
+    assert se < 0.05 * max(exact, 0.1)  # the check has power
+
+
+def test_planning_with_the_true_policy_has_zero_regret(world_and_oracle):
+    sc, w, oracle = world_and_oracle
+    pi1, V, _ = plan(w, w.pi2, sc.robot1)  # VI, as the oracle
+    value, regret = oracle.regret(pi1)
+    assert regret == pytest.approx(0.0, abs=1e-8)
+    assert value == pytest.approx(oracle.value) and oracle.value > 0.5
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_regret_is_never_negative(seed):
+    sc, w, oracle = _CACHE.setdefault("o", _build())
+    pi1 = _random_policy(np.random.default_rng(seed), w.joint.S)
+    assert oracle.regret(pi1)[1] >= -1e-9
+
+
+_CACHE: dict = {}
+
+
+def _build():
+    sc = scenario(floor=SLIPPY)
+    w = multi_world(sc)
+    return sc, w, task_oracle(w, sc.robot1)
+
+
+def test_occupancy_is_a_distribution_of_the_oracles_visits(world_and_oracle):
+    sc, w, oracle = world_and_oracle
+    d = oracle.occupancy
+    assert d.min() >= -1e-15 and d.sum() == pytest.approx(1.0)
+    # robot1 spends most of its discounted time at its goal, never in unoccupiable states
+    s1, _ = w.joint.split(np.arange(w.joint.n ** 2))
+    assert d[: w.joint.n ** 2][s1 == sc.robot1.goal].sum() > 0.3
+    assert d[: w.joint.n ** 2][~w.joint.occupiable].sum() == pytest.approx(0.0, abs=1e-12)
+
+
+def test_decision_error_is_zero_for_the_truth_and_a_weighted_total_variation(world_and_oracle):
+    sc, w, oracle = world_and_oracle
+    assert decision_error(oracle, w.pi2, w.pi2, w.scored) == 0.0
+    uniform = np.full_like(w.pi2, 0.2)
+    e = decision_error(oracle, w.pi2, uniform, w.scored)
+    tv = 0.5 * np.abs(w.pi2 - uniform).sum(axis=1)
+    assert 0.0 < e <= 1.0 and tv[w.scored].min() <= e <= tv[w.scored].max()
+    # only where the oracle goes: on a floor without slips, changing pi2_hat where the
+    # oracle never goes (d* = 0) does not move it
+    sc0 = scenario(robot2={"start": "uniform"})
+    w0 = multi_world(sc0)
+    o0 = task_oracle(w0, sc0.robot1)
+    unvisited = np.flatnonzero((o0.occupancy[: len(w0.pi2)] == 0) & w0.scored)
+    assert len(unvisited) > 0
+    other = w0.pi2.copy()
+    other[unvisited] = 0.2
+    assert decision_error(o0, w0.pi2, other, w0.scored) == 0.0
+
+
+def test_every_batch_records_its_task_value_and_regret():
+    out = run_multi(scenario(loop={"active": False}))
+    for b in out.batches:
+        assert b["regret"] == pytest.approx(b["oracle_value"] - b["value"])
+        assert b["regret"] >= -1e-9 and 0 <= b["decision_error"] <= 1
+    assert len({b["oracle_value"] for b in out.batches}) == 1
