@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every experiment behind EXPERIMENTS.md, resumable (a rerun reuses finished trials).
-# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits weights large
+# Usage: experiments/run_all.sh [group ...]   groups: ch2 single multi pgpe future ch3 limits weights large regret
 # Sweeps go to runs/experiments/<name>/ (sweep.json + plots/); then
 #   .venv/bin/python experiments/summarize.py  prints the tables of EXPERIMENTS.md.
 set -euo pipefail
@@ -11,7 +11,7 @@ W=${WORKERS:-2}
 # The sweeps run with the Laplace fit also started from theta = 0 (inference.prior_start, the
 # default again since the second session of 2026-12-13; the flag keeps older runs reusable).
 sweep() { local name=$1; shift; $P sweep "$@" --set inference.prior_start=true --out "$OUT/$name" --workers "$W" --quiet; echo "done $name"; }
-groups=${*:-ch2 single multi pgpe future ch3 limits weights large}
+groups=${*:-ch2 single multi pgpe future ch3 limits weights large regret}
 for g in $groups; do case $g in
 ch2)
   .venv/bin/python bench/inference.py --scenario scenarios/ch2.toml > "$OUT/../bench-ch2.md"
@@ -61,5 +61,13 @@ large)
   $P run scenarios/a2-large.toml --out "$OUT/a2-large-pgpe" --force --quiet --set inference.estimator='"pgpe"' --set inference.likelihood='"outcome"'
   $P plan scenarios/large-32.toml --out "$OUT/large-32-plan" --force
   $P run scenarios/large-32.toml --out "$OUT/large-32" --force --quiet ;;
+regret)
+  # task regret of every exploration design (issue 11): the factory traps, the case where
+  # exploring is a loss, and the thesis's ch4-multi and ch4-stuck; then ch4-multi's ceiling
+  A=passive,bonus-thesis,bonus-info,bonus-variance,thompson,voi
+  for s in corridor-bay corridor-bay-slip aisle-bay corridor-parked ch4-multi ch4-stuck; do
+    sweep regret-$s scenarios/$s.toml --trials 50 --arms $A
+  done
+  .venv/bin/python experiments/ceiling.py --trials 50 --workers "$W" > "$OUT/../ceiling.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

@@ -60,23 +60,25 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
 
 
 def _map(data: Transitions, start: np.ndarray, kappa: float, kind: str, mu0: np.ndarray,
-         nu0: float, max_iterations: int, tol: float):
-    """MAP from ``start``: minimises the negative log posterior."""
-    prec = 1.0 / nu0**2
-    eye = np.eye(len(start))
+         nu0, max_iterations: int, tol: float):
+    """MAP from ``start``: minimises the negative log posterior (prior N(mu0, diag(nu0^2)),
+    nu0 a number or one width per weight)."""
+    prec = np.broadcast_to(1.0 / np.asarray(nu0, dtype=float) ** 2, (len(start),))
+    P = np.diag(prec)
 
     def fgh(th):
         L, g, H = derivatives(data, th, kappa, kind)
         d = th - mu0
-        return -L + 0.5 * prec * d @ d, -g + prec * d, -H + prec * eye
+        return -L + 0.5 * (prec * d) @ d, -g + prec * d, -H + P
 
     return _newton(fgh, np.array(start, dtype=float), max_iterations, tol)
 
 
-def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, nu0: float,
+def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, nu0,
                 starts: list[np.ndarray] | None = None, max_iterations: int = 500,
                 tol: float = 1e-6, progress=None) -> FitResult:
-    """MAP + Laplace fit from each of ``starts`` (default: the prior mean mu0).
+    """MAP + Laplace fit from each of ``starts`` (default: the prior mean mu0); the prior
+    is N(mu0, diag(nu0^2)) with nu0 a number or one width per weight (W,).
 
     For ``exact`` the candidates are the concave ``outcome`` fit (from mu0) and the
     given starts (e.g. the last batch's posterior); theta = mu0 itself is not one, since
@@ -100,10 +102,10 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
     if best is None:
         raise FitError(f"laplace: the {kind} posterior is not finite from any start")
     x, f, nit, ok, path = best
-    prec = 1.0 / nu0**2
+    prec = np.broadcast_to(1.0 / np.asarray(nu0, dtype=float) ** 2, (W,))
 
     def cov_at(th):
-        H = -derivatives(data, th, kappa, kind)[2] + prec * np.eye(W)
+        H = -derivatives(data, th, kappa, kind)[2] + np.diag(prec)
         try:
             Linv = np.linalg.inv(np.linalg.cholesky(H))
         except np.linalg.LinAlgError:

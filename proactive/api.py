@@ -303,15 +303,20 @@ def plan(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None =
 
 
 def sweep(scenario: Scenario | str | os.PathLike, out: str | os.PathLike,
-          trials: int | None = None, *, workers: int = 1, executor: str = "local",
-          address: str | None = None, force: bool = False, progress: bool = False) -> dict:
+          trials: int | None = None, *, arms: Sequence[str] | str | None = None,
+          workers: int = 1, executor: str = "local", address: str | None = None,
+          force: bool = False, progress: bool = False) -> dict:
     """Trials of a scenario in its arms on the same seeds; writes and returns sweep.json.
 
-    trials: default the scenario's ``loop.trials``.  workers: parallel runs (1: in this
-    process).  executor: "local" (a process pool) or "ray" (a local Ray instance, or the
-    cluster at ``address``).  Rerunning into the same folder reuses finished trials.
+    trials: default the scenario's ``loop.trials``.  arms: the arms, in order (default
+    ``("active", "passive")``; also ``"passive,active,thompson"``): passive, active,
+    thompson, voi, bonus-thesis, bonus-info, bonus-variance (see
+    proactive.runs.sweep.arm_overrides).  workers: parallel runs (1: in this process).
+    executor: "local" (a process pool) or "ray" (a local Ray instance, or the cluster at
+    ``address``).  Rerunning into the same folder reuses finished trials, also with more
+    arms.
     """
-    from proactive.runs.sweep import make_executor, run_sweep
+    from proactive.runs.sweep import ARMS, check_arms, make_executor, run_sweep
     from proactive.viz.sweep_plots import write_sweep_plots
 
     sc = _as_scenario(scenario)
@@ -320,7 +325,14 @@ def sweep(scenario: Scenario | str | os.PathLike, out: str | os.PathLike,
         raise ScenarioError(sc.source or sc.name, "trials", f"must be >= 1, got {trials}")
     if not isinstance(workers, int) or workers < 1:
         raise ScenarioError(sc.source or sc.name, "workers", f"must be >= 1, got {workers}")
-    doc = run_sweep(sc, trials, Path(out), executor=make_executor(executor, workers, address),
-                    progress=progress, force=force)
+    if isinstance(arms, str):
+        arms = [a.strip() for a in arms.split(",")]
+    try:
+        arms = check_arms(ARMS if arms is None else arms)
+    except (TypeError, ValueError) as err:
+        raise ScenarioError(sc.source or sc.name, "arms", str(err)) from None
+    doc = run_sweep(sc, trials, Path(out), arms=arms,
+                    executor=make_executor(executor, workers, address), progress=progress,
+                    force=force)
     write_sweep_plots(out, sc, doc)
     return doc

@@ -57,11 +57,16 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plan", help="robot1's plan against robot2's true policy (plan.npz)")
     _scenario_args(pl)
     pl.add_argument("--out", required=True, help="folder to write plan.npz into")
-    sw = sub.add_parser("sweep", help="trials of a scenario, active vs passive arm on the same "
-                        "seeds; sweep.json and plots (reruns reuse finished trials)")
+    sw = sub.add_parser("sweep", help="trials of a scenario in several arms (default active "
+                        "vs passive) on the same seeds; sweep.json and plots (reruns reuse "
+                        "finished trials)")
     _scenario_args(sw)
     sw.add_argument("--trials", type=int, default=None,
                     help="number of trials (default: the scenario's loop.trials)")
+    sw.add_argument("--arms", default="active,passive", metavar="ARM,ARM,...",
+                    help="comma-separated arms, run on the same trial seeds: passive, active "
+                    "(the scenario's own exploration), thompson, voi, bonus-thesis, "
+                    "bonus-info, bonus-variance (default active,passive)")
     sw.add_argument("--out", required=True, help="sweep folder (resumed when it holds this sweep)")
     sw.add_argument("--workers", type=int, default=1, help="parallel runs (default 1: in-process)")
     sw.add_argument("--executor", choices=["local", "ray"], default="local",
@@ -164,29 +169,41 @@ def _plan(args, sc: Scenario) -> Path:
 
 def _sweep(args, sc: Scenario) -> Path:
     from proactive import api
+    from proactive.runs.sweep import check_arms
 
     trials = sc.loop.trials if args.trials is None else args.trials
     if trials < 1:
         raise ScenarioError(sc.source, "--trials", f"must be >= 1, got {trials}")
     if args.workers < 1:
         raise ScenarioError(sc.source, "--workers", f"must be >= 1, got {args.workers}")
+    try:
+        arms = check_arms([a.strip() for a in args.arms.split(",")])
+    except ValueError as err:
+        raise ScenarioError("--arms", args.arms, str(err)) from None
     out = Path(args.out)
-    doc = api.sweep(sc, out, trials, workers=args.workers, executor=args.executor,
+    doc = api.sweep(sc, out, trials, arms=arms, workers=args.workers, executor=args.executor,
                     address=args.address, force=args.force, progress=not args.quiet)
     if not args.quiet:
-        print(f"sweep {doc['scenario']}: {trials} trials x 2 arms, {doc['reused']} runs reused, "
-              f"{doc['timings']['total']:.1f} s")
-        for arm, agg in doc["aggregates"].items():
-            fin = agg["final"]
+        print(f"sweep {doc['scenario']}: {trials} trials x {len(arms)} arms, "
+              f"{doc['reused']} runs reused, {doc['timings']['total']:.1f} s")
+        width = max(8, *(len(a) for a in arms))
+        for arm in doc["arms"]:
+            fin = doc["aggregates"][arm]["final"]
             ef = fin["error_fraction"]
-            line = f"  {arm:<8} final error fraction {ef['mean']:.4f} ± {ef['ci']:.4f}"
+            line = f"  {arm:<{width}} final error fraction {ef['mean']:.4f} ± {ef['ci']:.4f}"
             if fin["goal_reach_rate"] is not None:
                 g = fin["goal_reach_rate"]
                 line += f"   goal reach {g['mean']:.3f} ± {g['ci']:.3f}"
+            if fin.get("cumulative_regret") is not None:
+                r = fin["cumulative_regret"]
+                line += f"   cumulative regret {r['mean']:.4g} ± {r['ci']:.3g}"
+            if arm != "passive" and fin.get("excess_regret_fraction") is not None:
+                line += f" ({fin['excess_regret_fraction']:+.1%} of oracle vs passive)"
             print(line)
-        btr = doc["batches_to_reach"]
-        print("batches to reach passive's final error (active arm): "
-              f"{btr if btr is not None else 'never'}")
+        if "active" in arms and "passive" in arms:
+            btr = doc["batches_to_reach"]
+            print("batches to reach passive's final error (active arm): "
+                  f"{btr if btr is not None else 'never'}")
         print(f"sweep:   {out / 'sweep.json'}")
         print(f"plots:   {out / 'plots'}/")
     return out

@@ -42,6 +42,7 @@ ALGORITHMS = ("single", "update", "multi", "batch")
 BACKENDS = ("discrete", "physics")
 BONUSES = ("thesis", "info", "variance")
 EXPLORATIONS = ("bonus", "thompson", "voi")
+PRIOR_WIDTHS = ("fixed", "evidence")
 SECTIONS = ("floor", "robot2", "robot1", "inference", "loop", "physics")
 """The scenario's tables, in file (and validation) order; only ``floor`` is required."""
 
@@ -433,6 +434,15 @@ class Inference(_Section):
     """Prior / initial parameter mean."""
     nu0: float = _spec(_POSITIVE, 1.0)
     """Prior / initial parameter standard deviation, > 0."""
+    mobile_nu0: float = _spec(_NONNEG, 0.0)
+    """Prior width of the mobile kernel's weights (robot2's reaction to robot1), >= 0;
+    0 uses nu0.  Passive data says nothing about them until robot1 comes close to robot2,
+    so this width is how strongly robot1 believes, before it has looked, that robot2 may
+    react: a design choice of the active loop (see EXPERIMENTS.md)."""
+    prior_width: str = _spec(_choice(*PRIOR_WIDTHS), "fixed")
+    """fixed (the prior is N(mu0, nu0^2), the thesis's) | evidence (laplace: the width of
+    the fixed kernels' weights is re-estimated from the data at every fit by empirical
+    Bayes, starting from nu0; the mobile kernel's keeps mobile_nu0)."""
     nu_min: float = _spec(_NONNEG, 0.2)
     """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
     history: int = _spec(_COUNT, 60)
@@ -467,11 +477,19 @@ class Loop(_Section):
     """Steps per trajectory tau, >= 1."""
     active: bool = _spec(_boolean, True)
     """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
-    exploration: str = _spec(_choice(*EXPLORATIONS), "bonus")
+    exploration: str = _spec(_choice(*EXPLORATIONS), "voi")
     """How the active multi-robot arm explores: bonus (plan with a reward bonus, of kind
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a bonus only where observing robot2 could change robot1's
     plan)."""
+    hypotheses: int = _spec(_COUNT, 8)
+    """voi: posterior draws K that the value of information is computed over, >= 1."""
+    probes: int = _spec(_integer(ge=0), 1)
+    """voi: trajectories of a batch that follow the probe plan when the batch explores
+    (the rest follow the exploit plan), >= 0; 0: the whole batch probes."""
+    voi_tolerance: float = _spec(_NONNEG, 0.01)
+    """voi: explore only while the expected value of perfect information exceeds this
+    fraction of the exploit plan's value, >= 0."""
     bonus: str = _spec(_choice(*BONUSES), "variance")
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |

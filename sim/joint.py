@@ -23,7 +23,7 @@ from scipy.sparse import csr_matrix, diags
 
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.motion import Floor
-from proactive.sim.rollout import sample_categorical
+from proactive.sim.rollout import policy_rows, sample_categorical
 
 
 @dataclass(frozen=True)
@@ -70,7 +70,8 @@ class JointFloor:
         s2 = np.arange(self.n * self.n) % self.n
         return np.einsum("sa,sac->sc", pi2, sp2[s2])
 
-    def _destinations(self) -> np.ndarray:
+    @cached_property
+    def destinations(self) -> np.ndarray:
         """dest (n*n, 5, 5) int32: the joint state that robot1's slot c1 and robot2's slot
         c2 lead to from each joint state (the collision sink for a collision, a swap, or an
         unoccupiable state)."""
@@ -83,6 +84,11 @@ class JointFloor:
         hit |= ~self.occupiable[:, None, None]
         return np.where(hit, C, t1 * n + t2).astype(np.int32)
 
+    @cached_property
+    def kernel(self) -> JointKernel:
+        """The model's structure for many robot2 policies (JointKernel)."""
+        return JointKernel(self)
+
     def slot_model(self, pi2: np.ndarray) -> SlotModel:
         """The joint model under robot2's policy pi2 (n*n, 5), factored by robot1's
         outcome slot (SlotModel): 5 x 5 entries per joint state in all, against 5 x 25
@@ -90,7 +96,7 @@ class JointFloor:
         n, C = self.n, self.collision
         S = C + 1
         q2 = self.robot2_slots(pi2)  # (n*n, 5) over robot2's slot c2
-        dest = self._destinations()  # (n*n, c1, c2)
+        dest = self.destinations  # (n*n, c1, c2)
         # block c1, row s: entries dest[s, c1, :] with values q2[s, :]; collision row: C
         cols = np.empty((N_ACTIONS, S, N_ACTIONS), dtype=np.int32)
         vals = np.empty((N_ACTIONS, S, N_ACTIONS))
@@ -187,7 +193,8 @@ def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.n
                   length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
     """Roll out both robots at once.
 
-    pi1: (S, 5) robot1's policy over joint states (row ``collision`` unused);
+    pi1: (S, 5) robot1's policy over joint states (row ``collision`` unused), or one
+    policy per trajectory (D, S, 5);
     pi2: (n*n, 5) robot2's true policy; starts: (D, 2) cells (robot1, robot2).
     Returns ``states`` (D, T+1, 2) cells, ``actions1`` (D, T), hidden ``actions2``
     (D, T) and ``collision_step`` (D,): the step at which the robots collided (they
@@ -203,7 +210,7 @@ def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.n
     for t in range(length):
         c1, c2 = states[:, t, 0], states[:, t, 1]
         s = jf.index(c1, c2)
-        a1 = sample_categorical(pi1[s], rng)
+        a1 = sample_categorical(policy_rows(pi1, s), rng)
         a2 = sample_categorical(pi2[s], rng)
         n1 = succ1[c1, a1, sample_categorical(prob1[c1, a1], rng)]
         n2 = succ2[c2, a2, sample_categorical(prob2[c2, a2], rng)]
@@ -216,3 +223,50 @@ def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.n
         actions[:, t, 1] = np.where(alive, a2, 0)
     return {"states": states, "actions1": actions[..., 0], "actions2": actions[..., 1],
             "collision_step": hit_at}
+
+
+class JointKernel:
+    """The joint model's structure without robot2's policy, for evaluating many policies
+    of robot2 (posterior hypotheses) quickly.  A hypothesis is given by q2 (n*n, 5),
+    robot2's outcome-slot probabilities at each joint state (JointFloor.robot2_slots).
+
+    P_pi1[s, dest[s, c1, c2]] += W[s, c1] q2[s, c2] with W = robot1's slot weights under
+    pi1; the union sparsity pattern of the 25 (c1, c2) entries per row is fixed by the
+    floor, so a transition matrix is one bincount into it, with no CSR build.
+    """
+
+    def __init__(self, jf: JointFloor):
+        n = jf.n
+        self.n, self.S, self.C = n, n * n + 1, n * n
+        self.dest = jf.destinations  # (n*n, 5, 5)
+        self.slots1 = jf.floor1.outcome_slots  # (n, 5, 5)
+        rows = np.repeat(np.arange(n * n, dtype=np.int64), N_ACTIONS * N_ACTIONS)
+        key = rows * self.S + self.dest.reshape(-1)
+        key = np.append(key, self.C * self.S + self.C)  # the collision sink stays
+        uniq, self._inv = np.unique(key, return_inverse=True)
+        r, c = uniq // self.S, uniq % self.S
+        self.indptr = np.searchsorted(r, np.arange(self.S + 1)).astype(np.int64)
+        self.indices = c.astype(np.int32)
+        self._sink = np.zeros(1)
+
+    def weights(self, pi1: np.ndarray) -> np.ndarray:
+        """(n*n, 5): robot1's slot probabilities W[s, c1] under pi1 (S, 5)."""
+        n = self.n
+        p = np.asarray(pi1, dtype=float)[: n * n].reshape(n, n, N_ACTIONS)
+        return np.matmul(p, self.slots1).reshape(n * n, N_ACTIONS)
+
+    def matrix(self, q2: np.ndarray, pi1: np.ndarray) -> csr_matrix:
+        """P_pi1 (S, S) CSR under robot2's slot probabilities q2 (n*n, 5)."""
+        w = (self.weights(pi1)[:, :, None] * q2[:, None, :]).reshape(-1)
+        data = np.bincount(self._inv, weights=np.append(w, 1.0), minlength=len(self.indices))
+        return csr_matrix((data, self.indices, self.indptr), shape=(self.S, self.S))
+
+    def expect(self, q2: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""
+        n = self.n
+        u = np.einsum("skc,sc->sk", v[self.dest], q2)  # (n*n, c1)
+        out = np.empty((self.S, N_ACTIONS))
+        q = np.matmul(self.slots1[np.arange(n * n) // n], u[:, :, None])[:, :, 0]
+        out[: n * n] = q
+        out[n * n] = v[n * n]
+        return out

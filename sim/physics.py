@@ -43,7 +43,7 @@ from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cel
 from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
 from proactive.sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid
 from proactive.sim.motion import Floor
-from proactive.sim.rollout import sample_categorical
+from proactive.sim.rollout import policy_rows, sample_categorical
 
 __all__ = ["LEFT", "RIGHT", "ROBOT_XML", "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError",
            "PhysicsParams", "StepResult", "action_directions", "compose", "home_cells",
@@ -644,8 +644,9 @@ class PhysicsFloor:
                       rng: np.random.Generator, *, poses: bool = True) -> dict[str, np.ndarray]:
         """Roll out both robots on the physics floor, like ``sim.joint.joint_rollout``.
 
-        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused);
-        pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells (robot1, robot2).
+        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused), or one
+        per trajectory (D, S, 5); pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells
+        (robot1, robot2).
         Returns ``states`` (D, T+1, 2), ``actions1`` (D, T), ``actions2`` (D, T) (0 after a
         collision), ``collision_step`` (D,) (the move in which the robots touched, -1 if
         never; they stay put afterwards), and ``poses`` (D, frames, 2, 3) (x, y, yaw) at
@@ -669,7 +670,8 @@ class PhysicsFloor:
         for t in range(length):
             c = states[:, t]
             s = c[:, 0] * n + c[:, 1]
-            a = np.stack([sample_categorical(pi1[s], rng), sample_categorical(pi2[s], rng)], 1)
+            a = np.stack([sample_categorical(policy_rows(pi1, s), rng),
+                          sample_categorical(pi2[s], rng)], 1)
             alive = hit_at < 0
             idx = np.flatnonzero(alive)
             states[:, t + 1] = c

@@ -14,6 +14,13 @@ def sample_categorical(p: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return np.minimum((u >= c).sum(axis=-1), p.shape[-1] - 1)
 
 
+def policy_rows(pi: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """The action distributions (D, 5) at states s (D,) of one policy pi (S, 5) shared by
+    all trajectories, or of one policy per trajectory pi (D, S, 5)."""
+    pi = np.asarray(pi)
+    return pi[s] if pi.ndim == 2 else pi[np.arange(len(s)), s]
+
+
 def rollout(floor: Floor, pi: np.ndarray, starts: np.ndarray, length: int,
             rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Roll out ``len(starts)`` trajectories of ``length`` steps.

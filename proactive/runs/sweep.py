@@ -1,24 +1,29 @@
 """Sweeps over trials (DESIGN.md §6 ``sweep``; thesis Figs 4.2-4.7, A.5, A.6, 3.3).
 
-A sweep runs one scenario ``trials`` times in two arms, ``active`` and ``passive``
-(``loop.active`` True / False), both arms of a trial on the same trial seed.  Trial
-seeds come from ``SeedSequence(seed).spawn``, so trial i's seed does not depend on how
-many trials there are: a sweep grown from 10 to 20 trials keeps the first 10.
+A sweep runs one scenario ``trials`` times in each of its arms (default ``active`` and
+``passive``), every arm of a trial on the same trial seed.  An arm names what it sets on
+``[loop]`` (:func:`arm_overrides`): ``passive`` (``active = false``), ``active`` (the
+scenario's own exploration and bonus), ``thompson`` and ``voi`` (that exploration), and
+``bonus-thesis``, ``bonus-info``, ``bonus-variance`` (exploration "bonus" with that bonus).
+Trial seeds come from ``SeedSequence(seed).spawn``, so trial i's seed does not depend on
+how many trials there are: a sweep grown from 10 to 20 trials keeps the first 10.
 
 Folder layout (``out``)::
 
     scenario.toml               the scenario as resolved (root seed included)
-    trials/<ttt>-<arm>.json     one finished run: trial, seed, arm, fingerprint, summary
+    trials/<ttt>-<arm>.json     one finished run: trial, seed, arm, fingerprint, settings, summary
     trials/<ttt>-<arm>.npz      its per-cell arrays (uncertainty, error map, ...)
-    sweep.json                  entries (sorted by trial, arm) and aggregates per arm
+    sweep.json                  arms, entries (sorted by trial, arm) and aggregates per arm
     plots/*.png                 curves with 95% bands and mean maps (proactive.viz.sweep_plots)
 
 Every trial file is written to a temporary name and ``os.replace``-d into place as soon
 as its run comes back, the ``.npz`` before the ``.json`` (the json marks the run
 finished).  Rerunning a sweep into the same folder reuses every finished run whose
-scenario fingerprint (``scenario_to_toml`` with seed, ``loop.active`` and
-``loop.trials`` normalised) and trial seed match; a killed sweep loses only the runs
-that were in flight.
+scenario fingerprint (``scenario_to_toml`` with seed, ``loop.trials`` and every loop field
+an arm may set normalised), trial seed and arm settings (the run's own ``loop.active``,
+``loop.exploration``, ``loop.bonus``) match; so a folder can be rerun with more arms and
+keeps the runs of the arms it has, and a killed sweep loses only the runs that were in
+flight.
 
 Runs are farmed out through an :class:`Executor` (``map_unordered``); a new backend is
 one class plus one branch in :func:`make_executor`.  Backends: ``local`` (this process,
@@ -49,13 +54,21 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from proactive.config import BONUSES, EXPLORATIONS, Scenario, ScenarioError, scenario_to_toml
 from proactive.inference.activity import omega, start_distribution
 from proactive.planner.algorithms import run_scenario
 from proactive.planner.world import MultiWorld
-from proactive.config import Scenario, ScenarioError, scenario_to_toml
 
 ARMS = ("active", "passive")
-"""The two arms of a sweep, in the order entries are sorted."""
+"""A sweep's default arms, in the order entries are sorted."""
+
+KNOWN_ARMS = ("passive", "active",
+              *(e for e in EXPLORATIONS if e != "bonus"),
+              *(f"bonus-{b}" for b in BONUSES))
+"""Every arm name :func:`arm_overrides` knows."""
+
+ARM_FIELDS = ("active", "exploration", "bonus")
+"""The ``[loop]`` fields an arm may set (normalised in :func:`fingerprint`)."""
 
 EXECUTORS = ("local", "ray")
 """Executor kinds :func:`make_executor` knows."""
@@ -78,19 +91,60 @@ def trial_seeds(seed: int, trials: int) -> list[int]:
     return [int(c.generate_state(1)[0]) for c in np.random.SeedSequence(seed).spawn(trials)]
 
 
+def arm_overrides(arm: str) -> dict[str, Any]:
+    """The ``[loop]`` fields arm ``arm`` sets (a subset of ARM_FIELDS):
+
+    passive: active False; active: active True (the scenario's own exploration and bonus);
+    thompson, voi: active True, exploration that name; bonus-<kind> (thesis, info,
+    variance): active True, exploration "bonus", bonus <kind>.  ValueError otherwise.
+    """
+    if arm == "passive":
+        return {"active": False}
+    if arm == "active":
+        return {"active": True}
+    if arm in EXPLORATIONS and arm != "bonus":
+        return {"active": True, "exploration": arm}
+    kind = arm.removeprefix("bonus-") if isinstance(arm, str) else None
+    if arm != kind and kind in BONUSES:
+        return {"active": True, "exploration": "bonus", "bonus": kind}
+    raise ValueError(f"unknown arm {arm!r} (known: {', '.join(KNOWN_ARMS)})")
+
+
+def check_arms(arms: Iterable[str]) -> tuple[str, ...]:
+    """``arms`` as a tuple, in the order given; ValueError when it is empty, repeats an
+    arm or names one :func:`arm_overrides` does not know."""
+    arms = (arms,) if isinstance(arms, str) else tuple(arms)
+    if not arms:
+        raise ValueError("a sweep needs at least one arm")
+    for arm in arms:
+        arm_overrides(arm)
+    dup = sorted({a for a in arms if arms.count(a) > 1})
+    if dup:
+        raise ValueError(f"arm {dup[0]!r} is given more than once")
+    return arms
+
+
 def arm_scenario(sc: Scenario, seed: int, arm: str) -> Scenario:
-    """``sc`` with root seed ``seed`` and ``loop.active`` = (arm == "active")."""
-    if arm not in ARMS:
-        raise ValueError(f"arm must be one of {ARMS}, got {arm!r}")
+    """``sc`` with root seed ``seed`` and the loop fields of :func:`arm_overrides`."""
     return dataclasses.replace(sc, seed=int(seed),
-                               loop=dataclasses.replace(sc.loop, active=arm == "active"))
+                               loop=dataclasses.replace(sc.loop, **arm_overrides(arm)))
+
+
+def arm_settings(sc: Scenario, arm: str) -> dict[str, Any]:
+    """The ARM_FIELDS values a run of ``arm`` in sweep ``sc`` has (stored with each run
+    and compared on reuse, since the fingerprint leaves them out)."""
+    loop = dataclasses.replace(sc.loop, **arm_overrides(arm))
+    return {k: getattr(loop, k) for k in ARM_FIELDS}
+
+
+_NORMAL_LOOP = {"active": True, "exploration": "bonus", "bonus": "variance", "trials": 1}
 
 
 def fingerprint(sc: Scenario) -> str:
-    """sha256 of the scenario's TOML with seed, loop.active and loop.trials normalised:
-    equal for every run of one sweep, different for any other scenario."""
-    norm = dataclasses.replace(sc, seed=0, loop=dataclasses.replace(sc.loop, active=True,
-                                                                     trials=1))
+    """sha256 of the scenario's TOML with seed, loop.trials and the loop fields an arm may
+    set (ARM_FIELDS) normalised: equal for every run of one sweep, whatever its arms,
+    different for any other scenario."""
+    norm = dataclasses.replace(sc, seed=0, loop=dataclasses.replace(sc.loop, **_NORMAL_LOOP))
     return hashlib.sha256(scenario_to_toml(norm).encode()).hexdigest()
 
 
@@ -114,11 +168,11 @@ def _cell_maps(sc: Scenario, out) -> dict[str, np.ndarray]:
 
 
 def run_trial(sc: Scenario, trial: int, seed: int, arm: str) -> dict:
-    """Run ``sc`` with seed ``seed`` in ``arm`` ("active" / "passive").
+    """Run ``sc`` with seed ``seed`` in ``arm`` (see :func:`arm_overrides`).
 
-    Returns {"trial", "seed", "arm", "summary" (summary_of without "versions"),
-    "arrays": {"omega_map" (n,), "error_map" (n,), "start_distribution" (n,) for one
-    robot, "pi_hat" (|S|, 5) for trial 0 only}}.
+    Returns {"trial", "seed", "arm", "settings" (the run's ARM_FIELDS), "summary"
+    (summary_of without "versions"), "arrays": {"omega_map" (n,), "error_map" (n,),
+    "start_distribution" (n,) for one robot, "pi_hat" (|S|, 5) for trial 0 only}}.
     """
     from proactive.runs.report import summary_of
 
@@ -131,7 +185,8 @@ def run_trial(sc: Scenario, trial: int, seed: int, arm: str) -> dict:
     arrays = _cell_maps(run_sc, out)
     if trial == 0:
         arrays["pi_hat"] = np.asarray(out.pi_hat)
-    return {"trial": int(trial), "seed": int(seed), "arm": arm, "summary": summary,
+    return {"trial": int(trial), "seed": int(seed), "arm": arm,
+            "settings": {k: getattr(run_sc.loop, k) for k in ARM_FIELDS}, "summary": summary,
             "arrays": arrays}
 
 
@@ -360,7 +415,8 @@ def _write_trial(folder: Path, rec: dict, fp: str, root_seed: int) -> dict:
     _atomic_write(folder / f"{stem}.npz", lambda fh: np.savez_compressed(fh, **rec["arrays"]),
                   binary=True)
     doc = {"trial": rec["trial"], "seed": rec["seed"], "arm": rec["arm"],
-           "root_seed": root_seed, "fingerprint": fp, "summary": rec["summary"]}
+           "root_seed": root_seed, "fingerprint": fp, "settings": rec["settings"],
+           "summary": rec["summary"]}
     doc = json.loads(_dump(doc))  # what a rerun will read back
     _atomic_write(folder / f"{stem}.json", lambda fh: fh.write(_dump(doc)))
     return doc | {"arrays": {k: np.asarray(v) for k, v in rec["arrays"].items()}}
@@ -453,6 +509,10 @@ def mean_ci(values) -> dict:
     return {"mean": m.tolist(), "ci": h.tolist(), "lo": (m - h).tolist(), "hi": (m + h).tolist()}
 
 
+REGRET_KEYS = ("regret", "value", "decision_error", "cumulative_regret")
+"""Per-batch aggregates of two-robot sweeps only (None for one robot)."""
+
+
 def _per_batch(summary: dict, key: str) -> list[float]:
     bs = summary["batches"]
     if key in ("goal_fraction", "collision_fraction"):
@@ -460,29 +520,71 @@ def _per_batch(summary: dict, key: str) -> list[float]:
         cum = [b["trajectories"] for b in bs]
         per = np.diff([0, *cum])
         return [b[raw] / max(int(d), 1) for b, d in zip(bs, per, strict=True)]
-    return [np.nan if b[key] is None else b[key] for b in bs]
+    if key == "cumulative_regret":
+        return np.cumsum(_per_batch(summary, "regret")).tolist()
+    return [np.nan if b.get(key) is None else b[key] for b in bs]
 
 
-def aggregate(entries: list[dict]) -> dict:
-    """Per arm: per-batch mean / 95% CI of l1, error_fraction, goal_fraction and
-    collision_fraction (two robots; None otherwise), and the final (last-batch) means;
-    plus "batches_to_reach" (see :func:`batches_to_reach`)."""
+def _has_regret(rows: list[dict]) -> bool:
+    """Every batch of every run records regret (two-robot runs)."""
+    return all(b.get("regret") is not None and b.get("oracle_value") is not None
+               for s in rows for b in s["batches"])
+
+
+def _excess_regret(entries: list[dict], arm: str) -> tuple[dict | None, float | None]:
+    """(mean_ci over trials of arm's cumulative regret minus passive's on the same trial,
+    that mean / the mean over those trials of passive's oracle value summed over batches);
+    (None, None) without a passive arm or paired trials."""
+    by = {(e["trial"], e["arm"]): e["summary"] for e in entries}
+    trials = sorted(t for t, a in by if a == arm and (t, "passive") in by)
+    pairs = [(by[(t, arm)], by[(t, "passive")]) for t in trials]
+    if not pairs or not _has_regret([s for pair in pairs for s in pair]):
+        return None, None
+    def cum(s: dict) -> float:
+        c = s.get("cumulative_regret")
+        return float(sum(_per_batch(s, "regret")) if c is None else c)
+
+    diff = [cum(a) - cum(p) for a, p in pairs]
+    ex = mean_ci(diff)
+    oracle = float(np.mean([sum(b["oracle_value"] for b in p["batches"]) for _, p in pairs]))
+    return ex, (ex["mean"] / oracle if oracle != 0 and math.isfinite(oracle) else None)
+
+
+def aggregate(entries: list[dict], arms: Iterable[str] | None = None) -> dict:
+    """Per arm (``arms``, default those of ``entries`` in order of appearance):
+    "runs", "batch", per-batch mean / 95% CI (:func:`mean_ci`) of l1 and error_fraction,
+    and for two robots (None otherwise) of goal_fraction, collision_fraction, regret,
+    value, decision_error and cumulative_regret (each run's running sum of regret);
+    "final": the last batch's mean / CI of each of those, goal_reach_rate and
+    collision_rate, cumulative_regret (of summary["cumulative_regret"]), and with a
+    "passive" arm excess_regret (mean / CI over trials of the arm's cumulative regret
+    minus passive's on the same trial; 0 for passive) and excess_regret_fraction (its
+    mean over the mean of passive's oracle value summed over the run's batches)."""
+    if arms is None:
+        arms = dict.fromkeys(e["arm"] for e in entries)
     out: dict[str, Any] = {}
-    for arm in ARMS:
+    for arm in arms:
         rows = [e["summary"] for e in entries if e["arm"] == arm]
         if not rows:
             continue
         multi = rows[0]["batches"][-1]["goal_reached"] is not None
+        regret = multi and _has_regret(rows)
         agg: dict[str, Any] = {"runs": len(rows),
                                "batch": [b["batch"] for b in rows[0]["batches"]]}
-        keys = ("l1", "error_fraction", "goal_fraction", "collision_fraction")
+        keys = ("l1", "error_fraction", "goal_fraction", "collision_fraction", *REGRET_KEYS)
         for key in keys:
-            two = key in ("goal_fraction", "collision_fraction")
-            agg[key] = mean_ci([_per_batch(s, key) for s in rows]) if multi or not two else None
+            on = regret if key in REGRET_KEYS else (
+                multi or key not in ("goal_fraction", "collision_fraction"))
+            agg[key] = mean_ci([_per_batch(s, key) for s in rows]) if on else None
         final = {key: (None if agg[key] is None else
                        mean_ci([_per_batch(s, key)[-1] for s in rows])) for key in keys}
         for key in ("goal_reach_rate", "collision_rate"):
             final[key] = mean_ci([s[key] for s in rows]) if multi else None
+        cum = [s.get("cumulative_regret") for s in rows]
+        if regret and all(c is not None for c in cum):  # else the running sum's last batch
+            final["cumulative_regret"] = mean_ci(cum)
+        ex, frac = _excess_regret(entries, arm) if regret else (None, None)
+        final["excess_regret"], final["excess_regret_fraction"] = ex, frac
         agg["final"] = final
         out[arm] = agg
     return out
@@ -505,21 +607,26 @@ def batches_to_reach(aggregates: dict) -> int | None:
 
 
 def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
-              executor: Executor | None = None, progress: bool = True,
-              force: bool = False) -> dict:
-    """Run ``trials`` trials of ``sc`` in both arms into folder ``out``; returns sweep.json.
+              arms: Iterable[str] = ARMS, executor: Executor | None = None,
+              progress: bool = True, force: bool = False) -> dict:
+    """Run ``trials`` trials of ``sc`` in each of ``arms`` (:func:`arm_overrides`; ValueError
+    for an unknown one) into folder ``out``; returns sweep.json.
 
-    Finished runs already in ``out`` (same scenario fingerprint and root seed) are
-    reused; a folder holding a sweep of another scenario or seed raises ScenarioError
-    (``--out``) unless ``force``, which discards the sweep files there first.
-    sweep.json = {"scenario", "scenario_file", "seed", "trials", "fingerprint",
-    "entries" (trial, seed, arm, summary; sorted by trial, arm), "aggregates" (per arm,
-    :func:`aggregate`), "batches_to_reach", "reused", "versions", "timings"}.
+    Finished runs already in ``out`` (same scenario fingerprint, root seed, trial seed and
+    arm settings) are reused, whichever arms the sweep that made them had; a folder
+    holding a sweep of another scenario or seed raises ScenarioError (``--out``) unless
+    ``force``, which discards the sweep files there first.
+    sweep.json = {"scenario", "scenario_file", "seed", "trials", "arms" (in the order
+    given), "fingerprint", "entries" (trial, seed, arm, summary; sorted by trial, then arm
+    in the order of ``arms``), "aggregates" (per arm, :func:`aggregate`),
+    "batches_to_reach" (active vs passive, None without both), "reused", "versions",
+    "timings"}.
     """
     from tqdm import tqdm
 
     from proactive.runs.folder import versions
 
+    arms = check_arms(arms)
     if trials < 1:
         raise ScenarioError(sc.source or sc.name, "--trials", f"must be >= 1, got {trials}")
     t0 = time.perf_counter()
@@ -530,28 +637,31 @@ def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
     _prepare(out, sc, fp, force)
     tdir = out / "trials"
 
+    settings = {arm: json.loads(_dump(arm_settings(sc, arm))) for arm in arms}
     done: dict[tuple[int, str], dict] = {}
     for t, s in enumerate(seeds):
-        for arm in ARMS:
+        for arm in arms:
             rec = _read_trial(tdir, t, arm)
             if rec is not None and rec.get("fingerprint") == fp and rec.get("seed") == s \
-                    and rec.get("arm") == arm and rec.get("trial") == t:
+                    and rec.get("arm") == arm and rec.get("trial") == t \
+                    and rec.get("settings") == settings[arm]:
                 done[(t, arm)] = rec
     reused = len(done)
-    tasks = [(sc, t, s, arm) for t, s in enumerate(seeds) for arm in ARMS
+    tasks = [(sc, t, s, arm) for t, s in enumerate(seeds) for arm in arms
              if (t, arm) not in done]
-    with tqdm(total=2 * trials, initial=reused, desc=f"sweep {sc.name}", unit="run",
+    with tqdm(total=len(arms) * trials, initial=reused, desc=f"sweep {sc.name}", unit="run",
               file=sys.stderr, disable=not progress, leave=False, dynamic_ncols=True) as bar:
         for rec in executor.map_unordered(_run_task, tasks):
             done[(rec["trial"], rec["arm"])] = _write_trial(tdir, rec, fp, sc.seed)
             bar.update(1)
 
-    records = [done[k] for k in sorted(done)]
+    order = {arm: i for i, arm in enumerate(arms)}
+    records = [done[k] for k in sorted(done, key=lambda k: (k[0], order[k[1]]))]
     entries = [{"trial": r["trial"], "seed": r["seed"], "arm": r["arm"],
                 "summary": r["summary"]} for r in records]
-    aggs = aggregate(entries)
+    aggs = aggregate(entries, arms)
     doc = {"scenario": sc.name, "scenario_file": sc.source, "seed": sc.seed, "trials": trials,
-           "fingerprint": fp, "entries": entries, "aggregates": aggs,
+           "arms": list(arms), "fingerprint": fp, "entries": entries, "aggregates": aggs,
            "batches_to_reach": batches_to_reach(aggs), "reused": reused,
            "versions": versions()}
     doc["timings"] = {"total": time.perf_counter() - t0,

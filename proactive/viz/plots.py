@@ -451,28 +451,55 @@ def plot_nu_history(path, nu: np.ndarray, *, kernel_labels: Sequence[str] | None
     return _save(fig, path)
 
 
+def _draw_curves(ax: Axes, x: np.ndarray, series: dict, *, xlabel: str, ylabel: str,
+                 title: str, ylim: tuple[float, float] | None) -> None:
+    for i, (label, ys) in enumerate(series.items()):
+        color = f"C{i}"
+        if isinstance(ys, tuple):
+            y, lo, hi = (np.asarray(v, dtype=float) for v in ys)
+            ax.fill_between(x, lo, hi, color=color, alpha=0.2, linewidth=0)
+        else:
+            y = np.asarray(ys, dtype=float)
+        ax.plot(x, y, color=color, label=label, linewidth=1.6)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if ylim is not None:
+        ax.set_ylim(*ylim)
+    if title:
+        ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(frameon=False)
+
+
 def plot_curves(path, x: np.ndarray, series: dict, *, xlabel: str = "batch", ylabel: str = "",
                 title: str = "", ylim: tuple[float, float] | None = None) -> Path:
     """Lines with optional bands: series maps a label to y (N,) or (y, lo, hi) arrays
     (e.g. a mean and its 95% interval over trials, Figs 4.3–4.7)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     try:
-        for i, (label, ys) in enumerate(series.items()):
-            color = f"C{i}"
-            if isinstance(ys, tuple):
-                y, lo, hi = (np.asarray(v, dtype=float) for v in ys)
-                ax.fill_between(x, lo, hi, color=color, alpha=0.2, linewidth=0)
-            else:
-                y = np.asarray(ys, dtype=float)
-            ax.plot(x, y, color=color, label=label, linewidth=1.6)
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel(ylabel)
-        if ylim is not None:
-            ax.set_ylim(*ylim)
-        if title:
-            ax.set_title(title)
-        ax.grid(True, alpha=0.3)
-        ax.legend(frameon=False)
+        _draw_curves(ax, x, series, xlabel=xlabel, ylabel=ylabel, title=title, ylim=ylim)
+        fig.tight_layout()
+        return _save(fig, path)
+    finally:
+        plt.close(fig)
+
+
+def plot_curve_panels(path, x: np.ndarray, panels: Sequence[dict], *, xlabel: str = "batch",
+                      ylabels: Sequence[str] | None = None,
+                      titles: Sequence[str] | None = None) -> Path:
+    """Side-by-side panels of :func:`plot_curves` series sharing x: ``panels[i]`` is the
+    series dict of panel i, with ``ylabels[i]`` and ``titles[i]``."""
+    if not panels:
+        raise ValueError("plot_curve_panels needs at least one panel")
+    k = len(panels)
+    ylabels = list(ylabels) if ylabels is not None else [""] * k
+    titles = list(titles) if titles is not None else [""] * k
+    if len(ylabels) != k or len(titles) != k:
+        raise ValueError(f"{k} panels need {k} ylabels and titles")
+    fig, axes = plt.subplots(1, k, figsize=(6.4 * k, 3.8), squeeze=False)
+    try:
+        for ax, series, ylabel, title in zip(axes[0], panels, ylabels, titles, strict=True):
+            _draw_curves(ax, x, series, xlabel=xlabel, ylabel=ylabel, title=title, ylim=None)
         fig.tight_layout()
         return _save(fig, path)
     finally:

@@ -1,5 +1,5 @@
 """The plots of one run folder (DESIGN.md §6 ``plots/``): policies, visits, errors, fit
-history, uncertainty, and per-batch curves."""
+history, uncertainty, and per-batch curves (L1; two robots: goals, value and regret)."""
 
 from __future__ import annotations
 
@@ -84,3 +84,13 @@ def write_run_plots(folder: Path, sc: Scenario, out: RunOutput) -> None:
                 "goal reached": np.array([b["goal_reached"] / per for b in out.batches]),
                 "collision": np.array([b["collisions"] / per for b in out.batches])},
                 ylabel="fraction of trajectories", ylim=(0, 1.05), title="robot1's task")
+            if all(b.get("regret") is not None and b.get("value") is not None
+                   and b.get("oracle_value") is not None for b in out.batches):
+                regret = np.array([b["regret"] for b in out.batches], dtype=float)
+                plots.plot_curve_panels(p / "regret.png", x, [
+                    {"value (robot1's plan)": np.array([b["value"] for b in out.batches]),
+                     "oracle value": np.array([b["oracle_value"] for b in out.batches])},
+                    {"regret": regret, "cumulative regret": np.cumsum(regret)}],
+                    ylabels=["value at robot1's start", "oracle value - value"],
+                    titles=["value of robot1's plan on the true model",
+                            "regret per batch and cumulative"])

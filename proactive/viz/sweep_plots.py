@@ -1,4 +1,5 @@
-"""The plots of a sweep folder: per-batch curves with 95% bands over trials, mean maps of
+"""The plots of a sweep folder: per-batch curves with 95% bands over trials (one band per
+arm; regret, cumulative regret and decision error for two robots), mean maps of
 uncertainty and error, and trial 0's inferred policy."""
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def write_sweep_plots(folder: str | os.PathLike, sc: Scenario, doc: dict) -> Non
     R, C, n = sc.floor.rows, sc.floor.cols, fl.n
     geo = {"obstacles": fl.obstacles, "shelves": fl.shelves}
     multi = sc.robot1 is not None
-    arms = [a for a in ARMS if a in aggregates]
+    arms = [a for a in doc.get("arms", ARMS) if a in aggregates]
     N = {a: aggregates[a]["runs"] for a in arms}
     x = np.asarray(aggregates[arms[0]]["batch"])
 
@@ -45,6 +46,16 @@ def write_sweep_plots(folder: str | os.PathLike, sc: Scenario, doc: dict) -> Non
         series |= {f"{a} collision": band(a, "collision_fraction") for a in arms}
         plots.plot_curves(p / "goals.png", x, series, ylabel="fraction of the batch's "
                           "trajectories", ylim=(0, 1.05), title=f"{sc.name}: robot1's task")
+        regret = [a for a in arms if aggregates[a].get("regret") is not None]
+        for key, ylabel, what in (
+                ("regret", "oracle value - value", "regret per batch"),
+                ("cumulative_regret", "sum of regret over batches", "cumulative regret"),
+                ("decision_error", "decision error", "decision error")):
+            if regret:
+                plots.plot_curves(p / f"{key}.png", x,
+                                  {f"{a} (N={N[a]})": band(a, key) for a in regret},
+                                  ylabel=ylabel, title=f"{sc.name}: {what}, mean and 95% CI "
+                                  "over trials")
 
     def mean_map(arm, key):
         maps = [r["arrays"][key] for r in records if r["arm"] == arm and key in r["arrays"]]

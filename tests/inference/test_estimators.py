@@ -113,3 +113,31 @@ def test_auto_step_equation_4_4(ch2_floor):
     _, dd = ch2_data(det, Fd, 0, trajectories=50)
     assert dd.outcome_constant() == 0.0
     assert auto_step(dd, 10.0) == pytest.approx(1 / (10 * 51))
+
+
+def test_evidence_width_is_macKays_fixed_point_and_raises_the_evidence():
+    from dataclasses import replace
+
+    from proactive.config import Inference
+    from proactive.inference.fit import fit
+
+    f = Floor(Grid(4, 4), (), (), 0.2)
+    F = fixed_features(f, np.array([0, 3, 12, 15, 5, 10]), 1.5)
+    rng = np.random.default_rng(4)
+    theta = 4.0 * rng.normal(size=30)  # weights far wider than the default prior
+    states, _ = rollout(f, softmax_policy(F, theta, 1.0), rng.integers(0, 16, 3000), 10, rng)
+    data = single_transitions(f, F, states)
+    settings = Inference(kernels=(0, 3, 12, 15, 5, 10), temperature=1.0, nu0=1.0)
+    fixed = fit(data, settings, rng)
+    eb = fit(data, replace(settings, prior_width="evidence"), rng)
+    nu = float(eb.info["nu0"][0])
+    g = 30 - np.trace(eb.covariance) / nu**2
+    assert nu**2 == pytest.approx(np.sum(eb.mu**2) / g, rel=5e-3)  # the fixed point
+    assert nu > 2.0 and np.all(eb.info["nu0"] == nu)
+
+    def log_evidence(res, width):  # Laplace: log p(D | theta*) + log prior - 1/2 log det H
+        L = derivatives(data, res.mu, 1.0, "exact", hessian=False)[0]
+        prior = -0.5 * np.sum(res.mu**2) / width**2 - 30 * np.log(width)
+        return L + prior + 0.5 * np.linalg.slogdet(res.covariance)[1]
+
+    assert log_evidence(eb, nu) > log_evidence(fixed, 1.0)

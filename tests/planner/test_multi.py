@@ -25,7 +25,8 @@ BASE = {
     "robot1": {"start": 8, "goal": 0, "planner": "vi", "em_iterations": 20, "horizon": 8},
     "inference": {"kernels": [0, 2, 4, 6, 8], "sigma": 2.0, "mobile_kernel": True,
                   "temperature": 0.5, "nu_min": 0.4, "known_threshold": 0.8},
-    "loop": {"algorithm": "multi", "batches": 4, "trajectories": 4, "length": 6},
+    "loop": {"algorithm": "multi", "batches": 4, "trajectories": 4, "length": 6,
+             "exploration": "bonus"},
 }
 
 
@@ -58,7 +59,8 @@ def test_multi_records_every_batch_and_is_deterministic(planner, bonus):
 def test_passive_and_active_share_the_first_batch_and_then_differ():
     act = run_multi(scenario(loop={"active": True, "bonus_weight": 5.0}))
     pas = run_multi(scenario(loop={"active": False}))
-    first = [{k: v for k, v in numbers(r)[0].items() if k != "bonus_max"} for r in (act, pas)]
+    first = [{k: v for k, v in numbers(r)[0].items() if k not in ("bonus_max", "explored")}
+             for r in (act, pas)]
     assert first[0] == first[1]
     assert np.array_equal(act.states[:4], pas.states[:4])
     assert act.batches[-1]["bonus_max"] > 0 and pas.batches[-1]["bonus_max"] == 0

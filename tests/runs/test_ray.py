@@ -122,3 +122,14 @@ def test_results_stream_as_they_finish_single_threaded(ray_local):
     assert [r for r, _ in got] == [(0.0, "1", "1")] * 2 + [(4.0, "1", "1")]
     assert got[0][1] < got[-1][1] - 2  # the quick runs came back before the slow one ended
     assert ray_local.is_initialized()
+
+
+@needs_ray
+def test_ray_sweep_with_more_arms_equals_the_serial_sweep(ray_local, tiny, tmp_path):
+    sc = load_scenario(tiny)
+    arms = ("passive", "bonus-thesis", "active")
+    a = run_sweep(sc, 2, tmp_path / "serial", arms=arms, progress=False)
+    b = run_sweep(sc, 2, tmp_path / "ray", arms=arms, executor=RayExecutor(2), progress=False)
+    assert numbers(b) == numbers(a) and b["arms"] == list(arms)
+    assert [e["arm"] for e in b["entries"]] == [*arms, *arms]
+    assert b["aggregates"]["bonus-thesis"]["final"]["cumulative_regret"] is not None

@@ -15,9 +15,15 @@ import pytest
 
 from proactive.runs.sweep import (
     ARMS,
+    KNOWN_ARMS,
     LocalExecutor,
     SerialExecutor,
+    aggregate,
+    arm_overrides,
+    arm_scenario,
     batches_to_reach,
+    check_arms,
+    fingerprint,
     mean_ci,
     run_sweep,
     run_trial,
@@ -169,10 +175,18 @@ def test_single_robot_sweep(tmp_path):
     d = proactive_api.sweep(sc, tmp_path / "one", 2)
     assert d["aggregates"]["active"]["goal_fraction"] is None
     assert d["aggregates"]["passive"]["final"]["goal_reach_rate"] is None
+    for arm in ARMS:
+        agg = d["aggregates"][arm]
+        for key in ("regret", "value", "decision_error", "cumulative_regret"):
+            assert agg[key] is None and agg["final"][key] is None
+        assert agg["final"]["excess_regret"] is None
+        assert agg["final"]["excess_regret_fraction"] is None
+    assert d["arms"] == ["active", "passive"]
     for f in ("l1.png", "error_fraction.png", "omega.png", "start_distribution.png",
               "error_map_active.png", "policy.png"):
         assert (tmp_path / "one" / "plots" / f).is_file(), f
-    assert not (tmp_path / "one" / "plots" / "goals.png").exists()
+    for f in ("goals.png", "regret.png", "cumulative_regret.png", "decision_error.png"):
+        assert not (tmp_path / "one" / "plots" / f).exists(), f
     with np.load(tmp_path / "one" / "trials" / "001-active.npz") as z:
         assert z["start_distribution"].shape == (9,)
         assert z["start_distribution"].sum() == pytest.approx(1.0)
@@ -277,3 +291,161 @@ def test_cli_smoke(tmp_path):
     assert d["trials"] == 2 and len(d["entries"]) == 4 and d["scenario"] == "tiny2"
     r = proactive("sweep", f, "--trials", 2, "--out", out, "--executor", "dask")
     assert r.returncode == 2 and "--executor" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_arm_overrides_and_arm_checks(tmp_path):
+    assert arm_overrides("passive") == {"active": False}
+    assert arm_overrides("active") == {"active": True}
+    assert arm_overrides("thompson") == {"active": True, "exploration": "thompson"}
+    assert arm_overrides("voi") == {"active": True, "exploration": "voi"}
+    for kind in ("thesis", "info", "variance"):
+        assert arm_overrides(f"bonus-{kind}") == {"active": True, "exploration": "bonus",
+                                                 "bonus": kind}
+    assert set(KNOWN_ARMS) == {"passive", "active", "thompson", "voi", "bonus-thesis",
+                               "bonus-info", "bonus-variance"}
+    for bad in ("bogus", "bonus", "bonus-", "bonus-voi", "Active", ""):
+        with pytest.raises(ValueError, match="unknown arm"):
+            arm_overrides(bad)
+    assert check_arms(["passive", "voi"]) == ("passive", "voi")
+    for bad in ((), ("active", "active"), ("active", "bogus")):
+        with pytest.raises(ValueError):
+            check_arms(bad)
+    sc = load_scenario(scenario_file(tmp_path))
+    th = arm_scenario(sc, 9, "bonus-thesis")
+    assert (th.seed, th.loop.active, th.loop.exploration, th.loop.bonus) == (
+        9, True, "bonus", "thesis")
+    assert arm_scenario(sc, 9, "passive").loop.exploration == sc.loop.exploration
+    # every arm of one sweep has the sweep's fingerprint; another scenario does not
+    fp = fingerprint(sc)
+    assert all(fingerprint(arm_scenario(sc, 4, a)) == fp for a in KNOWN_ARMS)
+    assert fingerprint(load_scenario(scenario_file(tmp_path), ["loop.length=4"])) != fp
+    with pytest.raises(ValueError, match="unknown arm 'bogus'"):
+        run_sweep(sc, 1, tmp_path / "bad", arms=("passive", "bogus"), progress=False)
+    with pytest.raises(ScenarioError, match="arms: unknown arm 'bogus'"):
+        proactive_api.sweep(sc, tmp_path / "bad", 1, arms=["bogus"])
+
+
+MULTI_ARMS = ("passive", "active", "bonus-thesis")
+
+
+def test_multi_arm_sweep_regret_aggregates_and_plots(tmp_path):
+    sc = load_scenario(scenario_file(tmp_path))
+    out = tmp_path / "arms"
+    d = proactive_api.sweep(sc, out, 3, arms=MULTI_ARMS)
+    assert d["arms"] == list(MULTI_ARMS) and d["reused"] == 0
+    assert [(e["trial"], e["arm"]) for e in d["entries"]] == [(t, a) for t in range(3)
+                                                             for a in MULTI_ARMS]
+    seeds = trial_seeds(sc.seed, 3)
+    for e in d["entries"]:
+        assert e["seed"] == seeds[e["trial"]] == e["summary"]["seed"]
+        assert e["summary"]["active"] is (e["arm"] != "passive")
+        stored = json.loads((out / "trials" / f"{e['trial']:03d}-{e['arm']}.json").read_text())
+        want = {"active": e["arm"] != "passive",
+                "exploration": "bonus" if e["arm"] == "bonus-thesis" else sc.loop.exploration,
+                "bonus": "thesis" if e["arm"] == "bonus-thesis" else sc.loop.bonus}
+        assert stored["settings"] == want
+    aggs = d["aggregates"]
+    assert list(aggs) == list(MULTI_ARMS)
+    for arm in MULTI_ARMS:
+        agg = aggs[arm]
+        rows = [e["summary"] for e in d["entries"] if e["arm"] == arm]
+        assert agg["runs"] == 3
+        for key in ("regret", "value", "decision_error", "cumulative_regret"):
+            assert len(agg[key]["mean"]) == len(agg[key]["ci"]) == 3, key
+            assert agg["final"][key]["mean"] == pytest.approx(agg[key]["mean"][-1]), key
+        regret = np.array([[b["regret"] for b in s["batches"]] for s in rows])
+        assert np.all(regret >= -1e-9)
+        assert agg["regret"]["mean"] == pytest.approx(regret.mean(axis=0).tolist())
+        assert agg["cumulative_regret"]["mean"] == pytest.approx(
+            np.cumsum(regret, axis=1).mean(axis=0).tolist())
+        assert agg["value"]["mean"] == pytest.approx(
+            np.mean([[b["value"] for b in s["batches"]] for s in rows], axis=0).tolist())
+        assert all(0 <= m <= 1 for m in agg["decision_error"]["mean"])
+        fin = agg["final"]
+        assert fin["cumulative_regret"]["mean"] == pytest.approx(
+            np.mean([s["cumulative_regret"] for s in rows]))
+        assert fin["decision_error"]["mean"] == pytest.approx(
+            np.mean([s["final_decision_error"] for s in rows]))
+    by = {(e["trial"], e["arm"]): e["summary"] for e in d["entries"]}
+    oracle = np.mean([sum(b["oracle_value"] for b in by[(t, "passive")]["batches"])
+                      for t in range(3)])
+    for arm in MULTI_ARMS:
+        diff = [by[(t, arm)]["cumulative_regret"] - by[(t, "passive")]["cumulative_regret"]
+                for t in range(3)]
+        ex = aggs[arm]["final"]["excess_regret"]
+        assert ex["mean"] == pytest.approx(np.mean(diff))
+        assert ex["ci"] == pytest.approx(mean_ci(diff)["ci"])
+        assert aggs[arm]["final"]["excess_regret_fraction"] == pytest.approx(
+            np.mean(diff) / oracle)
+    assert aggs["passive"]["final"]["excess_regret"] == {"mean": 0.0, "ci": 0.0}
+    assert aggs["passive"]["final"]["excess_regret_fraction"] == 0.0
+    assert d["batches_to_reach"] == batches_to_reach(aggs)
+    # without a passive arm there is nothing to compare against
+    no_passive = aggregate([e for e in d["entries"] if e["arm"] != "passive"])
+    assert list(no_passive) == ["active", "bonus-thesis"]
+    assert no_passive["active"]["final"]["excess_regret"] is None
+    assert batches_to_reach(no_passive) is None
+    for f in ("regret.png", "cumulative_regret.png", "decision_error.png", "goals.png",
+              "l1.png", "error_fraction.png", "omega.png", "policy.png",
+              *(f"error_map_{a}.png" for a in MULTI_ARMS)):
+        assert (out / "plots" / f).is_file(), f
+
+
+def test_rerun_with_more_arms_reuses_finished_runs(tmp_path):
+    sc = load_scenario(scenario_file(tmp_path))
+    out = tmp_path / "arms"
+    first = run_sweep(sc, 3, out, arms=MULTI_ARMS, progress=False)
+    t = out / "trials"
+    mtimes = {p: p.stat().st_mtime_ns for p in t.iterdir()}
+    assert len(mtimes) == 18
+    time.sleep(0.02)
+    more = run_sweep(sc, 3, out, arms=(*MULTI_ARMS, "voi"), progress=False)
+    assert more["reused"] == 9 and len(more["entries"]) == 12
+    assert more["arms"] == [*MULTI_ARMS, "voi"]
+    assert {p: p.stat().st_mtime_ns for p in mtimes} == mtimes  # not rewritten
+    assert more["entries"][3]["arm"] == "voi"
+    assert {k: v for k, v in more["aggregates"].items() if k != "voi"} == first["aggregates"]
+    # the default arms, in their order, from the same folder
+    two = run_sweep(sc, 3, out, progress=False)
+    assert two["reused"] == 6 and two["arms"] == list(ARMS)
+    assert [e["arm"] for e in two["entries"][:2]] == list(ARMS)
+    assert two["aggregates"]["passive"] == {
+        k: v for k, v in first["aggregates"]["passive"].items()}
+    # the same scenario with another exploration of its own: the fingerprint is the same,
+    # but runs made with other loop settings are recomputed, bonus-thesis's are not
+    th = load_scenario(scenario_file(tmp_path), ['loop.exploration="thompson"'])
+    assert fingerprint(th) == fingerprint(sc)
+    again = run_sweep(th, 3, out, arms=MULTI_ARMS, progress=False)
+    assert again["reused"] == 3
+    stored = json.loads((t / "000-active.json").read_text())
+    assert stored["settings"]["exploration"] == "thompson"
+
+
+def test_cli_arms(tmp_path, capsys):
+    f = scenario_file(tmp_path)
+    out = tmp_path / "sw"
+    rc = cli.main(["sweep", str(f), "--trials", "2", "--out", str(out), "--arms", "bogus"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1
+    assert err.startswith("proactive: error: --arms: bogus: unknown arm 'bogus'")
+    assert not out.exists()
+    rc = cli.main(["sweep", str(f), "--trials", "2", "--out", str(out), "--arms",
+                   "active,active"])
+    assert rc == 2 and "more than once" in capsys.readouterr().err
+    rc = cli.main(["sweep", str(f), "--trials", "2", "--out", str(out), "--arms",
+                   "passive, active,bonus-thesis"])
+    o = capsys.readouterr().out
+    assert rc == 0
+    assert "2 trials x 3 arms" in o and "batches to reach" in o
+    lines = {ln.split()[0]: ln for ln in o.splitlines() if ln.startswith("  ")}
+    assert list(lines) == ["passive", "active", "bonus-thesis"]
+    for ln in lines.values():
+        assert "final error fraction" in ln and "goal reach" in ln
+        assert "cumulative regret" in ln and ln.count("±") == 3
+    assert "of oracle vs passive" in lines["active"]
+    d = json.loads((out / "sweep.json").read_text())
+    assert d["arms"] == ["passive", "active", "bonus-thesis"] and len(d["entries"]) == 6
+    rc = cli.main(["sweep", str(f), "--trials", "2", "--out", str(out), "--arms",
+                   "bonus-thesis"])
+    o = capsys.readouterr().out
+    assert rc == 0 and "1 arms, 2 runs reused" in o and "batches to reach" not in o

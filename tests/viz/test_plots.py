@@ -236,3 +236,38 @@ def test_plot_nu_history_rejects_bad_width(tmp_path):
         P.plot_nu_history(tmp_path / "nu.png", np.ones((4, 7)))
     with pytest.raises(ValueError):
         P.plot_nu_history(tmp_path / "nu.png", np.ones((4, 10)), kernel_labels=["a"])
+
+
+def test_plot_curve_panels(tmp_path):
+    x = np.arange(1, 5)
+    one = _read(P.plot_curves(tmp_path / "one.png", x, {"a": x * 1.0}))
+    two = _read(P.plot_curve_panels(
+        tmp_path / "p" / "two.png", x,
+        [{"value": x * 1.0, "oracle": np.full(4, 5.0)},
+         {"regret": (x * 0.5, x * 0.4, x * 0.6), "cumulative": np.cumsum(x * 0.5)}],
+        ylabels=["value", "regret"], titles=["values", "regret"]))
+    assert two.shape[0] == one.shape[0] and two.shape[1] == 2 * one.shape[1]
+    with pytest.raises(ValueError):
+        P.plot_curve_panels(tmp_path / "bad.png", x, [])
+    with pytest.raises(ValueError):
+        P.plot_curve_panels(tmp_path / "bad.png", x, [{"a": x}], ylabels=["a", "b"])
+
+
+def test_two_robot_run_plots_regret(tmp_path):
+    from proactive import api
+    from tests.runs.test_sweep import ONE, TWO
+
+    run = api.run(api.load_scenario(_toml(TWO)), tmp_path / "two")
+    img = _read(run.plots / "regret.png")
+    assert img.shape[1] > 2 * img.shape[0]  # two panels side by side
+    one = api.run(api.load_scenario(_toml(ONE)), tmp_path / "one")
+    assert (one.plots / "l1.png").is_file() and not (one.plots / "regret.png").exists()
+    single = api.run(api.load_scenario(_toml(TWO.replace("batches = 3", "batches = 1"))),
+                     tmp_path / "single")
+    assert not (single.plots / "regret.png").exists()  # one batch: no curves
+
+
+def _toml(text):
+    import tomllib
+
+    return tomllib.loads(text)

@@ -1,0 +1,267 @@
+"""How the active two-robot loop explores (``loop.exploration``), beyond the bonus rewards.
+
+``thompson`` -- posterior sampling (PSRL, Osband, Russo & Van Roy 2013): each batch,
+draw theta from the Laplace posterior N(mu, Sigma), plan against robot2's policy at that
+theta, and execute the plan.  It explores exactly as much as the posterior is wide.
+
+``voi`` -- value of information over posterior hypotheses.  Draw K hypotheses theta_k
+from the posterior; for each, robot2's policy pi2_k, its joint model and its optimal
+plan pi_k* (policy iteration from the exploit plan).  Then
+
+* the gate: EVPI = mean_k [V_k(pi_k*) - V_k(pi_map)], the expected gain of knowing
+  robot2 exactly, where V_k(pi) is the exact value of plan pi at robot1's start
+  distribution if hypothesis k were true and pi_map is the optimal plan against the
+  posterior's point estimate.  When EVPI <= ``tolerance`` x the exploit plan's value,
+  nothing robot1 could learn would change its plan: it executes the exploit plan (the
+  passive arm's plan).  A point-mass posterior has EVPI = 0.
+* the lookahead, otherwise: among the candidate plans {exploit, pi_1*, ..., pi_K*},
+  execute the one with the largest
+
+      mean_k V_k(pi_j)  +  B_left * EVSI_j,
+
+  this batch's Bayes-expected task value plus the expected value of the sample
+  information that executing pi_j collects, counted once for each batch left.  EVSI_j
+  simulates the batch under pi_j in each hypothesis k (the same trajectories and
+  length as the loop), reweights the hypotheses by the likelihood of robot2's simulated
+  moves (its cells only, as robot1 sees them), lets robot1 pick the best candidate under
+  the reweighted hypotheses, and scores that pick under k:
+
+      EVSI_j = mean_k V_k(pick(data_kj)) - max_i mean_k V_k(pi_i)  >= 0 (in expectation).
+
+  A plan is therefore chosen for what it would teach only when that could change a later
+  plan, and every candidate is a task plan (optimal for some plausible robot2), so
+  exploration rides along the task instead of abandoning it.
+
+Candidate plans are value-iteration plans (the exploit plan is the scenario's planner's);
+the posterior hypotheses, the simulations and the picks use their own random stream.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import identity
+from scipy.sparse.linalg import splu
+
+from proactive.inference.policy import greedy_policy, softmax_policy
+from proactive.sim.joint import JointKernel
+from proactive.sim.rollout import sample_categorical
+
+
+def draw_thetas(mu: np.ndarray, cov: np.ndarray, count: int, rng: np.random.Generator
+                ) -> np.ndarray:
+    """``count`` draws (count, W) from N(mu, cov); a semi-definite cov (a direction the
+    data pins exactly, or a point mass) is factored by its eigenvalues, negative rounding
+    errors clipped to 0."""
+    mu = np.asarray(mu, dtype=float)
+    cov = 0.5 * (np.asarray(cov, dtype=float) + np.asarray(cov, dtype=float).T)
+    try:
+        L = np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        lam, vec = np.linalg.eigh(cov)
+        L = vec * np.sqrt(np.clip(lam, 0.0, None))
+    return mu + rng.standard_normal((count, len(mu))) @ L.T
+
+
+def draw_interactions(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, count: int,
+                      rng: np.random.Generator, radius: float = 2.0) -> np.ndarray:
+    """``count`` hypotheses (count, W) that differ in the interaction weights ``block``
+    (indices into theta) only; the other weights sit at their conditional mean given
+    them, mu + cov[:, b] cov_bb^-1 (m - mu_b).
+
+    The interaction weights m (one per action, Stay first): first the structured
+    hypotheses, each weight ``radius`` of its posterior standard deviations from its mean
+    -- robot2 *avoids* robot1 (all below: the thesis's repulsive robot2, as strong as the
+    posterior allows), robot2 *approaches* robot1 (all above), and, for each move a,
+    robot2 *gives way by a* (a above, the rest below: it takes that move whenever robot1
+    comes close, e.g. into a bay) -- then draws from N(mu_b, cov_bb) in antithetic pairs
+    (m, 2 mu_b - m), so the few hypotheses cover both signs of every reaction."""
+    mu = np.asarray(mu, dtype=float)
+    cov = np.asarray(cov, dtype=float)
+    Cbb = 0.5 * (cov[np.ix_(block, block)] + cov[np.ix_(block, block)].T)
+    sd = np.sqrt(np.diag(Cbb))
+    signs = [-np.ones(len(block)), np.ones(len(block))]
+    signs += [np.where(np.arange(len(block)) == a, 1.0, -1.0) for a in range(1, len(block))]
+    rows = [mu[block] + radius * sd * s for s in signs][:count]
+    if count > len(rows):
+        z = draw_thetas(np.zeros(len(block)), Cbb, (count - len(rows) + 1) // 2, rng)
+        rows += [r for pair in zip(mu[block] + z, mu[block] - z, strict=True) for r in pair]
+    m = np.array(rows[:count])
+    gain = np.linalg.lstsq(Cbb, cov[block, :], rcond=None)[0]  # cov_bb^-1 cov_b. (|b|, W)
+    return mu + (m - mu[block]) @ gain
+
+
+def interaction_block(world) -> np.ndarray:
+    """Indices of theta's mobile-kernel weights (kernel-major: the last kernel's five
+    actions), the part of robot2's policy that depends on robot1's cell; empty without a
+    mobile kernel."""
+    F = world.F
+    if getattr(F, "mobile", None) is None:
+        return np.zeros(0, dtype=np.int64)
+    K = F.shape[2]
+    return np.arange((K - 1) * 5, K * 5)
+
+
+def thompson_policy(world, res, kappa: float, rng: np.random.Generator) -> np.ndarray:
+    """robot2's policy (n*n, 5) at one posterior draw of theta."""
+    theta = draw_thetas(res.mu, res.covariance, 1, rng)[0]
+    return softmax_policy(world.F, theta, kappa)
+
+
+def _value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray, gamma: float
+           ) -> np.ndarray:
+    """Exact value (S,) of robot1's pi1 (S, 5) when robot2 moves by q2 (n*n, 5)."""
+    P = jk.matrix(q2, pi1)
+    M = identity(jk.S, format="csc") - gamma * P.tocsc()
+    return splu(M, permc_spec="NATURAL").solve((pi1 * R).sum(axis=1))
+
+
+def _improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
+             start: np.ndarray, pi: np.ndarray, max_iterations: int = 30
+             ) -> tuple[np.ndarray, float, float]:
+    """Policy iteration from pi when robot2 moves by q2: (pi*, value of pi at start,
+    value of pi* at start)."""
+    V = _value(jk, q2, pi, R, gamma)
+    v0 = float(start @ V)
+    for _ in range(max_iterations):
+        Q = R + gamma * jk.expect(q2, V)
+        new = greedy_policy(Q)
+        gain = (Q * new).sum(axis=1) - (Q * pi).sum(axis=1)
+        if gain.max() <= 1e-10 * max(1.0, float(np.abs(V).max())):
+            break
+        pi, V = new, _value(jk, q2, new, R, gamma)
+    return pi, v0, float(start @ V)
+
+
+def _simulate(world, dest: np.ndarray, pi1: np.ndarray, q2: np.ndarray, trajectories: int,
+              length: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """One batch on a hypothesis: robot2's observed (joint state, outcome slot) pairs as
+    (steps,) arrays, steps after a collision dropped."""
+    n = world.floor.n
+    C = n * n
+    slots1 = world.joint.floor1.outcome_slots
+    s = sample_categorical(np.broadcast_to(world.starts, (trajectories, C)), rng)
+    states, slots = [], []
+    for _ in range(length):
+        alive = s < C
+        if not alive.any():
+            break
+        sa = s[alive]
+        a1 = sample_categorical(pi1[sa], rng)
+        c1 = sample_categorical(slots1[sa // n, a1], rng)
+        c2 = sample_categorical(q2[sa], rng)
+        states.append(sa)
+        slots.append(c2)
+        s = s.copy()
+        s[alive] = dest[sa, c1, c2]
+    if not states:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(states), np.concatenate(slots)
+
+
+@dataclass
+class VOIChoice:
+    """What the value-of-information step decided for one batch.
+
+    plans: [(pi1 (S, 5), trajectories)], the exploit plan first, then the probe plan
+    when the batch explores (``probes`` of its trajectories follow it)."""
+
+    plans: list[tuple[np.ndarray, int]]
+    explored: bool
+    evpi: float
+    chosen: int
+    """Index of the probe candidate (0: none, the whole batch exploits)."""
+    scores: list[float]
+    seconds: float
+    details: dict = field(default_factory=dict)
+    """U (K, J): candidate j's value under hypothesis k; picks (J, K): the candidate
+    robot1 picks after simulating batch j under hypothesis k; evsi (J,)."""
+
+
+def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
+            start: np.ndarray, pi: np.ndarray, V: np.ndarray, tolerance: float
+            ) -> tuple[np.ndarray, float]:
+    """(pi_k*, gain at start) of hypothesis q2 over the plan pi with value V under q2: one
+    policy-improvement step first; policy iteration only when that step gains more than
+    ``tolerance`` (which a plan optimal for the hypothesis never does)."""
+    Q = R + gamma * jk.expect(q2, V)
+    new = greedy_policy(Q)
+    if ((Q * new).sum(axis=1) - (Q * pi).sum(axis=1)).max() <= 1e-10 * max(1.0, np.abs(V).max()):
+        return pi, 0.0
+    v0 = float(start @ V)
+    V1 = _value(jk, q2, new, R, gamma)
+    if float(start @ V1) - v0 <= tolerance:
+        return new, max(0.0, float(start @ V1) - v0)
+    best, _, v_best = _improve(jk, q2, R, gamma, start, new)
+    return best, max(0.0, v_best - v0)
+
+
+def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
+             rng: np.random.Generator, *, hypotheses: int, batches_left: int,
+             trajectories: int, length: int, tolerance: float, probes: int) -> VOIChoice:
+    """The ``voi`` design's plan for one batch (see the module doc).
+
+    pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
+    passive arm would execute; res: the last fit (mu, covariance); probes: how many of
+    the batch's ``trajectories`` follow a probe plan when it explores (0: all of them).
+    """
+    t0 = time.perf_counter()
+    exploit = [(pi_exploit, trajectories)]
+    block = interaction_block(world)
+    if len(block) == 0 or batches_left <= 0:  # nothing to provoke, or nothing to gain
+        return VOIChoice(exploit, False, 0.0, 0, [], time.perf_counter() - t0)
+    R, gamma = world.R, r1.gamma
+    start = np.append(world.starts, 0.0)
+    thetas = draw_interactions(res.mu, res.covariance, block, hypotheses, rng)
+    jk = world.joint.kernel
+    q2s = [world.joint.robot2_slots(softmax_policy(world.F, th, kappa)) for th in thetas]
+    # the optimal plan against the point estimate: the gate measures information, not
+    # the exploit planner's own gap to optimality
+    pi_map, _, v_map0 = _improve(jk, world.joint.robot2_slots(pi2_hat), R, gamma, start,
+                                 pi_exploit)
+    tol = tolerance * max(v_map0, 1e-12)
+    gains, best_plans = [], []
+    for q2 in q2s:
+        pi_k, g = _screen(jk, q2, R, gamma, start, pi_map, _value(jk, q2, pi_map, R, gamma),
+                          tol)
+        gains.append(g)
+        best_plans.append(pi_k)
+    evpi = float(np.mean(gains))
+    if batches_left * evpi <= tol:  # all a probe could ever gain, over the batches left
+        return VOIChoice(exploit, False, evpi, 0, [], time.perf_counter() - t0)
+
+    # candidates: the exploit plan and every hypothesis's plan that gains over pi_map
+    cands = [pi_exploit] + [p for p, g in zip(best_plans, gains, strict=True) if g > tol]
+    U = np.array([[float(start @ _value(jk, q2, p, R, gamma)) for p in cands]
+                  for q2 in q2s])  # (K, J)
+    m = trajectories if probes <= 0 else min(probes, trajectories)
+    base = U.mean(axis=0).max()
+    dest = world.joint.destinations
+    logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
+    scores, picks, evsis = [], [], []
+    for j, p in enumerate(cands):
+        picked, chose = [], []
+        for k, q2 in enumerate(q2s):
+            batch = [(p, m), (pi_exploit, trajectories - m)] if j else exploit
+            steps = [_simulate(world, dest, pi, q2, count, length, rng)
+                     for pi, count in batch if count > 0]
+            s = np.concatenate([x[0] for x in steps])
+            c2 = np.concatenate([x[1] for x in steps])
+            ll = logq[:, s, c2].sum(axis=1)  # (K,) log-likelihood under every hypothesis
+            w = np.exp(ll - ll.max())
+            w /= w.sum()
+            chose.append(int(np.argmax(w @ U)))
+            picked.append(U[k, chose[-1]])
+        evsi = float(np.mean(picked)) - base
+        value = (m * U[:, j] + (trajectories - m) * U[:, 0]).mean() / trajectories if j \
+            else U[:, 0].mean()
+        scores.append(float(value) + batches_left * evsi)
+        picks.append(chose)
+        evsis.append(evsi)
+    j = int(np.argmax(scores))
+    plans = exploit if j == 0 else [(pi_exploit, trajectories - m), (cands[j], m)]
+    plans = [(pi, c) for pi, c in plans if c > 0]
+    return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0,
+                     {"U": U, "picks": np.array(picks), "evsi": np.array(evsis)})

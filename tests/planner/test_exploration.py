@@ -1,0 +1,125 @@
+"""Exploration designs: posterior draws, Thompson sampling, and value of information."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import proactive
+from proactive.inference.policy import softmax_policy
+from proactive.planner.exploration import (
+    draw_interactions,
+    draw_thetas,
+    interaction_block,
+    voi_plan,
+)
+from proactive.planner.multi import plan, prior_result, run_multi
+from proactive.planner.world import multi_world
+from tests.helpers import SCENARIOS
+from tests.planner.test_multi import scenario
+
+
+def test_posterior_draws_have_the_posteriors_mean_and_covariance():
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((4, 4))
+    cov = A @ A.T + 0.1 * np.eye(4)
+    mu = np.array([1.0, -2.0, 0.5, 3.0])
+    x = draw_thetas(mu, cov, 40_000, np.random.default_rng(1))
+    assert np.abs(x.mean(axis=0) - mu).max() < 4 * np.sqrt(np.diag(cov).max() / 40_000)
+    assert np.abs(np.cov(x.T) - cov).max() < 0.05 * np.abs(cov).max()
+    # a semi-definite covariance (a weight the data pins exactly) still draws
+    cov[0] = cov[:, 0] = 0.0
+    assert np.allclose(draw_thetas(mu, cov, 5, rng)[:, 0], mu[0], atol=1e-5)
+
+
+def test_interaction_hypotheses_move_the_mobile_weights_and_the_rest_by_regression():
+    rng = np.random.default_rng(2)
+    W = 12
+    A = rng.standard_normal((W, W))
+    cov, mu = A @ A.T / W + 0.05 * np.eye(W), rng.standard_normal(W)
+    block = np.arange(W - 5, W)
+    th = draw_interactions(mu, cov, block, 10, rng, radius=2.0)
+    sd = np.sqrt(np.diag(cov)[block])
+    assert np.allclose(th[0, block], mu[block] - 2 * sd)  # avoids robot1
+    assert np.allclose(th[1, block], mu[block] + 2 * sd)  # approaches robot1
+    assert np.allclose(th[2, block], mu[block] + 2 * sd * np.array([-1, 1, -1, -1, -1]))
+    # the other weights sit at their conditional mean given the mobile ones
+    gain = np.linalg.solve(cov[np.ix_(block, block)], cov[block])
+    assert np.allclose(th - mu, (th[:, block] - mu[block]) @ gain)
+    # random draws come in antithetic pairs about the mean
+    assert np.allclose(th[6] + th[7], 2 * mu)
+
+
+def _world(**sections):
+    sc = scenario(**sections)
+    return sc, multi_world(sc)
+
+
+def _voi(sc, w, res, **kw):
+    pi0, _, _ = plan(w, softmax_policy(w.F, res.mu, sc.inference.temperature), sc.robot1)
+    opts = {"hypotheses": 6, "batches_left": 10, "trajectories": 4, "length": 6,
+            "tolerance": 0.01, "probes": 1} | kw
+    return voi_plan(w, res, pi0, softmax_policy(w.F, res.mu, sc.inference.temperature),
+                    sc.robot1, sc.inference.temperature, np.random.default_rng(0), **opts), pi0
+
+
+def test_voi_is_zero_for_a_point_mass_posterior():
+    sc, w = _world()
+    res = prior_result(w, sc.inference)
+    res.cov = np.zeros_like(res.cov)  # the posterior knows theta exactly
+    choice, pi0 = _voi(sc, w, res)
+    assert choice.evpi == pytest.approx(0.0, abs=1e-12) and not choice.explored
+    assert len(choice.plans) == 1 and choice.plans[0][0] is pi0
+
+
+def test_voi_is_zero_where_no_observation_can_change_the_plan():
+    # a wall of shelves between the robots: whatever robot2's reaction, it cannot reach
+    # robot1, so no hypothesis changes robot1's plan
+    sc, w = _world(floor={"rows": 3, "cols": 3, "shelves": [1, 4, 7], "slip": 0.0},
+                   robot1={"start": 6, "goal": 0}, robot2={"start": 2, "goal": 8},
+                   inference={"kernels": [0, 2, 6, 8]})
+    res = prior_result(w, sc.inference)
+    res.cov = res.cov * 25.0  # a wide posterior on every weight
+    choice, _ = _voi(sc, w, res)
+    assert choice.evpi == pytest.approx(0.0, abs=1e-9) and not choice.explored
+
+
+def test_voi_without_a_mobile_kernel_never_explores():
+    sc, w = _world(inference={"mobile_kernel": False},
+                   robot2={"policy": "goal", "start": 6})
+    assert len(interaction_block(w)) == 0
+    choice, _ = _voi(sc, w, prior_result(w, sc.inference))
+    assert choice.evpi == 0.0 and not choice.explored
+
+
+def test_voi_escapes_the_corridor_trap_and_passive_does_not():
+    over = {"loop.batches": 8}
+    pas = run_multi(proactive.load_scenario(SCENARIOS / "corridor-bay.toml",
+                                            overrides=over | {"loop.active": False}))
+    act = run_multi(proactive.load_scenario(SCENARIOS / "corridor-bay.toml", overrides=over))
+    assert all(b["regret"] > 1.4 for b in pas.batches)  # the top row, every batch
+    assert any(b["explored"] for b in act.batches)
+    assert act.batches[-1]["regret"] < 0.2 * pas.batches[-1]["regret"]
+    probes = [b for b in act.batches if b["explored"]]
+    assert all(b["goal_reached"] >= 0.6 * 5 for b in probes)  # one probe of five
+    assert sum(b["regret"] for b in act.batches) < 0.5 * sum(b["regret"] for b in pas.batches)
+
+
+def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
+    sc = scenario(loop={"exploration": "thompson", "batches": 3})
+    a, b = run_multi(sc), run_multi(sc)
+    assert [x["value"] for x in a.batches] == [x["value"] for x in b.batches]
+    assert all(x["explored"] for x in a.batches)
+    pas = run_multi(scenario(loop={"active": False, "batches": 3}))
+    assert [x["value"] for x in a.batches] != [x["value"] for x in pas.batches]
+
+
+@pytest.mark.parametrize("key, value", [
+    ("loop.exploration", "curious"), ("loop.hypotheses", 0), ("loop.probes", -1),
+    ("loop.voi_tolerance", -0.1), ("inference.prior_width", "wide"),
+    ("inference.mobile_nu0", -1.0),
+])
+def test_the_new_keys_are_validated(key, value):
+    with pytest.raises(proactive.ScenarioError) as err:
+        proactive.load_scenario("corridor-bay", overrides={key: value})
+    assert err.value.key == key
