@@ -18,14 +18,18 @@ $(TEST_STAMP): $(STAMP)
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(TEST_STAMP)
 
-# the main job: ch4-multi (Algorithm 4) with both robots as MuJoCo bodies
+# the main job: corridor-bay, where passive observation is trapped: robot1's default design
+# (value of information) against the passive arm on the same seeds (discrete, 4 trials),
+# then the default design with both robots as MuJoCo bodies, its replay and a video
 demo: $(STAMP)
-	$(BIN)/proactive run scenarios/ch4-multi.toml --out $(DEMO_OUT) --force \
-	  --set 'loop.backend="physics"'
-	@$(BIN)/proactive video $(DEMO_OUT) --batches 30 --stride 5 --camera oblique \
+	$(BIN)/proactive sweep corridor-bay --trials 4 --arms passive,voi --workers 2 \
+	  --out $(DEMO_OUT)-sweep --force
+	$(BIN)/proactive run corridor-bay --out $(DEMO_OUT) --force --set 'loop.backend="physics"'
+	@$(BIN)/proactive video $(DEMO_OUT) --batches 30 --stride 3 --camera oblique \
 	  --width 480 --height 368 --quiet \
 	  || echo "no video.mp4: offscreen rendering (MUJOCO_GL=egl) is not available here"
-	@echo "demo done: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/,"
+	@echo "demo done: voi vs passive $(DEMO_OUT)-sweep/sweep.json (plots $(DEMO_OUT)-sweep/plots/),"
+	@echo "           physics run: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/,"
 	@echo "           replay $(DEMO_OUT)/replay.html, video (last batch) $(DEMO_OUT)/video.mp4"
 
 test: $(TEST_STAMP)

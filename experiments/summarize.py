@@ -67,7 +67,45 @@ def summarize(name: str, doc: dict) -> str:
     return "\n".join(lines)
 
 
-KEEP = {"error_fraction", "goals", "l1", "policy"}
+def regret_table(name: str, doc: dict) -> str:
+    """One row per arm of a regret sweep (experiments/run_all.sh regret)."""
+    by_arm: dict[str, list[dict]] = {}
+    for e in doc["entries"]:
+        by_arm.setdefault(e["arm"], []).append(e["summary"])
+    passive = {e["seed"]: e["summary"] for e in doc["entries"] if e["arm"] == "passive"}
+    seeds = {id(e["summary"]): e["seed"] for e in doc["entries"]}
+    lines = []
+    p_cum = np.mean([s["cumulative_regret"] for s in passive.values()]) if passive else None
+    for arm in doc.get("arms", list(by_arm)):
+        rows = by_arm[arm]
+        cum = np.array([s["cumulative_regret"] for s in rows])
+        oracle = np.mean([sum(b["oracle_value"] for b in s["batches"]) for s in rows])
+        excess = np.array([s["cumulative_regret"] - passive[seeds[id(s)]]["cumulative_regret"]
+                           for s in rows]) if passive else None
+        per = rows[0]["batches"][0]["trajectories"]
+        goals = np.array([[b["goal_reached"] / per for b in s["batches"]] for s in rows])
+        b5 = np.array([s["batches"][4]["regret"] / s["batches"][4]["oracle_value"]
+                       for s in rows])
+        ef = np.array([s["final_error_fraction"] for s in rows])
+        de = np.array([s["final_decision_error"] for s in rows])
+        plan_ms = np.mean([1000 * s["timings"]["planning"] / len(s["batches"]) for s in rows])
+        ratio = f"{cum.mean() / p_cum:.2f}" if p_cum else "—"
+        exc = f"{100 * excess.mean() / oracle:+.2f}%" if excess is not None else "—"
+        lines.append(f"| {name} | {arm} | {_fmt(cum)} | {ratio} | {exc} | "
+                     f"{100 * b5.mean():.1f}% | {goals.mean(axis=0).min():.2f} | "
+                     f"{(goals < 0.6).mean():.3f} | {_fmt(ef)} | {_fmt(de)} | {plan_ms:.0f} |")
+    return "\n".join(lines)
+
+
+REGRET_HEADER = (
+    "| scenario | arm | cumulative regret (30 batches) | × passive | excess regret, % of the "
+    "summed oracle value | regret at batch 5, % of oracle | lowest per-batch mean goal "
+    "reach | share of (trial, batch) below 60% goals | final error fraction | final "
+    "decision error | planning ms / batch |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|")
+
+KEEP = {"error_fraction", "goals", "l1", "policy", "regret", "cumulative_regret",
+        "decision_error"}
 
 HEADER = ("| sweep | arm | trials | final L1 | error fraction @ batch 15 (or last) | final error "
           "fraction | final outcome error fraction | first batch ≤ passive's final | "
@@ -82,9 +120,13 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     root = Path(args.root)
     print(HEADER)
+    regret = []
     for f in sorted(root.glob("*/sweep.json")):
         doc = json.loads(f.read_text())
-        print(summarize(f.parent.name, doc))
+        if f.parent.name.startswith("regret-"):
+            regret.append(regret_table(f.parent.name[len("regret-"):], doc))
+        else:
+            print(summarize(f.parent.name, doc))
         if args.copy_plots:
             dst = Path(args.copy_plots) / f.parent.name
             dst.mkdir(parents=True, exist_ok=True)
@@ -92,6 +134,10 @@ def main(argv=None) -> int:
                 if png.stem not in KEEP:
                     continue
                 shutil.copy(png, dst / png.name)
+    if regret:
+        print()
+        print(REGRET_HEADER)
+        print("\n".join(regret))
     for f in sorted(root.glob("*/summary.json")):
         s = json.loads(f.read_text())
         if "batches" not in s:  # a plan

@@ -11,16 +11,18 @@ plan pi_k* (policy iteration from the exploit plan).  Then
 * the gate: EVPI = mean_k [V_k(pi_k*) - V_k(pi_map)], the expected gain of knowing
   robot2 exactly, where V_k(pi) is the exact value of plan pi at robot1's start
   distribution if hypothesis k were true and pi_map is the optimal plan against the
-  posterior's point estimate.  When EVPI <= ``tolerance`` x the exploit plan's value,
-  nothing robot1 could learn would change its plan: it executes the exploit plan (the
-  passive arm's plan).  A point-mass posterior has EVPI = 0.
+  posterior's point estimate.  When B_left x EVPI <= ``tolerance`` x pi_map's value,
+  nothing robot1 could still learn would pay: it executes the exploit plan (the passive
+  arm's plan).  A point-mass posterior has EVPI = 0.
 * the lookahead, otherwise: among the candidate plans {exploit, pi_1*, ..., pi_K*},
-  execute the one with the largest
+  let ``probes`` of the batch's trajectories follow the one with the largest
 
-      mean_k V_k(pi_j)  +  B_left * EVSI_j,
+      (value of the batch)  +  B_left * EVSI_j,
 
-  this batch's Bayes-expected task value plus the expected value of the sample
-  information that executing pi_j collects, counted once for each batch left.  EVSI_j
+  the batch's Bayes-expected task value (mean_k of the trajectories' V_k) plus the
+  expected value of the sample information it collects, counted once for each batch
+  left; the other trajectories follow the exploit plan, so a probe that fails costs one
+  trajectory, not the batch.  EVSI_j
   simulates the batch under pi_j in each hypothesis k (the same trajectories and
   length as the loop), reweights the hypotheses by the likelihood of robot2's simulated
   moves (its cells only, as robot1 sees them), lets robot1 pick the best candidate under
@@ -181,21 +183,18 @@ class VOIChoice:
 
 
 def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
-            start: np.ndarray, pi: np.ndarray, V: np.ndarray, tolerance: float
-            ) -> tuple[np.ndarray, float]:
-    """(pi_k*, gain at start) of hypothesis q2 over the plan pi with value V under q2: one
-    policy-improvement step first; policy iteration only when that step gains more than
-    ``tolerance`` (which a plan optimal for the hypothesis never does)."""
+            start: np.ndarray, pi: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, float]:
+    """(pi_k*, gain at start) of hypothesis q2 over the plan pi with value V under q2: when
+    one policy-improvement step changes nothing, pi is optimal for the hypothesis (gain 0)
+    at the cost of one backup; otherwise policy iteration to the hypothesis's optimum (a
+    detour that becomes a shortcut needs several steps: each improves the states before
+    the last one's)."""
     Q = R + gamma * jk.expect(q2, V)
     new = greedy_policy(Q)
     if ((Q * new).sum(axis=1) - (Q * pi).sum(axis=1)).max() <= 1e-10 * max(1.0, np.abs(V).max()):
         return pi, 0.0
-    v0 = float(start @ V)
-    V1 = _value(jk, q2, new, R, gamma)
-    if float(start @ V1) - v0 <= tolerance:
-        return new, max(0.0, float(start @ V1) - v0)
     best, _, v_best = _improve(jk, q2, R, gamma, start, new)
-    return best, max(0.0, v_best - v0)
+    return best, max(0.0, v_best - float(start @ V))
 
 
 def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
@@ -224,8 +223,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     tol = tolerance * max(v_map0, 1e-12)
     gains, best_plans = [], []
     for q2 in q2s:
-        pi_k, g = _screen(jk, q2, R, gamma, start, pi_map, _value(jk, q2, pi_map, R, gamma),
-                          tol)
+        pi_k, g = _screen(jk, q2, R, gamma, start, pi_map, _value(jk, q2, pi_map, R, gamma))
         gains.append(g)
         best_plans.append(pi_k)
     evpi = float(np.mean(gains))

@@ -9,9 +9,9 @@ import numpy as np
 from proactive.inference.features import fixed_features, joint_features, kernel_centres
 from proactive.planner.backend import make_backend
 from proactive.planner.robot2 import joint_robot_policy, single_robot_policy
-from proactive.sim.grid import STAY, Grid
+from proactive.sim.grid import STAY
 from proactive.sim.joint import JointFloor
-from proactive.sim.motion import Floor
+from proactive.sim.motion import Floor, make_floor
 
 
 @dataclass(frozen=True)
@@ -32,12 +32,6 @@ class SingleWorld:
     start_cells: np.ndarray
     backend: object = None
     """Where rollouts come from (planner.backend); its model is ``floor``."""
-
-
-def make_floor(cfg) -> Floor:
-    """The discrete floor of a scenario's [floor] section."""
-    return Floor(Grid(cfg.rows, cfg.cols, cfg.cell_size), tuple(cfg.obstacles),
-                 tuple(cfg.shelves), cfg.slip)
 
 
 def single_world(sc) -> SingleWorld:

@@ -110,6 +110,10 @@ def _print_table(summary: dict, folder: Path) -> None:
             ("final L1", f"{summary['final_l1']:.4f}"),
             ("error fraction", f"{summary['final_error_fraction']:.4f}"),
             ("iterations", summary["iterations"]),
+            *([("goal reach", f"{summary['goal_reach_rate']:.3f}"),
+               ("cum. regret", f"{summary['cumulative_regret']:.3f} (oracle value "
+                f"{summary['batches'][0]['oracle_value']:.3f} per batch)")]
+              if summary.get("cumulative_regret") is not None else []),
             ("inference time", f"{summary['timings']['inference']:.3f} s"),
             ("total time", f"{summary['timings']['total']:.3f} s")]
     for k, v in rows:

@@ -476,20 +476,21 @@ class Loop(_Section):
     length: int = _spec(_COUNT, 10)
     """Steps per trajectory tau, >= 1."""
     active: bool = _spec(_boolean, True)
-    """Bonus (multi) or uncertainty-driven starts (single, update); False is the passive arm."""
+    """Exploration (multi: loop.exploration) or uncertainty-driven starts (single, update);
+    false is the passive arm."""
     exploration: str = _spec(_choice(*EXPLORATIONS), "voi")
     """How the active multi-robot arm explores: bonus (plan with a reward bonus, of kind
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
-    voi (value of information: a bonus only where observing robot2 could change robot1's
-    plan)."""
+    voi (value of information: a few trajectories probe robot2 only while what they could
+    reveal may change robot1's plan and is worth more than it costs; planner/exploration.py)."""
     hypotheses: int = _spec(_COUNT, 8)
     """voi: posterior draws K that the value of information is computed over, >= 1."""
     probes: int = _spec(_integer(ge=0), 1)
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes."""
-    voi_tolerance: float = _spec(_NONNEG, 0.01)
-    """voi: explore only while the expected value of perfect information exceeds this
-    fraction of the exploit plan's value, >= 0."""
+    voi_tolerance: float = _spec(_NONNEG, 0.1)
+    """voi: explore only while the expected value of perfect information, summed over the
+    batches left, exceeds this fraction of one batch's exploit value, >= 0."""
     bonus: str = _spec(_choice(*BONUSES), "variance")
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |
@@ -869,3 +870,44 @@ def scenario_to_toml(s: Scenario) -> str:
             else:
                 out.append(f"{key} = {_toml_value(v)}")
     return "\n".join(out) + "\n"
+
+
+_SPECIAL_DEFAULTS = {("floor", "rows"): "required", ("floor", "cols"): "required",
+                     ("robot2", "goal"): "cols - 1", ("robot1", "start"): "rows * cols - 1",
+                     ("robot2", "theta"): "—", ("", "name"): "file name"}
+
+
+def _field_docs(cls: type) -> dict[str, str]:
+    """The doc string under each field of a dataclass, read from its source, one line."""
+    import ast
+    import inspect
+    import textwrap
+
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs = {}
+    for node, nxt in zip(body, body[1:], strict=False):
+        if isinstance(node, ast.AnnAssign) and isinstance(nxt, ast.Expr) and isinstance(
+                getattr(nxt, "value", None), ast.Constant) and isinstance(nxt.value.value, str):
+            docs[node.target.id] = " ".join(nxt.value.value.split())
+    return docs
+
+
+def keys_markdown() -> str:
+    """The scenario keys as the README's tables (one per section): key, default, meaning,
+    from the dataclasses' fields and doc strings (the one place they are written)."""
+    out = []
+    for section, cls in [("", Scenario), *_SECTION_TYPES.items()]:
+        title = {"": "top level", "robot1": "[robot1] (two-robot scenarios only)"}.get(
+            section, f"[{section}]")
+        out += [title, "", "| key | default | meaning |", "|---|---|---|"]
+        docs = _field_docs(cls)
+        for key in _SPECS[cls]:
+            f = next(x for x in fields(cls) if x.name == key)
+            default = _SPECIAL_DEFAULTS.get((section, key))
+            if default is None:
+                default = f"`{_toml_value(f.default)}`"
+            doc = docs.get(key, "").replace(" | ", " / ")
+            out.append(f"| `{key}` | {default} | {doc} |")
+        out.append("")
+    return "\n".join(out)

@@ -170,3 +170,9 @@ def _first_slots(nb: np.ndarray) -> np.ndarray:
     """(n, 5) True for the first of the neighbour slots that share a cell."""
     same = nb[:, :, None] == nb[:, None, :]  # (n, c, c')
     return ~np.tril(same, -1).any(axis=2)
+
+
+def make_floor(cfg) -> Floor:
+    """The discrete floor of a scenario's [floor] section (proactive.config.Floor)."""
+    return Floor(Grid(cfg.rows, cfg.cols, cfg.cell_size), tuple(cfg.obstacles),
+                 tuple(cfg.shelves), cfg.slip)

@@ -154,9 +154,9 @@ class FloorParallelEnv(ParallelEnv):
     def from_scenario(cls, sc, *, max_steps: int = 50, seed: int | None = None
                       ) -> FloorParallelEnv:
         """The environment of a two-robot scenario (scenarios.config.Scenario): its floor
-        (planner.world.make_floor), its [physics] section, robot1's and robot2's goals and
+        (sim.motion.make_floor), its [physics] section, robot1's and robot2's goals and
         starts ("uniform" draws at each reset).  seed: default the scenario's seed."""
-        from proactive.planner.world import make_floor
+        from proactive.sim.motion import make_floor
 
         if sc.robot1 is None:
             raise ValueError(f"scenario {sc.name!r} has no [robot1] section: the environment "

@@ -54,6 +54,11 @@ MODELS = Path(str(resources.files("proactive.models")))
 ROBOT_XML = MODELS / "robot.xml"
 """The bundled robot model."""
 
+ROBOT2_RGB = (0.95, 0.55, 0.1)
+"""The shell colour of models/robot.xml (orange), which robot2 keeps."""
+ROBOT1_RGB = (0.15, 0.45, 0.95)
+"""Robot1's shell colour (blue) on a two-robot floor."""
+
 LEFT = np.array([STAY, WEST, EAST, NORTH, SOUTH])
 """The action to the left of each action (facing the move); Stay for Stay."""
 RIGHT = np.array([STAY, EAST, WEST, SOUTH, NORTH])
@@ -282,6 +287,10 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
         x, y = grid.to_xy(home)
         frame = world.add_frame(name=f"{name}_home", pos=[x, y, 0.0])
         spec.attach(robot.copy(), prefix=f"{name}/", frame=frame)
+    if n_robots == 2:  # tell the robots apart in replays and videos: robot1 blue
+        for m in spec.materials:
+            if m.name.startswith("robot1/") and tuple(m.rgba[:3]) == ROBOT2_RGB:
+                m.rgba = [*ROBOT1_RGB, m.rgba[3]]
     xbody = mujoco.mjtObj.mjOBJ_XBODY
     for name in names:
         for kind, tag in ((mujoco.mjtSensor.mjSENS_FRAMEPOS, "pos"),

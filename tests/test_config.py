@@ -427,3 +427,10 @@ def test_kernel_widths_one_per_kernel_round_trip(tmp_path):
     assert s.inference.sigma == (1.0, 2.5)
     again = load_scenario(write(tmp_path, scenario_to_toml(s), "again.toml"))
     assert again.inference == s.inference
+
+
+def test_the_readme_lists_every_key_with_its_default_and_doc():
+    from proactive.config import keys_markdown
+    from tests.helpers import ROOT
+
+    assert keys_markdown() in (ROOT / "README.md").read_text()

@@ -571,8 +571,9 @@ def _overlays(node, anim, run: Run) -> dict:
             "bounds": run.bounds.tolist(), "collision_step": run.collision_step.tolist(),
             "move_time": float(run.physics.timeline.total * run.physics.params.timestep),
             "batches": [{k: b.get(k) for k in ("batch", "l1", "error_fraction", "goal_reached",
-                                                 "collisions")} for b in run.batches],
-            "overlay": None}
+                                                 "collisions", "value", "oracle_value",
+                                                 "explored")} for b in run.batches],
+            "robots": list(run.robots), "overlay": None}
     if run.policy is None:
         return info
     h = run.physics.grid.cell_size
@@ -673,12 +674,18 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
     var s = "<b>" + info.scenario + "</b> &middot; batch " + (b + 1) + "/" +
       (info.bounds.length - 1) + " &middot; trajectory " + (k + 1) + "/" + info.trajectories +
       " &middot; t = " + t.toFixed(1) + " s";
+    if (info.robots && info.robots.length === 2)
+      s += " &middot; <span style='color:#2673f2'>&#9679; robot1</span> " +
+        "<span style='color:#f28c1a'>&#9679; robot2</span>";
     var move = Math.floor((t - k * info.period) / info.move_time);
     if (info.collision_step[k] >= 0 && move >= info.collision_step[k])
       s += " &middot; <b>collision</b> in move " + (info.collision_step[k] + 1);
     s += "<br>batch L1 " + fmt(bt.l1, 2) + ", error fraction " + fmt(bt.error_fraction, 3);
     if (bt.goal_reached !== null && bt.goal_reached !== undefined)
       s += ", goal reached " + bt.goal_reached + ", collisions " + bt.collisions;
+    if (bt.value !== null && bt.value !== undefined)
+      s += "<br>robot1's plan: value " + fmt(bt.value, 3) + " of the oracle's " +
+        fmt(bt.oracle_value, 3) + (bt.explored ? " (an exploring batch)" : "");
     var ov = info.overlay;
     if (ov) {{
       s += "<br>arrows: robot2's inferred policy" + (ov.robot1_cell === null ? "" :

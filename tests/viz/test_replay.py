@@ -201,9 +201,9 @@ def robot_mask(img: np.ndarray, rgba) -> np.ndarray:
         hsv[..., 2] > 0.3)
 
 
-def shell_rgba(run) -> np.ndarray:
+def shell_rgba(run, robot: str = "robot2") -> np.ndarray:
     m = run.physics.model
-    g = m.geom("robot2/shell").id
+    g = m.geom(f"{robot}/shell").id
     return m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
 
 
@@ -227,6 +227,10 @@ def test_chromium_shows_the_robots_moving(physics_run, tmp_path):
         sizes = np.bincount(labels.ravel())[1:]
         assert (sizes > 200).sum() >= 1, f"no robot-coloured blob at t={t}"
         masks.append(mask)
+        # robot1 has its own colour (blue), so the two robots can be told apart
+        blue, _ = ndimage.label(robot_mask(img, shell_rgba(run, "robot1")))
+        assert (np.bincount(blue.ravel())[1:] > 200).sum() >= 1, f"no robot1 blob at t={t}"
+        assert np.abs(shell_rgba(run, "robot1")[:3] - rgba[:3]).max() > 0.3
     a, b = masks
     iou = (a & b).sum() / (a | b).sum()
     assert iou < 0.3, f"the robots did not move on screen (IoU {iou:.2f})"
