@@ -68,29 +68,34 @@ def draw_thetas(mu: np.ndarray, cov: np.ndarray, count: int, rng: np.random.Gene
 
 
 def draw_interactions(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, count: int,
-                      rng: np.random.Generator, radius: float = 2.0) -> np.ndarray:
+                      rng: np.random.Generator) -> np.ndarray:
     """``count`` hypotheses (count, W) that differ in the interaction weights ``block``
     (indices into theta) only; the other weights sit at their conditional mean given
     them, mu + cov[:, b] cov_bb^-1 (m - mu_b).
 
-    The interaction weights m (one per action, Stay first): first the structured
-    hypotheses, each weight ``radius`` of its posterior standard deviations from its mean
-    -- robot2 *avoids* robot1 (all below: the thesis's repulsive robot2, as strong as the
-    posterior allows), robot2 *approaches* robot1 (all above), and, for each move a,
-    robot2 *gives way by a* (a above, the rest below: it takes that move whenever robot1
-    comes close, e.g. into a bay) -- then draws from N(mu_b, cov_bb) in antithetic pairs
-    (m, 2 mu_b - m), so the few hypotheses cover both signs of every reaction."""
+    The interaction weights m = mu_b + L z (L L^T = cov_bb; one weight per action, Stay
+    first) take z on the sphere of radius sqrt(|b|) -- where draws from the posterior
+    typically lie, so each hypothesis is as plausible as a draw -- first along structured
+    directions: robot2 *avoids* robot1 (z all -1: the thesis's repulsive robot2), robot2
+    *approaches* robot1 (all +1), and, for each move a, robot2 *gives way by a* (+1 for a,
+    -1 for the rest: it takes that move when robot1 comes close, e.g. into a bay); then
+    draws z ~ N(0, I) in antithetic pairs (z, -z)."""
     mu = np.asarray(mu, dtype=float)
     cov = np.asarray(cov, dtype=float)
     Cbb = 0.5 * (cov[np.ix_(block, block)] + cov[np.ix_(block, block)].T)
-    sd = np.sqrt(np.diag(Cbb))
-    signs = [-np.ones(len(block)), np.ones(len(block))]
-    signs += [np.where(np.arange(len(block)) == a, 1.0, -1.0) for a in range(1, len(block))]
-    rows = [mu[block] + radius * sd * s for s in signs][:count]
-    if count > len(rows):
-        z = draw_thetas(np.zeros(len(block)), Cbb, (count - len(rows) + 1) // 2, rng)
-        rows += [r for pair in zip(mu[block] + z, mu[block] - z, strict=True) for r in pair]
-    m = np.array(rows[:count])
+    nb = len(block)
+    try:
+        L = np.linalg.cholesky(Cbb)
+    except np.linalg.LinAlgError:
+        lam, vec = np.linalg.eigh(Cbb)
+        L = vec * np.sqrt(np.clip(lam, 0.0, None))
+    signs = [-np.ones(nb), np.ones(nb)]
+    signs += [np.where(np.arange(nb) == a, 1.0, -1.0) for a in range(1, nb)]
+    z = [s for s in signs][:count]
+    while len(z) < count:
+        d = rng.standard_normal(nb)
+        z += [d, -d]
+    m = mu[block] + np.array(z[:count]) @ L.T
     gain = np.linalg.lstsq(Cbb, cov[block, :], rcond=None)[0]  # cov_bb^-1 cov_b. (|b|, W)
     return mu + (m - mu[block]) @ gain
 

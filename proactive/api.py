@@ -76,7 +76,30 @@ def load_scenario(source: str | os.PathLike | Mapping[str, Any],
 
 
 def _as_scenario(scenario: Scenario | str | os.PathLike) -> Scenario:
-    return scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    check_size(sc)
+    return sc
+
+
+def check_size(sc: Scenario) -> None:
+    """Refuse a scenario whose estimated memory (planner.footprint) exceeds the limit, in
+    one line with the estimate, the limit and what to change, before anything is built."""
+    from proactive.planner.footprint import footprint, memory_limit
+
+    parts = footprint(sc)
+    need, limit = sum(parts.values()), memory_limit()
+    if need <= limit:
+        return
+    big = max(parts, key=parts.get)
+    n = sc.floor.rows * sc.floor.cols
+    hint = {"joint model and planner": "fewer cells (two robots: the joint model grows with "
+            "the fourth power of the floor's side)", "geodesic distances": "fewer cells",
+            "robot2's policy fit": "fewer kernels for robot2 (robot2.kernels)"}.get(
+        big, "fewer kernels (inference.kernels)")
+    raise ScenarioError(sc.source or sc.name, "floor", f"a {sc.floor.rows}x{sc.floor.cols} "
+                        f"floor ({n} cells) needs about {need / 2**30:.1f} GiB ({big} "
+                        f"{parts[big] / 2**30:.1f} GiB), more than the limit of "
+                        f"{limit / 2**30:.1f} GiB (PROACTIVE_MEMORY_LIMIT); use {hint}")
 
 
 # ----------------------------------------------------------------------------- run folders

@@ -664,7 +664,7 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
             raise ScenarioError(file, "robot2.stuck_cells", f"cell {c} is a shelf")
     if r2.policy == "stuck" and not r2.stuck_cells:
         raise ScenarioError(file, "robot2.stuck_cells", 'must not be empty for policy "stuck"')
-    k2 = len(resolve_kernels(r2.kernels, f.n))
+    k2 = f.n if r2.kernels == "all" else len(r2.kernels)
     if r2.policy == "theta" and r2.theta is None:
         raise ScenarioError(file, "robot2.theta", f'missing: policy "theta" needs {k2}*5 = '
                             f"{k2 * N_ACTIONS} weights ({k2} robot2 kernels x 5 actions)")
@@ -681,7 +681,7 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
         if isinstance(r1.start, int) and r1.start == r2.start:
             raise ScenarioError(file, "robot1.start", f"cell {r1.start} is robot2's start "
                                 "(robot1 starts on robot2's cell)")
-    k_inf = len(resolve_kernels(inf.kernels, f.n))
+    k_inf = f.n if inf.kernels == "all" else len(inf.kernels)
     if isinstance(inf.sigma, tuple) and len(inf.sigma) != k_inf:
         raise ScenarioError(file, "inference.sigma", f"must have one width per kernel "
                             f"({k_inf}), got {len(inf.sigma)}")

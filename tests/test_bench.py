@@ -46,3 +46,10 @@ def test_planner_bench_reports_vi_and_em_per_floor():
     rows = [line for line in out.splitlines() if line.startswith("| 3x3 |") or
             line.startswith("| 4x4 |")]
     assert len(rows) == 2 and "| 82 |" in rows[0] and "| 257 |" in rows[1]
+
+
+def test_exploration_bench_times_every_design_against_passive():
+    out = bench("exploration.py", "--repeats", "1", "--batches", "2")
+    for design in ("passive", "bonus-thesis", "bonus-variance", "thompson", "voi"):
+        assert f"| {design} |" in out
+    assert "| passive | " in out and "1.00x" in out

@@ -94,3 +94,28 @@ def test_examples_run(tmp_path, script, args, expect):
                         *args], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert expect in r.stdout
+
+
+def test_a_floor_too_big_for_memory_is_refused_before_it_is_built(monkeypatch):
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(proactive.ScenarioError) as err:
+        proactive.run(proactive.load_scenario("ch2", overrides={
+            "floor.rows": 100_000, "floor.cols": 100_000, "floor.obstacles": []}), out="x")
+    assert err.value.key == "floor" and "GiB" in str(err.value) and "limit" in str(err.value)
+    assert time.perf_counter() - t0 < 5
+    monkeypatch.setenv("PROACTIVE_MEMORY_LIMIT", "0.0001")  # 100 kB: even ch4-multi is too big
+    with pytest.raises(proactive.ScenarioError, match="joint model"):
+        proactive.plan("ch4-multi")
+    monkeypatch.setenv("PROACTIVE_MEMORY_LIMIT", "1")
+    assert proactive.plan("ch4-multi").value > 0
+
+
+def test_the_cli_refuses_a_huge_floor_with_one_line(tmp_path):
+    from tests.helpers import proactive as cli
+
+    r = cli("run", "ch2", "--set", "floor.rows=300", "--set", "floor.cols=300",
+            "--set", "floor.obstacles=[]", "--out", tmp_path / "big", timeout=60)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "needs about" in r.stderr and not (tmp_path / "big").exists()

@@ -38,11 +38,13 @@ def test_interaction_hypotheses_move_the_mobile_weights_and_the_rest_by_regressi
     A = rng.standard_normal((W, W))
     cov, mu = A @ A.T / W + 0.05 * np.eye(W), rng.standard_normal(W)
     block = np.arange(W - 5, W)
-    th = draw_interactions(mu, cov, block, 10, rng, radius=2.0)
-    sd = np.sqrt(np.diag(cov)[block])
-    assert np.allclose(th[0, block], mu[block] - 2 * sd)  # avoids robot1
-    assert np.allclose(th[1, block], mu[block] + 2 * sd)  # approaches robot1
-    assert np.allclose(th[2, block], mu[block] + 2 * sd * np.array([-1, 1, -1, -1, -1]))
+    th = draw_interactions(mu, cov, block, 10, rng)
+    L = np.linalg.cholesky(cov[np.ix_(block, block)])
+    z = np.linalg.solve(L, (th[:, block] - mu[block]).T).T  # whitened interaction weights
+    assert np.allclose(z[0], -1) and np.allclose(z[1], 1)  # avoids / approaches robot1
+    assert np.allclose(z[2], [-1, 1, -1, -1, -1])  # gives way by North
+    # the structured hypotheses lie where posterior draws typically do: radius sqrt(5)
+    assert np.allclose(np.linalg.norm(z[:6], axis=1), np.sqrt(5))
     # the other weights sit at their conditional mean given the mobile ones
     gain = np.linalg.solve(cov[np.ix_(block, block)], cov[block])
     assert np.allclose(th - mu, (th[:, block] - mu[block]) @ gain)
