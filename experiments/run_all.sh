@@ -68,6 +68,7 @@ regret)
   for s in corridor-bay corridor-bay-slip aisle-bay corridor-parked ch4-multi ch4-stuck; do
     sweep regret-$s scenarios/$s.toml --trials 50 --arms $A
   done
-  .venv/bin/python experiments/ceiling.py --trials 50 --workers "$W" > "$OUT/../ceiling.md" ;;
+  .venv/bin/python experiments/ceiling.py --trials 50 --workers "$W" > "$OUT/../ceiling.md"
+  .venv/bin/python experiments/gaps.py > "$OUT/../gaps.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
