@@ -215,38 +215,27 @@ def _cells(nonempty: bool = False) -> Parser:
     return parse
 
 
-def _cell_or(word: str) -> Parser:
-    def parse(v, env):
+def _word_or(word: str, accepts: Callable[[Any], bool], parse: Parser, what: str) -> Parser:
+    """The literal ``word``, or a value that ``accepts`` lets through to ``parse``."""
+    def parsed(v, env):
         if v == word:
             return word
-        if not _is_int(v):
-            raise _Bad(f'must be a cell (an integer) or "{word}", got {_show(v)}')
-        return _on_floor(v, env)
-    return parse
+        if not accepts(v):
+            raise _Bad(f'must be {what} or "{word}", got {_show(v)}')
+        return parse(v, env)
+    return parsed
+
+
+def _cell_or(word: str) -> Parser:
+    return _word_or(word, _is_int, _on_floor, "a cell (an integer)")
 
 
 def _cells_or(word: str) -> Parser:
-    cells = _cells(nonempty=True)
-
-    def parse(v, env):
-        if v == word:
-            return word
-        if not _is_list(v):
-            raise _Bad(f'must be an array of cells or "{word}", got {_show(v)}')
-        return cells(v, env)
-    return parse
+    return _word_or(word, _is_list, _cells(nonempty=True), "an array of cells")
 
 
 def _number_or(word: str, gt: float) -> Parser:
-    num = _number(gt=gt)
-
-    def parse(v, env):
-        if v == word:
-            return word
-        if not _is_num(v):
-            raise _Bad(f'must be a number > {gt} or "{word}", got {_show(v)}')
-        return num(v, env)
-    return parse
+    return _word_or(word, _is_num, _number(gt=gt), f"a number > {gt}")
 
 
 def _finite_list(v: Any) -> bool:

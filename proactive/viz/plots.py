@@ -269,15 +269,8 @@ def plot_policy(path, rows: int, cols: int, pi: np.ndarray, *, obstacles: Sequen
     an arrow per move action (length and alpha proportional to its probability, North up) and a
     black dot whose diameter is proportional to P(Stay); blue rings mark kernel centres.
     """
-    _check_floor(rows, cols)
-    fig, (ax,), _, lay = _new_grid_figure(rows, cols)
-    try:
-        _draw_policy(ax, rows, cols, pi, lay.cell, obstacles=obstacles, shelves=shelves,
-                     goal=goal, kernels=kernels, title=title, highlight=highlight)
-    except Exception:
-        plt.close(fig)
-        raise
-    return _save(fig, path)
+    return _policy_panels(path, rows, cols, [(pi, title)], obstacles=obstacles,
+                          shelves=shelves, goal=goal, kernels=kernels, highlight=highlight)
 
 
 def plot_policy_pair(path, rows: int, cols: int, pi_true: np.ndarray, pi_hat: np.ndarray, *,
@@ -286,12 +279,18 @@ def plot_policy_pair(path, rows: int, cols: int, pi_true: np.ndarray, pi_hat: np
                      titles: tuple[str, str] = ("hidden", "inferred"),
                      highlight: int | None = None) -> Path:
     """Hidden (left) and inferred (right) policies, each (rows*cols, 5), side by side."""
+    return _policy_panels(path, rows, cols, list(zip((pi_true, pi_hat), titles, strict=True)),
+                          obstacles=obstacles, shelves=shelves, goal=goal, kernels=kernels,
+                          highlight=highlight)
+
+
+def _policy_panels(path, rows: int, cols: int, panels: list, **draw) -> Path:
+    """One grid panel per (pi, title), side by side, saved to path."""
     _check_floor(rows, cols)
-    fig, axes, _, lay = _new_grid_figure(rows, cols, n_panels=2)
+    fig, axes, _, lay = _new_grid_figure(rows, cols, n_panels=len(panels))
     try:
-        for ax, pi, t in zip(axes, (pi_true, pi_hat), titles, strict=True):
-            _draw_policy(ax, rows, cols, pi, lay.cell, obstacles=obstacles, shelves=shelves,
-                         goal=goal, kernels=kernels, title=t, highlight=highlight)
+        for ax, (pi, title) in zip(axes, panels, strict=True):
+            _draw_policy(ax, rows, cols, pi, lay.cell, title=title, **draw)
     except Exception:
         plt.close(fig)
         raise
