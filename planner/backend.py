@@ -7,6 +7,7 @@ motion model *measured* on the physics floor (sim.calibration), not Table 2.1.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,8 @@ class DiscreteBackend:
 
     floor: Floor
     name: str = "discrete"
+    calibration_seconds: float | None = None
+    """None: nothing to calibrate."""
 
     def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
                        rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -40,10 +43,12 @@ class PhysicsBackend:
 
     name = "physics"
 
-    def __init__(self, floor: Floor, physics, goals=()):
+    def __init__(self, floor: Floor, physics, goals=(), calibration_seconds: float = 0.0):
         from proactive.sim.physics import PhysicsFloor
 
         self.pf = PhysicsFloor(floor, physics, n_robots=2, goals=goals)
+        self.calibration_seconds = calibration_seconds
+        """Seconds the motion model's calibration took (a cached one: its loading)."""
 
     @property
     def frame_rate(self) -> float:
@@ -57,15 +62,25 @@ class PhysicsBackend:
         return self.pf.rollout_joint(pi1, pi2, starts, length, rng)
 
 
-def make_backend(sc, nominal: Floor) -> tuple[DiscreteBackend | PhysicsBackend, Floor]:
+def shows(bar) -> bool:
+    """Whether ``bar`` (None, a tqdm bar, or anything with update(k)) is shown: then so is
+    the calibration's."""
+    return bar is not None and not getattr(bar, "disable", False)
+
+
+def make_backend(sc, nominal: Floor, progress: bool = False
+                 ) -> tuple[DiscreteBackend | PhysicsBackend, Floor]:
     """The scenario's backend and the floor model that inference and planning use:
-    the nominal floor for "discrete", the physics-calibrated one for "physics"."""
+    the nominal floor for "discrete", the physics-calibrated one for "physics"
+    (progress: a bar on stderr while it calibrates)."""
     if sc.loop.backend == "discrete":
         return DiscreteBackend(nominal), nominal
     from proactive.sim.calibration import calibrate
 
-    T, _ = calibrate(nominal, sc.physics)
+    t0 = time.perf_counter()
+    T, _ = calibrate(nominal, sc.physics, progress=progress)
+    seconds = time.perf_counter() - t0
     goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)
                   if g is not None)
     model = Floor(nominal.grid, nominal.obstacles, nominal.shelves, nominal.slip, model=T)
-    return PhysicsBackend(nominal, sc.physics, goals), model
+    return PhysicsBackend(nominal, sc.physics, goals, seconds), model

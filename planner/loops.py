@@ -15,6 +15,7 @@ from proactive.inference.fit import fit
 from proactive.inference.metrics import error_fraction, l1, outcome_l1
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
+from proactive.planner.backend import shows
 from proactive.planner.world import SingleWorld, single_world, start_weights
 from proactive.sim.rollout import sample_starts
 
@@ -100,7 +101,7 @@ def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,
 def run_batch(sc, progress=None) -> RunOutput:
     """Roll out one data set of robot2 on the scenario's backend, infer, evaluate."""
     t0 = time.perf_counter()
-    world = single_world(sc)
+    world = single_world(sc, shows(progress))
     r_roll, r_fit = streams(sc.seed, 2)
     starts = sample_starts(start_weights(world, sc.robot2.start), sc.loop.trajectories, r_roll)
     roll = world.backend.rollout_single(world.pi2, starts, sc.loop.length, r_roll)
@@ -112,6 +113,6 @@ def run_batch(sc, progress=None) -> RunOutput:
 
 def infer_batch(sc, states: np.ndarray, progress=None) -> RunOutput:
     """Fit robot2's policy to given trajectories (D, T+1) and evaluate against the truth."""
-    world = single_world(sc)
+    world = single_world(sc, shows(progress))
     (r_fit,) = streams(sc.seed, 1)
     return _evaluate(world, states, None, sc, r_fit, progress, {})

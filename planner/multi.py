@@ -19,6 +19,7 @@ from proactive.inference.data import joint_transitions
 from proactive.inference.fit import fit, prior_widths
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
+from proactive.planner.backend import shows
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
 from proactive.planner.exploration import thompson_policy, voi_plan
@@ -154,7 +155,7 @@ def run_multi(sc, progress=None) -> RunOutput:
     Eq. 4.5 bonus when active), roll out with the true pi2, refit on all data warm-
     started from the last posterior (step by Eq. 4.4 when "auto")."""
     t_start = time.perf_counter()
-    world = multi_world(sc)
+    world = multi_world(sc, shows(progress))
     oracle = task_oracle(world, sc.robot1)
     r_roll, r_fit, r_explore = streams(sc.seed, 3)  # the first two as in every loop
     n2 = world.floor.n ** 2
@@ -219,7 +220,7 @@ def run_multi(sc, progress=None) -> RunOutput:
 def run_joint_batch(sc, progress=None) -> RunOutput:
     """Ch. 3 (§3.4): one data set with robot1 on its plan against the true pi2, then infer."""
     t_start = time.perf_counter()
-    world = multi_world(sc)
+    world = multi_world(sc, shows(progress))
     r_roll, r_fit = streams(sc.seed, 2)
     pi1, _, pinfo = plan(world, world.pi2, sc.robot1)
     t0 = time.perf_counter()

@@ -49,6 +49,7 @@ from proactive.inference.activity import omega, start_distribution
 from proactive.inference.data import single_transitions
 from proactive.inference.fit import fit
 from proactive.inference.policy import softmax_policy
+from proactive.planner.backend import shows
 from proactive.planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
 from proactive.planner.world import SingleWorld, single_world, start_weights
 from proactive.sim.rollout import sample_starts
@@ -69,7 +70,7 @@ def active_starts(world: SingleWorld, nu: np.ndarray, threshold: float) -> np.nd
 
 def _loop(sc, batches: int, progress=None) -> RunOutput:
     """Algorithm 1 with ``batches`` batches (Algorithm 3 is the case batches = 2)."""
-    world = single_world(sc)
+    world = single_world(sc, shows(progress))
     inf, loop = sc.inference, sc.loop
     kappa = inf.temperature
     fixed_start = not isinstance(sc.robot2.start, str)

@@ -34,9 +34,10 @@ class SingleWorld:
     """Where rollouts come from (planner.backend); its model is ``floor``."""
 
 
-def single_world(sc) -> SingleWorld:
-    """Build the single-robot world of scenario ``sc`` (scenarios.config.Scenario)."""
-    backend, floor = make_backend(sc, make_floor(sc.floor))
+def single_world(sc, progress: bool = False) -> SingleWorld:
+    """Build the single-robot world of scenario ``sc`` (proactive.config.Scenario);
+    progress: show the physics backend's calibration."""
+    backend, floor = make_backend(sc, make_floor(sc.floor), progress)
     centres = kernel_centres(floor, sc.inference.kernels)
     F = fixed_features(floor, centres, sc.inference.sigma)
     return SingleWorld(floor=floor, centres=centres, F=F, pi2=single_robot_policy(floor, sc.robot2),
@@ -81,9 +82,10 @@ class MultiWorld:
         return self.floor.outcome_slots[np.arange(n * n) % n]
 
 
-def multi_world(sc) -> MultiWorld:
-    """Build the two-robot world of scenario ``sc`` (which has a [robot1] section)."""
-    backend, floor = make_backend(sc, make_floor(sc.floor))
+def multi_world(sc, progress: bool = False) -> MultiWorld:
+    """Build the two-robot world of scenario ``sc`` (which has a [robot1] section);
+    progress: show the physics backend's calibration."""
+    backend, floor = make_backend(sc, make_floor(sc.floor), progress)
     jf = JointFloor(floor, floor)
     centres = kernel_centres(floor, sc.inference.kernels)
     F = joint_features(floor, centres, sc.inference.sigma,

@@ -173,7 +173,8 @@ class Run:
         """Render the recorded poses to an MP4 (default ``path/video.mp4``); physics runs.
 
         options: width, height (multiples of 16), fps, camera ("top", "oblique",
-        "track"), batches (1-based), stride, quiet (see proactive.viz.video.write_video).
+        "track"), batches (1-based), stride, labels (the caption band: batch, trajectory,
+        step, the robots' colours), quiet (see proactive.viz.video.write_video).
         """
         from proactive.viz.video import write_video
 
@@ -218,6 +219,9 @@ def _write(sc: Scenario, out_dir: Path, compute, *, force: bool, video: bool,
     with atomic_folder(out_dir, force=force) as tmp:
         with _progress(sc, progress) as bar:
             out = compute(bar)
+        calibration = out.world.backend.calibration_seconds
+        if calibration is not None:  # physics: measuring the motion model, before the loop
+            out.timings["calibration"] = calibration
         out.timings["total"] = time.perf_counter() - t0
         summary = write_run(tmp, sc, out)
         write_run_plots(tmp, sc, out)

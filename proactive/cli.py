@@ -100,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="only these batches (1-based; default all)")
     vd.add_argument("--stride", type=int, default=1, metavar="K",
                     help="render every K-th recorded frame (still real time; K=4: 4x faster)")
+    vd.add_argument("--no-labels", action="store_true",
+                    help="no caption band (batch, trajectory, step; the robots' colours)")
     vd.add_argument("--quiet", action="store_true", help="no progress bar")
     return ap
 
@@ -230,10 +232,27 @@ def _video(args, sc: Scenario | None = None) -> Path:
 
     out = write_video(args.run_dir, args.out, width=args.width, height=args.height,
                       fps=args.fps, camera=args.camera, batches=args.batches,
-                      stride=args.stride, quiet=args.quiet)
+                      stride=args.stride, labels=not args.no_labels, quiet=args.quiet)
     if not args.quiet:
         print(f"video: {out}")
     return out
+
+
+FLAGS = {"overrides": "--set", "out": "--out", "trials": "--trials", "workers": "--workers",
+         "arms": "--arms", "executor": "--executor", "address": "--address",
+         "width": "--width", "height": "--height", "fps": "--fps", "camera": "--camera",
+         "batches": "--batches", "stride": "--stride"}
+"""The library's names for arguments that the CLI takes as flags."""
+_FLAG_WORDS = {"force=True": "--force", "executor='ray'": "--executor ray"}
+
+
+def in_flags(err: ScenarioError) -> str:
+    """``err``'s one line as the CLI says it: the library names an argument (``out``,
+    ``executor``, overrides), the CLI the flag that sets it (``--out``, ``--set``)."""
+    problem = err.problem
+    for word, flag in _FLAG_WORDS.items():
+        problem = problem.replace(word, flag)
+    return f"{FLAGS.get(err.file, err.file)}: {FLAGS.get(err.key, err.key)}: {problem}"
 
 
 RUN_FOLDER_COMMANDS = ("replay", "video")
@@ -254,8 +273,10 @@ def main(argv: list[str] | None = None) -> int:
             handlers[args.command](args, sc)
     except (ScenarioError, FitError, PhysicsModelError, PhysicsBlowUp) as err:
         where = {FitError: "inference: ", PhysicsBlowUp: "physics: "}.get(type(err), "")
-        prefix = "" if isinstance(err, ScenarioError) else f"{args.scenario}: {where}"
-        print(f"proactive: error: {prefix}{err}", file=sys.stderr)
+        if isinstance(err, ScenarioError):
+            print(f"proactive: error: {in_flags(err)}", file=sys.stderr)
+        else:
+            print(f"proactive: error: {args.scenario}: {where}{err}", file=sys.stderr)
         return USAGE_ERROR
     return 0
 

@@ -51,8 +51,8 @@ class ScenarioError(Exception):
     """Bad user input.  ``str(err)`` is one line: ``"<file>: <key>: <problem>"``.
 
     ``key`` is the dotted key (``"inference.temperature"``), a section name, or ``"-"``
-    when no key applies (unreadable file).  ``file`` is ``"--set"`` for a malformed
-    command-line override.
+    when no key applies (unreadable file).  ``file`` is ``"overrides"`` for a malformed
+    override (the CLI says ``--set``).
     """
 
     def __init__(self, file: str, key: str, problem: str):
@@ -754,7 +754,8 @@ def _override_items(overrides: Mapping[str, Any] | Sequence[str]) -> list[tuple[
         key, eq, text = str(item).partition("=")
         key = key.strip()
         if not eq or not key:
-            raise ScenarioError("--set", key or "-", f"expected section.key=value, got {item!r}")
+            raise ScenarioError("overrides", key or "-",
+                                f"expected section.key=value, got {item!r}")
         items.append((key, _override_value(text.strip())))
     return items
 
@@ -764,7 +765,7 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any] | Seque
     """A copy of raw with each override applied in order: "section.key=value" strings (or
     "name=x", "seed=3"), as ``--set`` takes them, or a mapping {"section.key": value}.
 
-    A malformed override raises ScenarioError with file "--set"; the values themselves
+    A malformed override raises ScenarioError with file "overrides"; the values themselves
     are validated later, with the rest of the scenario.
     """
     out = {k: dict(v) if isinstance(v, Mapping) else v for k, v in raw.items()}
@@ -772,19 +773,19 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any] | Seque
         parts = key.split(".")
         if len(parts) == 1:
             if key in SECTIONS:
-                raise ScenarioError("--set", key, f"is a section; set one of its keys, "
+                raise ScenarioError("overrides", key, f"is a section; set one of its keys, "
                                     f"e.g. {key}.{next(iter(_SPECS[_SECTION_TYPES[key]]))}=...")
             if key not in _SPECS[Scenario]:
-                raise ScenarioError("--set", key, "unknown top-level key (top-level keys: "
+                raise ScenarioError("overrides", key, "unknown top-level key (top-level keys: "
                                     f"{', '.join(_SPECS[Scenario])})")
             out[key] = value
             continue
         section, name = parts[0], ".".join(parts[1:])
         if section not in _SECTION_TYPES:
-            raise ScenarioError("--set", key, f"unknown section {section!r} "
+            raise ScenarioError("overrides", key, f"unknown section {section!r} "
                                 f"(sections: {', '.join(SECTIONS)})")
         if len(parts) > 2 or name not in _SPECS[_SECTION_TYPES[section]]:
-            raise _unknown("--set", section, name, list(_SPECS[_SECTION_TYPES[section]]))
+            raise _unknown("overrides", section, name, list(_SPECS[_SECTION_TYPES[section]]))
         table = out.setdefault(section, {})
         _table(file, section, table)  # the file's [section] may not be a table
         table[name] = value

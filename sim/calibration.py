@@ -31,12 +31,13 @@ import hashlib
 import json
 import math
 import os
-import tempfile
+import sys
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from proactive.atomic import atomic_path
 from proactive.sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
 from proactive.sim.physics import LEFT, RIGHT, ROBOT_XML, PhysicsFloor, PhysicsParams
@@ -215,7 +216,8 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=len(cells), desc="calibrating", unit="move")
+        bar = tqdm(total=len(cells), desc="calibrating the motion model", unit="move",
+                   file=sys.stderr, leave=False)
     for lo in range(0, len(cells), chunk):
         sl = slice(lo, lo + chunk)
         end[sl] = pf.sample_moves(cells[sl, None], actions[sl, None], gen)[0][:, 0]
@@ -228,15 +230,8 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
     T = spread(floor, class_counts(floor, counts)[0])
     if use_cache:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-        os.close(fd)
-        try:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, T=T, counts=counts, key=np.array(key))
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, T=T, counts=counts, key=np.array(key))
     return T, counts
 
 

@@ -20,6 +20,8 @@ STAY, NORTH, SOUTH, EAST, WEST = range(5)
 N_ACTIONS = 5
 #: (d_row, d_col) per action.
 MOVES: np.ndarray = np.array([[0, 0], [-1, 0], [1, 0], [0, 1], [0, -1]], dtype=np.int64)
+#: (x east, y north) unit world vector per action: MOVES turned into world axes.
+XY: np.ndarray = np.stack([MOVES[:, 1], -MOVES[:, 0]], axis=1).astype(float)
 #: The two perpendicular actions of each action (Stay has none).
 PERPENDICULAR: dict[int, tuple[int, int]] = {
     NORTH: (EAST, WEST),

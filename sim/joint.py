@@ -26,6 +26,21 @@ from proactive.sim.motion import Floor
 from proactive.sim.rollout import policy_rows, sample_categorical
 
 
+def robot2_given_robot1(pi: np.ndarray, n: int, c1: int) -> np.ndarray:
+    """Robot2's policy over its n cells while robot1 is on cell ``c1``: rows
+    c1 * n .. c1 * n + n - 1 of a joint policy (n * n [+ 1], 5), copied; robot2 is never
+    on robot1's cell, so that row is uniform."""
+    out = np.array(pi[c1 * n:(c1 + 1) * n], dtype=float)
+    out[c1] = 1.0 / N_ACTIONS
+    return out
+
+
+def shown_cell(start: int | str | None, n: int) -> int:
+    """The cell of robot1 that plots and replays condition on: its start cell, or n - 1
+    (the default start) when it starts anywhere."""
+    return start if isinstance(start, int) else n - 1
+
+
 @dataclass(frozen=True)
 class JointFloor:
     """Two robots on one floor (their slip may differ: ``floor1`` and ``floor2``

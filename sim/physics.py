@@ -41,12 +41,12 @@ import numpy as np
 
 from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
 from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
-from proactive.sim.grid import EAST, MOVES, N_ACTIONS, NORTH, SOUTH, STAY, WEST, Grid
+from proactive.sim.grid import EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST, XY
 from proactive.sim.motion import Floor
 from proactive.sim.rollout import policy_rows, sample_categorical
 
 __all__ = ["LEFT", "RIGHT", "ROBOT_XML", "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError",
-           "PhysicsParams", "StepResult", "action_directions", "compose", "home_cells",
+           "PhysicsParams", "StepResult", "compose", "home_cells",
            "load_robot"]
 
 MODELS = Path(str(resources.files("proactive.models")))
@@ -109,12 +109,6 @@ class StepResult:
     """(R,) bool: the robot is in a hazard cell (a sink)."""
     nominal: np.ndarray
     """(R,) the nominal action that explains each robot's move (Floor.nominal_action)."""
-
-
-def action_directions() -> np.ndarray:
-    """(5, 2) unit world vectors (x east, y north) of each action, from Grid.to_xy."""
-    g = Grid(3, 3, 1.0)
-    return g.to_xy(g.to_cell(1 + MOVES[:, 0], 1 + MOVES[:, 1])) - g.to_xy(4)
 
 
 # ----------------------------------------------------------------------------- composition
@@ -373,7 +367,7 @@ class PhysicsFloor:
         mass = float(m.body_subtreemass[bodies[0]])
         self.shove = p.disturbance * shove_force(mass, p.max_force, self.grid.cell_size,
                                                  self.timeline)
-        self._dirs = action_directions()
+        self._dirs = XY.copy()
         nthread = p.threads if p.threads > 0 else (os.cpu_count() or 1)
         self.nthread = max(1, nthread)
         self._datas = [mujoco.MjData(m) for _ in range(self.nthread)]

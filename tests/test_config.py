@@ -263,7 +263,7 @@ def test_override_value_that_is_not_one_toml_value_is_a_string():
 ])
 def test_malformed_override(tmp_path, override, key, words):
     err = error_of(write(tmp_path, MINIMAL), [override])
-    assert_one_line(err, "--set", key, *words)
+    assert_one_line(err, "overrides", key, *words)
 
 
 def test_bad_override_value_is_validated(tmp_path):

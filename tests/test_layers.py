@@ -1,5 +1,5 @@
 """The layers hold: every import of one proactive layer from another points down the
-stack config <- sim <- inference <- planner <- runs <- viz <- api / cli (DESIGN.md §2).
+stack atomic <- config <- sim <- inference <- planner <- runs <- viz <- api / cli (DESIGN.md §2).
 Read from the source with ast, imports inside functions included."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import ast
 
 from tests.helpers import ROOT
 
-LAYERS = ["config", "sim", "inference", "planner", "runs", "viz", "api", "cli"]
+LAYERS = ["atomic", "config", "sim", "inference", "planner", "runs", "viz", "api", "cli"]
 """Bottom to top; a module may import its own layer and the layers below it."""
 
 FOLDERS = {"sim": "sim", "inference": "inference", "planner": "planner",
@@ -26,7 +26,7 @@ def _files():
     for layer, folder in FOLDERS.items():
         for path in sorted((ROOT / folder).glob("*.py")):
             yield layer, path
-    for layer in ("config", "api", "cli"):
+    for layer in ("atomic", "config", "api", "cli"):
         yield layer, ROOT / "proactive" / f"{layer}.py"
 
 

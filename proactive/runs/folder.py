@@ -39,7 +39,7 @@ def atomic_folder(out: str | os.PathLike, force: bool = False):
     """
     out = Path(out)
     if out.exists() and not force:
-        raise ScenarioError(str(out), "--out", "already exists (pass --force to replace it)")
+        raise ScenarioError(str(out), "out", "already exists (pass force=True to replace it)")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     umask = os.umask(0)

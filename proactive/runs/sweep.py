@@ -54,6 +54,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from proactive.atomic import TEMPORARY, atomic_path
 from proactive.config import BONUSES, EXPLORATIONS, Scenario, ScenarioError, scenario_to_toml
 from proactive.inference.activity import omega, start_distribution
 from proactive.planner.algorithms import run_scenario
@@ -274,11 +275,11 @@ RAY_MISSING = "Ray is not installed: pip install '.[ray]'"
 
 
 def _import_ray():
-    """``import ray``, or ScenarioError("--executor", "ray", RAY_MISSING)."""
+    """``import ray``, or ScenarioError("executor", "ray", RAY_MISSING)."""
     try:
         import ray
     except ImportError as err:
-        raise ScenarioError("--executor", "ray", RAY_MISSING) from err
+        raise ScenarioError("executor", "ray", RAY_MISSING) from err
     return ray
 
 
@@ -315,7 +316,7 @@ class RayExecutor:
 
     Results come back as they finish (``ray.wait``); a new run is submitted as each one
     finishes, so at most ``workers`` runs are in flight and none is lost but those.
-    Without Ray installed the constructor raises ScenarioError (``--executor``)."""
+    Without Ray installed the constructor raises ScenarioError (``executor``)."""
 
     def __init__(self, workers: int, address: str | None = None):
         if workers < 1:
@@ -333,7 +334,7 @@ class RayExecutor:
             try:
                 ray.init(address=self.address)
             except (ConnectionError, ValueError, RuntimeError, ImportError) as err:
-                raise ScenarioError("--address", self.address,
+                raise ScenarioError("address", self.address,
                                     f"cannot connect to the Ray cluster: {err}") from err
             return True
         with _loopback_only():
@@ -369,11 +370,11 @@ class RayExecutor:
 
 def make_executor(kind: str = "local", workers: int = 1, address: str | None = None
                   ) -> Executor:
-    """The executor for ``--executor kind --workers workers [--address address]``
+    """The executor for ``kind``, ``workers`` and ``address``
     (``address`` only for ``ray``)."""
     if kind == "local":
         if address is not None:
-            raise ScenarioError("--address", address, "needs --executor ray")
+            raise ScenarioError("address", address, "needs executor='ray'")
         return SerialExecutor() if workers == 1 else LocalExecutor(workers)
     if kind == "ray":
         return RayExecutor(workers, address)
@@ -384,15 +385,8 @@ def make_executor(kind: str = "local", workers: int = 1, address: str | None = N
 
 
 def _atomic_write(path: Path, write: Callable[[Any], None], binary: bool = False) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb" if binary else "w") as fh:
-            write(fh)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb" if binary else "w") as fh:
+        write(fh)
 
 
 def _jsonable(v):
@@ -462,7 +456,7 @@ _OURS = ("trials", "plots", "sweep.json", "scenario.toml")
 def _prepare(out: Path, sc: Scenario, fp: str, force: bool) -> None:
     """Make ``out`` ready: new, empty, or a sweep of this scenario and root seed."""
     if out.exists() and not out.is_dir():
-        raise ScenarioError(str(out), "--out", "exists and is not a folder")
+        raise ScenarioError(str(out), "out", "exists and is not a folder")
     if out.is_dir() and force:
         for name in _OURS:
             p = out / name
@@ -472,23 +466,23 @@ def _prepare(out: Path, sc: Scenario, fp: str, force: bool) -> None:
                 p.unlink()
     elif out.is_dir():
         if any(out.iterdir()) and not ((out / "trials").is_dir() or (out / "sweep.json").exists()):
-            raise ScenarioError(str(out), "--out", "exists and is not a sweep folder "
-                                "(pass --force to write the sweep into it)")
+            raise ScenarioError(str(out), "out", "exists and is not a sweep folder "
+                                "(pass force=True to write the sweep into it)")
         docs = [d for _, d in _stored_docs(out / "trials")]
         with contextlib.suppress(OSError, ValueError):
             if (out / "sweep.json").exists():
                 docs.append(json.loads((out / "sweep.json").read_text()))
         for d in docs:
             if d.get("fingerprint") != fp:
-                raise ScenarioError(str(out), "--out", "holds a sweep of another scenario "
-                                    "(pass --force to replace it)")
+                raise ScenarioError(str(out), "out", "holds a sweep of another scenario "
+                                    "(pass force=True to replace it)")
         for d in docs:
             seed = d.get("root_seed", d.get("seed"))
             if seed != sc.seed:
-                raise ScenarioError(str(out), "--out", f"holds a sweep with seed {seed}, not "
-                                    f"{sc.seed} (pass --force to replace it)")
+                raise ScenarioError(str(out), "out", f"holds a sweep with seed {seed}, not "
+                                    f"{sc.seed} (pass force=True to replace it)")
     (out / "trials").mkdir(parents=True, exist_ok=True)
-    for p in (out / "trials").glob(".*.tmp"):  # left by a killed sweep
+    for p in (out / "trials").glob(TEMPORARY):  # left by a killed sweep
         with contextlib.suppress(OSError):
             p.unlink()
     _atomic_write(out / "scenario.toml", lambda fh: fh.write(scenario_to_toml(sc)))
@@ -614,7 +608,7 @@ def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
 
     Finished runs already in ``out`` (same scenario fingerprint, root seed, trial seed and
     arm settings) are reused, whichever arms the sweep that made them had; a folder
-    holding a sweep of another scenario or seed raises ScenarioError (``--out``) unless
+    holding a sweep of another scenario or seed raises ScenarioError (``out``) unless
     ``force``, which discards the sweep files there first.
     sweep.json = {"scenario", "scenario_file", "seed", "trials", "arms" (in the order
     given), "fingerprint", "entries" (trial, seed, arm, summary; sorted by trial, then arm
@@ -628,7 +622,7 @@ def run_sweep(sc: Scenario, trials: int, out: str | os.PathLike, *,
 
     arms = check_arms(arms)
     if trials < 1:
-        raise ScenarioError(sc.source or sc.name, "--trials", f"must be >= 1, got {trials}")
+        raise ScenarioError(sc.source or sc.name, "trials", f"must be >= 1, got {trials}")
     t0 = time.perf_counter()
     out = Path(out)
     executor = executor if executor is not None else SerialExecutor()

@@ -27,6 +27,9 @@ from matplotlib.colors import to_rgba  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
+from proactive.sim.grid import XY  # noqa: E402
+from proactive.viz.glyphs import arrow_outline  # noqa: E402
+
 __all__ = [
     "ACTION_NAMES",
     "ACTION_COLORS",
@@ -43,7 +46,6 @@ ACTION_NAMES: tuple[str, ...] = ("Stay", "North", "South", "East", "West")
 ACTION_COLORS: tuple[str, ...] = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd")
 
 #: Unit step of each action in image coordinates (dx to the east, dy to the north).
-_ACTION_DXDY: tuple[tuple[int, int], ...] = ((0, 0), (0, 1), (0, -1), (1, 0), (-1, 0))
 
 DPI = 100
 OBSTACLE_COLOR = (0.85, 0.12, 0.12)
@@ -186,21 +188,13 @@ def _cell_indices(ax: Axes, rows: int, cols: int, cell_in: float,
                 ha="left", va="top", zorder=6)
 
 
-def _arrow_polygons(cx: np.ndarray, cy: np.ndarray, dxdy: tuple[int, int],
+def _arrow_polygons(cx: np.ndarray, cy: np.ndarray, direction: np.ndarray,
                     length: np.ndarray) -> np.ndarray:
-    """Arrow outlines (m, 7, 2) from centres (m,) along unit step ``dxdy`` with lengths (m,)."""
+    """Arrow outlines (m, 7, 2) from centres (m,) along unit ``direction`` with lengths (m,)
+    (in cells)."""
     head = np.minimum(0.16, 0.45 * length)  # head length, never longer than the arrow
-    half_head = 0.55 * head + 0.02
-    half_shaft = np.full_like(length, 0.022)
-    along = np.stack([np.zeros_like(length), length - head, length - head, length,
-                      length - head, length - head, np.zeros_like(length)], axis=1)
-    across = np.stack([half_shaft, half_shaft, half_head, np.zeros_like(length),
-                       -half_head, -half_shaft, -half_shaft], axis=1)
-    ux, uy = dxdy
-    px, py = -uy, ux  # left-hand perpendicular
-    xs = cx[:, None] + along * ux + across * px
-    ys = cy[:, None] + along * uy + across * py
-    return np.stack([xs, ys], axis=2)
+    return arrow_outline(np.column_stack([cx, cy]), direction, length, head=head,
+                         half_shaft=0.022, half_head=0.55 * head + 0.02)
 
 
 def _draw_policy(ax: Axes, rows: int, cols: int, pi: np.ndarray, cell_in: float, *,
@@ -238,7 +232,7 @@ def _draw_policy(ax: Axes, rows: int, cols: int, pi: np.ndarray, cell_in: float,
             p = np.clip(pi[free, a], 0.0, 1.0)
             keep = p >= 0.02
             if keep.any():
-                polys.append(_arrow_polygons(cx[keep], cy[keep], _ACTION_DXDY[a], 0.45 * p[keep]))
+                polys.append(_arrow_polygons(cx[keep], cy[keep], XY[a], 0.45 * p[keep]))
                 alpha = np.clip(p[keep], 0.2, 1.0)
                 colors.append(np.column_stack([np.zeros((alpha.size, 3)), alpha]))
         if polys:

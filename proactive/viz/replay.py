@@ -63,7 +63,11 @@ from pathlib import Path
 
 import numpy as np
 
+from proactive.atomic import atomic_path
 from proactive.config import Scenario, ScenarioError
+from proactive.sim.grid import XY
+from proactive.sim.joint import robot2_given_robot1, shown_cell
+from proactive.viz.glyphs import HEAD, SHAFT, arrow_outline
 
 __all__ = ["HOLD", "Run", "build_scene", "load_run", "replay_html", "serve_replay", "simplify",
            "write_replay_html"]
@@ -78,7 +82,6 @@ _JUMP = 0.2
 """Frames (of the recorded frame rate) over which robots jump to the next start."""
 _VISIBLE_GROUPS = 3
 """Geom groups 0, 1, 2 are drawn (MuJoCo's default mjvOption.geomgroup)."""
-_MOVES = np.array([[0.0, 0.0], [0.0, 1.0], [0.0, -1.0], [1.0, 0.0], [-1.0, 0.0]])
 """World directions (x east, y north) of Stay, North, South, East, West."""
 
 
@@ -429,18 +432,12 @@ def _polys(polys: list[np.ndarray], colors: list, z: float):
 
 
 def _arrow(c: np.ndarray, d: np.ndarray, length: float, h: float) -> list[np.ndarray]:
-    """An arrow from c along unit d, ``length`` long: a shaft and a head."""
-    n = np.array([-d[1], d[0]])
+    """An arrow from near c along unit d, ``length`` long: a shaft (if any) and a head,
+    each a convex polygon."""
     head = min(0.16 * h, length)
-    r0, shaft = 0.08 * h, max(length - head, 0.0)
-    out = []
-    if shaft > 0:
-        a, b = c + d * r0, c + d * (r0 + shaft)
-        w = 0.025 * h
-        out.append(np.array([a - n * w, b - n * w, b + n * w, a + n * w]))
-    tip, base = c + d * (r0 + shaft + head), c + d * (r0 + shaft)
-    out.append(np.array([base - n * 0.07 * h, tip, base + n * 0.07 * h]))
-    return out
+    outline = arrow_outline(c, d, length, head=head, half_shaft=0.025 * h,
+                            half_head=0.07 * h, start=0.08 * h)[0]
+    return ([outline[SHAFT]] if length > head else []) + [outline[HEAD]]
 
 
 def _policy_mesh(run: Run, pi: np.ndarray, z: float):
@@ -449,9 +446,8 @@ def _policy_mesh(run: Run, pi: np.ndarray, z: float):
     h, n = fl.grid.cell_size, fl.n
     c1 = None
     if pi.shape[0] != n:  # joint states s1 * n + s2
-        st = run.scenario.robot1.start
-        c1 = st if isinstance(st, int) else n - 1
-        pi = pi[c1 * n:(c1 + 1) * n]
+        c1 = shown_cell(run.scenario.robot1.start, n)
+        pi = robot2_given_robot1(pi, n, c1)
     xy = fl.grid.to_xy(np.arange(n))
     polys, colors = [], []
     ink = np.array([0.08, 0.08, 0.12])
@@ -465,7 +461,7 @@ def _policy_mesh(run: Run, pi: np.ndarray, z: float):
             colors.append(ink)
         for a in range(1, 5):
             if p[a] > 0.02:
-                for poly in _arrow(xy[c], _MOVES[a], 0.38 * h * p[a], h):
+                for poly in _arrow(xy[c], XY[a], 0.38 * h * p[a], h):
                     polys.append(poly)
                     colors.append(ink)
     if c1 is not None:  # robot1's cell: a white outline
@@ -737,9 +733,8 @@ def write_replay_html(run_dir: str | os.PathLike, html_path: str | os.PathLike |
     run = load_run(run_dir)
     out = Path(html_path) if html_path is not None else run.folder / "replay.html"
     text = replay_html(run)
-    tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(out)
+    with atomic_path(out) as tmp:
+        tmp.write_text(text, encoding="utf-8")
     return out
 
 

@@ -11,6 +11,7 @@ from proactive.config import Scenario
 from proactive.inference.activity import omega, start_distribution
 from proactive.planner.loops import RunOutput
 from proactive.planner.world import MultiWorld
+from proactive.sim.joint import robot2_given_robot1, shown_cell
 from proactive.viz import plots
 
 
@@ -27,12 +28,9 @@ def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
                                titles=("hidden policy of robot2", title), **geo)
         return
     # Fig. 3.3: robot2's policy given robot1's cell, at robot1's start and goal
-    cells = {"start": sc.robot1.start if isinstance(sc.robot1.start, int) else n - 1,
-             "goal": sc.robot1.goal}
+    cells = {"start": shown_cell(sc.robot1.start, n), "goal": sc.robot1.goal}
     for name, c1 in cells.items():
-        rows = slice(c1 * n, (c1 + 1) * n)
-        pt, ph = w.pi2[rows].copy(), out.pi_hat[rows].copy()
-        pt[c1] = ph[c1] = 0.2  # robot2 is never on robot1's cell
+        pt, ph = robot2_given_robot1(w.pi2, n, c1), robot2_given_robot1(out.pi_hat, n, c1)
         plots.plot_policy_pair(p / f"policy_robot1_at_{name}.png", R, C, pt, ph, goal=goal,
                                kernels=kern, highlight=c1, **geo,
                                titles=(f"hidden pi2, robot1 at {c1}", title))

@@ -12,6 +12,7 @@ import numpy as np
 from proactive.config import Scenario
 from proactive.planner.world import make_floor, multi_world, single_world
 from proactive.runs.sweep import ARMS, sweep_records
+from proactive.sim.joint import robot2_given_robot1, shown_cell
 from proactive.viz import plots
 
 
@@ -83,10 +84,8 @@ def write_sweep_plots(folder: str | os.PathLike, sc: Scenario, doc: dict) -> Non
     title = f"inferred (trial 0, {om_arm} arm)"
     if multi:
         w = multi_world(sc)
-        c1 = sc.robot1.start if isinstance(sc.robot1.start, int) else n - 1
-        rows = slice(c1 * n, (c1 + 1) * n)
-        pt, ph = w.pi2[rows].copy(), pi_hat[rows].copy()
-        pt[c1] = ph[c1] = 0.2  # robot2 is never on robot1's cell
+        c1 = shown_cell(sc.robot1.start, n)
+        pt, ph = robot2_given_robot1(w.pi2, n, c1), robot2_given_robot1(pi_hat, n, c1)
         plots.plot_policy_pair(p / "policy.png", R, C, pt, ph, goal=goal, highlight=c1,
                                kernels=tuple(int(c) for c in w.centres), **geo,
                                titles=(f"hidden pi2, robot1 at {c1}", title))

@@ -5,7 +5,9 @@ run's floor model: per frame each robot's x, y and yaw joints are set from its p
 ``mj_forward`` places the bodies; one ``mujoco.Renderer`` renders every frame and
 imageio-ffmpeg writes them.  Trajectories follow one another (batch by batch), one frame
 per recorded pose, so a video has ``D * frames`` frames and plays in real time at the
-default fps (the frame rate of the poses).
+default fps (the frame rate of the poses).  A caption band on top says which batch,
+trajectory and step a frame shows and which colour is which robot (``labels=False``
+leaves it out).
 
 ``MUJOCO_GL`` is read once, when mujoco is imported: this module sets it to ``egl``
 unless it is set already, so import it (or set ``MUJOCO_GL=egl``) before anything else
@@ -28,6 +30,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from proactive.atomic import atomic_path  # noqa: E402
 from proactive.config import ScenarioError  # noqa: E402
 
 try:
@@ -38,7 +41,7 @@ except Exception as _err:  # the EGL (or OSMesa) library is missing: the import 
 else:
     _IMPORT_ERROR = None
 
-__all__ = ["CAMERAS", "RenderUnavailable", "check_rendering", "write_video"]
+__all__ = ["CAMERAS", "RenderUnavailable", "caption", "check_rendering", "write_video"]
 
 CAMERAS = ("top", "oblique", "track")
 """top: straight down on the whole floor, north up; oblique: the whole floor from the
@@ -72,6 +75,56 @@ def check_rendering(where: str = "video") -> None:
         raise RenderUnavailable(where, "MUJOCO_GL", f"no offscreen OpenGL context with "
                                 f"mujoco's GL backend {_backend()} ({type(err).__name__}: "
                                 f"{err}); {hint}") from None
+
+
+def caption(run, traj: int, frame: int) -> str:
+    """The caption of recorded frame ``frame`` of trajectory ``traj`` (0-based, over the
+    whole run): ``"batch 2/10  trajectory 3/5  step 4/12"``.  Step k is the k-th move,
+    from its first frame to the frame before the next move starts; the last frame is the
+    last step's."""
+    batch = int(np.searchsorted(run.bounds, traj, side="right"))  # 1-based
+    first, count = int(run.bounds[batch - 1]), int(run.bounds[batch] - run.bounds[batch - 1])
+    moves = run.scenario.loop.length
+    per_move = (run.poses.shape[1] - 1) / max(moves, 1)
+    step = min(moves, int(frame // per_move) + 1)
+    return (f"batch {batch}/{len(run.bounds) - 1}  trajectory {traj - first + 1}/{count}  "
+            f"step {step}/{moves}")
+
+
+class _Labeller:
+    """Draws a caption band (text on the left, the robots' colours on the right) over the
+    top of (H, W, 3) uint8 frames."""
+
+    def __init__(self, width: int, height: int, robots: tuple[str, ...]):
+        from PIL import ImageFont
+
+        from proactive.sim.physics import ROBOT1_RGB, ROBOT2_RGB
+
+        self.size = max(10, height // 30)
+        self.band = self.size + self.size // 2
+        try:
+            self.font = ImageFont.load_default(size=self.size)
+        except TypeError:  # Pillow without FreeType: the fixed bitmap font
+            self.font = ImageFont.load_default()
+        colours = {"robot1": ROBOT1_RGB, "robot2": ROBOT2_RGB}
+        self.legend = [(r, tuple(int(255 * c) for c in colours[r])) for r in robots]
+
+    def __call__(self, frame: np.ndarray, text: str) -> np.ndarray:
+        from PIL import Image, ImageDraw
+
+        img = Image.fromarray(frame)
+        draw = ImageDraw.Draw(img)
+        w, pad = img.width, self.size // 4
+        draw.rectangle([0, 0, w, self.band], fill=(20, 20, 20))
+        draw.text((pad * 2, pad), text, font=self.font, fill=(240, 240, 240))
+        x = w - pad * 2
+        for name, rgb in reversed(self.legend):
+            x -= int(draw.textlength(name, font=self.font))
+            draw.text((x, pad), name, font=self.font, fill=(240, 240, 240))
+            x -= self.size + pad
+            draw.rectangle([x, pad + 1, x + self.size - 2, pad + self.size - 1], fill=rgb)
+            x -= 2 * self.size
+        return np.asarray(img)
 
 
 def _camera(kind: str, model, run) -> mujoco.MjvCamera:
@@ -111,12 +164,13 @@ def _camera(kind: str, model, run) -> mujoco.MjvCamera:
 def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None = None, *,
                 width: int = 640, height: int = 480, fps: float | None = None,
                 camera: str = "top", batches: Sequence[int] | None = None,
-                stride: int = 1, quiet: bool = False) -> Path:
+                stride: int = 1, labels: bool = True, quiet: bool = False) -> Path:
     """Render a physics run folder's recorded poses to an MP4 (default RUN_DIR/video.mp4).
 
     width, height: frame sides in pixels, positive multiples of 16 (imageio-ffmpeg's macro
     block; other sizes would be rescaled).  fps: default the poses' frame rate (real time).
     camera: one of CAMERAS.  batches: 1-based batch numbers to include (default all).
+    labels: draw the caption band (batch, trajectory, step; the robots' colours).
     Bad input raises ScenarioError; no offscreen GL raises RenderUnavailable.  The file is
     written under a temporary name and renamed when complete.
     """
@@ -125,20 +179,20 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
 
     from proactive.viz.replay import load_run
 
-    for key, v in (("--width", width), ("--height", height)):
+    for key, v in (("width", width), ("height", height)):
         if not (isinstance(v, int) and v > 0 and v % 16 == 0):
             raise ScenarioError(str(run_dir), key, f"must be a positive multiple of 16, got {v}")
     if camera not in CAMERAS:
-        raise ScenarioError(str(run_dir), "--camera", f"must be one of {', '.join(CAMERAS)}, "
+        raise ScenarioError(str(run_dir), "camera", f"must be one of {', '.join(CAMERAS)}, "
                             f"got {camera!r}")
     if fps is not None and not fps > 0:
-        raise ScenarioError(str(run_dir), "--fps", f"must be > 0, got {fps}")
+        raise ScenarioError(str(run_dir), "fps", f"must be > 0, got {fps}")
     run = load_run(run_dir)
     nb = len(run.bounds) - 1
     chosen = list(range(1, nb + 1)) if batches is None else list(batches)
     bad = [b for b in chosen if not 1 <= b <= nb]
     if bad or not chosen:
-        raise ScenarioError(str(run_dir), "--batches", f"batches are 1..{nb}, got {bad or 'none'}")
+        raise ScenarioError(str(run_dir), "batches", f"batches are 1..{nb}, got {bad or 'none'}")
     trajs = np.concatenate([np.arange(run.bounds[b - 1], run.bounds[b]) for b in chosen])
     out = Path(mp4_path) if mp4_path is not None else run.folder / "video.mp4"
     check_rendering(str(run.folder))
@@ -156,31 +210,36 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     cam = _camera(camera, model, run)
     poses = run.poses[trajs]  # (D', F, R, 3)
     if stride < 1:
-        raise ScenarioError(str(run_dir), "--stride", f"must be >= 1, got {stride}")
+        raise ScenarioError(str(run_dir), "stride", f"must be >= 1, got {stride}")
     frames = poses.reshape(-1, *poses.shape[2:])[::stride]  # every stride-th recorded frame
-    tmp = out.with_name(f".{out.stem}.tmp{out.suffix or '.mp4'}")
-    renderer = mujoco.Renderer(model, height, width)
-    writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", fps=fps or run.frame_rate / stride,
-                                codec="libx264", macro_block_size=16, quality=7)
-    try:
-        bar = tqdm(frames, desc="video frames", unit="frame", disable=quiet, file=sys.stderr,
-                   leave=False, delay=1.0)
-        for pose in bar:
-            data.qpos[:] = model.qpos0
-            data.qpos[adr["x"]] = pose[:, 0] - home[:, 0]
-            data.qpos[adr["y"]] = pose[:, 1] - home[:, 1]
-            data.qpos[adr["yaw"]] = pose[has_yaw, 2]
-            mujoco.mj_forward(model, data)
-            if camera == "track":
-                cam.lookat[:2] = pose[-1, :2]  # robot2 (the last robot)
-            renderer.update_scene(data, camera=cam)
-            writer.append_data(renderer.render())
-    except BaseException:
-        writer.close()
-        tmp.unlink(missing_ok=True)
-        raise
-    finally:
-        renderer.close()
-    writer.close()
-    tmp.replace(out)
+    index = np.arange(len(trajs) * poses.shape[1])[::stride]  # their (trajectory, frame)
+    label = _Labeller(width, height, run.robots) if labels else None
+    if not out.suffix:
+        out = out.with_suffix(".mp4")
+    F = poses.shape[1]
+    with atomic_path(out) as tmp:
+        renderer = mujoco.Renderer(model, height, width)
+        writer = imageio.get_writer(tmp, format="FFMPEG", mode="I", codec="libx264",
+                                    fps=fps or run.frame_rate / stride, macro_block_size=16,
+                                    quality=7)
+        try:
+            bar = tqdm(frames, desc="video frames", unit="frame", disable=quiet,
+                       file=sys.stderr, leave=False, delay=1.0)
+            for i, pose in zip(index, bar, strict=True):
+                data.qpos[:] = model.qpos0
+                data.qpos[adr["x"]] = pose[:, 0] - home[:, 0]
+                data.qpos[adr["y"]] = pose[:, 1] - home[:, 1]
+                data.qpos[adr["yaw"]] = pose[has_yaw, 2]
+                mujoco.mj_forward(model, data)
+                if camera == "track":
+                    cam.lookat[:2] = pose[-1, :2]  # robot2 (the last robot)
+                renderer.update_scene(data, camera=cam)
+                frame = renderer.render()
+                if label is not None:
+                    d, f = divmod(int(i), F)
+                    frame = label(frame, caption(run, int(trajs[d]), f))
+                writer.append_data(frame)
+        finally:
+            writer.close()
+            renderer.close()
     return out

@@ -125,7 +125,30 @@ def test_non_toml_file_and_bad_override(tmp_path):
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and str(png) in r.stderr
     r = proactive("run", CH2, "--out", tmp_path / "o", "--set", "inference.nope=1")
     assert r.returncode == 2 and "inference.nope" in r.stderr
+    r = proactive("run", CH2, "--out", tmp_path / "o", "--set", "flor.rows=3")
+    assert r.returncode == 2 and r.stderr.startswith("proactive: error: --set: flor.rows: ")
     assert not (tmp_path / "o").exists()
+
+
+def test_library_names_arguments_and_the_cli_names_flags(tmp_path):
+    """The API's errors speak of its arguments (out, force=True, overrides); the CLI's of
+    the flags that set them (--out, --force, --set)."""
+    import proactive as api
+    from proactive.cli import in_flags
+
+    out = tmp_path / "run"
+    sc = api.load_scenario(CH2, {"loop.trajectories": 50})
+    api.run(sc, out)
+    with pytest.raises(api.ScenarioError) as err:
+        api.run(sc, out)
+    assert str(err.value) == f"{out}: out: already exists (pass force=True to replace it)"
+    assert in_flags(err.value) == f"{out}: --out: already exists (pass --force to replace it)"
+    with pytest.raises(api.ScenarioError) as err:
+        api.load_scenario(CH2, ["flor.rows=3"])
+    assert str(err.value).startswith("overrides: flor.rows: unknown section")
+    assert in_flags(err.value).startswith("--set: flor.rows: unknown section")
+    r = proactive("run", CH2, "--out", out, *SMALL)
+    assert r.returncode == 2 and f"{out}: --out: already exists (pass --force" in r.stderr
 
 
 @pytest.mark.parametrize("arrays, key, problem", [

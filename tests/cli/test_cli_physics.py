@@ -33,10 +33,12 @@ def test_calibrate_writes_T_and_counts(tmp_path):
 
 def test_two_robot_run_on_physics_records_poses(tmp_path):
     sc = _write(tmp_path, TWO, "two.toml")
-    r = proactive("run", sc, "--out", tmp_path / "run", "--quiet")
+    r = proactive("run", sc, "--out", tmp_path / "run")
     assert r.returncode == 0, r.stderr
+    assert "calibrating the motion model" in r.stderr  # its progress bar
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert s["backend"] == "physics" and len(s["batches"]) == 2
+    assert 0 < s["timings"]["calibration"] < s["timings"]["total"]
     with np.load(tmp_path / "run" / "trajectories.npz") as t:
         assert t["states"].shape == (4, 4, 2)
         assert t["poses"].shape[0] == 4 and t["poses"].shape[2:] == (2, 3)

@@ -51,7 +51,7 @@ def test_missing_ray_is_a_one_line_usage_error(tiny, tmp_path, monkeypatch, caps
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
     with pytest.raises(ScenarioError) as err:
         make_executor("ray", 2)
-    assert str(err.value) == f"--executor: ray: {RAY_MISSING}"
+    assert str(err.value) == f"executor: ray: {RAY_MISSING}"
     rc = cli.main(["sweep", str(tiny), "--trials", "1", "--out", str(tmp_path / "sw"),
                    "--quiet", "--executor", "ray"])
     e = capsys.readouterr().err
@@ -60,7 +60,7 @@ def test_missing_ray_is_a_one_line_usage_error(tiny, tmp_path, monkeypatch, caps
 
 
 def test_address_needs_the_ray_executor():
-    with pytest.raises(ScenarioError, match="--address: auto: needs --executor ray"):
+    with pytest.raises(ScenarioError, match="address: auto: needs executor=.ray."):
         make_executor("local", 2, "auto")
 
 

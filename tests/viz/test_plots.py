@@ -271,3 +271,32 @@ def _toml(text):
     import tomllib
 
     return tomllib.loads(text)
+
+
+def test_one_arrow_geometry_for_plots_and_replay():
+    from proactive.sim.grid import XY
+    from proactive.viz.glyphs import HEAD, SHAFT, arrow_outline
+
+    c = np.array([[1.0, 2.0], [0.0, 0.0]])
+    for d in XY[1:]:
+        out = arrow_outline(c, d, np.array([0.5, 0.2]), head=np.array([0.1, 0.2]),
+                            half_shaft=0.02, half_head=0.06, start=0.1)
+        assert out.shape == (2, 7, 2)
+        assert np.allclose(out[:, 3], c + 0.6 * d * [[1], [0]] + 0.3 * d * [[0], [1]])  # tips
+        for piece in (SHAFT, HEAD):  # convex and counter-clockwise: every turn is a left one
+            p = out[0, piece]
+            e = np.roll(p, -1, axis=0) - p
+            f = np.roll(e, -1, axis=0)
+            assert (e[:, 0] * f[:, 1] - e[:, 1] * f[:, 0] > 0).all()
+        left = np.array([-d[1], d[0]])
+        assert np.allclose((out[0, 0] - c[0]) @ left, 0.02)  # left of the direction first
+
+
+def test_robot2_given_robot1_slices_the_joint_policy():
+    from proactive.sim.joint import robot2_given_robot1, shown_cell
+
+    n = 3
+    pi = np.random.default_rng(0).dirichlet(np.ones(5), size=n * n + 1)
+    got = robot2_given_robot1(pi, n, 1)
+    assert np.array_equal(got[[0, 2]], pi[[3, 5]]) and np.allclose(got[1], 0.2)
+    assert shown_cell(4, n * n) == 4 and shown_cell("uniform", n * n) == n * n - 1

@@ -105,3 +105,46 @@ def test_run_video_on_a_discrete_scenario_fails_before_running(tmp_path):
     r = proactive("run", sc, "--out", tmp_path / "run", "--video", "--quiet", env=EGL)
     assert r.returncode == 2 and "loop.backend" in r.stderr, r.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_captions_name_batch_trajectory_and_step(physics_run):
+    from proactive.viz.replay import load_run
+    from proactive.viz.video import caption
+
+    run = load_run(physics_run)
+    L, F = run.scenario.loop.length, run.poses.shape[1]
+    nb, last = len(run.bounds) - 1, int(run.bounds[-1]) - 1
+    per_move = (F - 1) // L
+    assert caption(run, 0, 0) == f"batch 1/{nb}  trajectory 1/{run.bounds[1]}  step 1/{L}"
+    assert caption(run, 0, per_move - 1).endswith(f"step 1/{L}")
+    assert caption(run, 0, per_move).endswith(f"step 2/{L}")
+    assert caption(run, 0, F - 1).endswith(f"step {L}/{L}")
+    first = int(run.bounds[-2])
+    assert caption(run, last, 0).startswith(f"batch {nb}/{nb}  trajectory {last - first + 1}/")
+
+
+def test_frames_carry_the_caption_band(gl, physics_run, tmp_path):
+    """With labels the top band is dark with light text, and changes from step to step;
+    without them the frame is the bare render."""
+    import imageio.v2 as imageio
+
+    def frames(*extra):
+        out = tmp_path / f"v{len(extra)}.mp4"
+        r = proactive("video", physics_run, "--out", out, "--width", "320", "--height", "240",
+                      "--batches", "1", "--quiet", *extra, env=EGL)
+        assert r.returncode == 0, r.stderr
+        reader = imageio.get_reader(out)
+        try:
+            return [reader.get_data(i) for i in range(reader.count_frames())]
+        finally:
+            reader.close()
+
+    labelled, bare = frames(), frames("--no-labels")
+    band = slice(0, 240 // 30 + 4)  # the band's rows (font size height // 30)
+    top = labelled[0][band].astype(float)
+    assert np.median(top) < 40 and (top > 200).mean() > 0.01  # dark band, light text
+    assert not np.allclose(labelled[0][band], bare[0][band], atol=30)
+    # the last frame's caption (trajectory 2, the last step) differs from the first's
+    assert np.abs(labelled[-1][band].astype(int) - labelled[0][band].astype(int)).max() > 100
+    below = slice(240 // 30 + 8, None)
+    assert np.abs(labelled[0][below].astype(int) - bare[0][below].astype(int)).mean() < 3
