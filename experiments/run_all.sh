@@ -65,7 +65,7 @@ regret)
   # task regret of every exploration design (issue 11): the factory traps, the case where
   # exploring is a loss, and the thesis's ch4-multi and ch4-stuck; then ch4-multi's ceiling
   A=passive,bonus-thesis,bonus-info,bonus-variance,thompson,voi
-  for s in corridor-bay corridor-bay-slip aisle-bay corridor-parked ch4-multi ch4-stuck; do
+  for s in corridor-bay corridor-bay-slip aisle-bay fire-doors corridor-parked ch4-multi ch4-stuck; do
     sweep regret-$s scenarios/$s.toml --trials 50 --arms $A
   done
   .venv/bin/python experiments/ceiling.py --trials 50 --workers "$W" > "$OUT/../ceiling.md"

@@ -4,28 +4,29 @@ from __future__ import annotations
 
 import numpy as np
 
+from proactive.config import Inference
 from proactive.inference.data import Transitions
 from proactive.inference.laplace import fit_laplace
 from proactive.inference.pgpe import auto_step, fit_pgpe
 from proactive.inference.result import FitResult
 
 
-def prior_widths(settings, W: int) -> np.ndarray:
+def prior_widths(settings: Inference, W: int) -> np.ndarray:
     """The prior's widths (W,): ``nu0`` for every weight, except the mobile kernel's
     five (the last ones, when inference.mobile_kernel), which get ``mobile_nu0`` (0: the
     same nu0)."""
     nu = np.full(W, float(settings.nu0))
-    if getattr(settings, "mobile_kernel", False) and getattr(settings, "mobile_nu0", 0) > 0:
+    if settings.mobile_kernel and settings.mobile_nu0 > 0:
         nu[-5:] = float(settings.mobile_nu0)
     return nu
 
 
-def _fixed(settings, W: int) -> np.ndarray:
+def _fixed(settings: Inference, W: int) -> np.ndarray:
     """Indices of the fixed kernels' weights (all but the mobile kernel's last five)."""
-    return np.arange(W - 5 if getattr(settings, "mobile_kernel", False) else W)
+    return np.arange(W - 5 if settings.mobile_kernel else W)
 
 
-def fit(data: Transitions, settings, rng: np.random.Generator, *,
+def fit(data: Transitions, settings: Inference, rng: np.random.Generator, *,
         mu: np.ndarray | None = None, nu: np.ndarray | None = None,
         progress=None, nu0: np.ndarray | None = None) -> FitResult:
     """Fit (mu, nu) to ``data`` with ``settings`` (a proactive.config.Inference).
@@ -44,11 +45,11 @@ def fit(data: Transitions, settings, rng: np.random.Generator, *,
     width = prior_widths(settings, W) if nu0 is None else np.asarray(nu0, dtype=float)
     if settings.estimator == "laplace":
         starts = None if mu is None else [np.asarray(mu, dtype=float)]
-        if getattr(settings, "prior_start", False):
+        if settings.prior_start:
             starts = (starts or []) + [mu0]
         res = fit_laplace(data, kappa, settings.likelihood, mu0=mu0, nu0=width,
                           starts=starts, progress=progress)
-        if getattr(settings, "prior_width", "fixed") == "evidence":
+        if settings.prior_width == "evidence":
             res = evidence_width(data, settings, res, mu0, width)
         res.info.setdefault("nu0", width)
         return res

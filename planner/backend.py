@@ -9,12 +9,31 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from proactive.sim.joint import JointFloor, joint_rollout
 from proactive.sim.motion import Floor
 from proactive.sim.rollout import rollout
+
+
+class Backend(Protocol):
+    """Where a loop's trajectories come from."""
+
+    name: str
+    calibration_seconds: float | None
+    """Seconds spent measuring the motion model the planners use (None: nothing to measure)."""
+
+    def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
+                       rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Robot2 alone: ``states`` (D, T+1), ``actions`` (D, T) [, ``poses``]."""
+        ...
+
+    def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
+                      rng: np.random.Generator) -> dict[str, np.ndarray]:
+        """Both robots: the keys of sim.joint.joint_rollout [, ``poses``]."""
+        ...
 
 
 @dataclass

@@ -45,6 +45,8 @@ import numpy as np
 from scipy.sparse import coo_matrix, csr_matrix, diags, identity, vstack
 from scipy.sparse.linalg import splu
 
+from proactive.sim.joint import FactoredModel
+
 try:  # scipy's compiled CSR/CSC mat-vec kernels (private, stable since scipy 0.x)
     from scipy.sparse._sparsetools import csc_matvec as _csc_matvec
     from scipy.sparse._sparsetools import csr_matvec as _csr_matvec
@@ -154,7 +156,7 @@ class _Messages:
     """
 
     def __init__(self, P):
-        self.model = P if hasattr(P, "weights") else None
+        self.model = P if isinstance(P, FactoredModel) else None
         mats = [_canonical(m) for m in (P.blocks() if self.model is not None else P)]
         S, C = mats[0].shape[0], len(mats)
         pattern = _canonical(sum(csr_matrix((np.ones(m.nnz), m.indices, m.indptr),
@@ -255,7 +257,7 @@ def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.nd
 def policy_transitions(P, pi: np.ndarray) -> csr_matrix:
     """P_pi (S, S) = sum_a diag(pi[:, a]) P[a] for per-action matrices P or a joint
     floor's SlotModel (sim.joint), pi (S, A)."""
-    if hasattr(P, "weights"):
+    if isinstance(P, FactoredModel):
         return PolicyEvaluator(P).transitions(pi)
     return policy_matrix(P, pi)
 
@@ -294,7 +296,7 @@ def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: in
     0 runs all Z iterations.
     """
     t0 = time.perf_counter()
-    A, S = (P.A, P.S) if hasattr(P, "weights") else (len(P), P[0].shape[0])
+    A, S = (P.A, P.S) if isinstance(P, FactoredModel) else (len(P), P[0].shape[0])
     R = np.asarray(R, dtype=float)
     if R.shape != (S, A):
         raise ValueError(f"R has shape {R.shape}, expected {(S, A)}")

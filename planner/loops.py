@@ -62,7 +62,7 @@ def score(world, pi_hat: np.ndarray) -> dict:
     Eq. 3.6, with absolute values); ``outcome_error_fraction`` compares the predicted
     distributions of robot2's next cell, which is all the data can reveal.
     """
-    slots = world.slots2 if hasattr(world, "slots2") else world.floor.outcome_slots
+    slots = world.slots2
     m = world.scored
     return {"l1": l1(world.pi2, pi_hat, m),
             "error_fraction": error_fraction(world.pi2, pi_hat, m),

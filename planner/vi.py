@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import csr_matrix, vstack
+from scipy.sparse import csr_matrix, issparse, vstack
+
+from proactive.sim.joint import FactoredModel
 
 
 def value_iteration(T: np.ndarray, R: np.ndarray, gamma: float, tol: float = 1e-10,
@@ -40,9 +42,9 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
     from proactive.inference.policy import greedy_policy
 
     S, A = R.shape
-    if hasattr(P, "expect_T"):  # a joint floor's SlotModel
+    if isinstance(P, FactoredModel):  # a joint floor's SlotModel
         return _model_value_iteration(P, R, gamma, tol, max_iterations)
-    M = P if getattr(P, "shape", None) == (A * S, S) else stack_actions(P)
+    M = P if issparse(P) and P.shape == (A * S, S) else stack_actions(P)
     r = np.ascontiguousarray(R.T).ravel()  # (A*S,) action-major like M's rows
     V = np.zeros(S)
     Q = r.reshape(A, S)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from proactive.inference.features import fixed_features, joint_features, kernel_centres
-from proactive.planner.backend import make_backend
+from proactive.planner.backend import Backend, make_backend
 from proactive.planner.robot2 import joint_robot_policy, single_robot_policy
 from proactive.sim.grid import STAY
 from proactive.sim.joint import JointFloor
@@ -30,8 +30,13 @@ class SingleWorld:
     pi2: np.ndarray
     scored: np.ndarray
     start_cells: np.ndarray
-    backend: object = None
+    backend: Backend | None = None
     """Where rollouts come from (planner.backend); its model is ``floor``."""
+
+    @property
+    def slots2(self) -> np.ndarray:
+        """(n, 5, 5): P(robot2's outcome slot | its cell, its action)."""
+        return self.floor.outcome_slots
 
 
 def single_world(sc, progress: bool = False) -> SingleWorld:
@@ -68,7 +73,7 @@ class MultiWorld:
     scored: np.ndarray
     R: np.ndarray
     starts: np.ndarray
-    backend: object = None
+    backend: Backend | None = None
     """Where rollouts come from (planner.backend); its model is ``joint``."""
 
     @property

@@ -40,7 +40,14 @@ import numpy as np
 from proactive.atomic import atomic_path
 from proactive.sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
-from proactive.sim.physics import LEFT, RIGHT, ROBOT_XML, PhysicsFloor, PhysicsParams
+from proactive.sim.physics import (
+    LEFT,
+    RIGHT,
+    ROBOT_XML,
+    PhysicsFloor,
+    PhysicsParams,
+    physics_params,
+)
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")
 """Relative outcome categories, in column order."""
@@ -186,7 +193,7 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
     (None: derived from the cache key, and the result is cached); cache: folder overriding
     ``physics.cache`` ("" disables caching).
     """
-    params = PhysicsParams.of(physics)
+    params = physics_params(physics)
     samples = params.calibration_samples if samples is None else int(samples)
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from scipy.sparse import csr_matrix, diags
@@ -130,6 +131,28 @@ class JointFloor:
     def transitions(self, pi2: np.ndarray) -> list[csr_matrix]:
         """P[a1] (S, S) CSR for each robot1 action, robot2's action under pi2 (n*n, 5)."""
         return self.slot_model(pi2).transitions()
+
+
+@runtime_checkable
+class FactoredModel(Protocol):
+    """A transition model that planners use without its per-action matrices: robot1's
+    actions weight a few shared blocks (SlotModel).  The other transition model the
+    planners take is a sequence of per-action (S, S) CSR matrices."""
+
+    S: int
+    A: int
+
+    def expect_T(self, v: np.ndarray) -> np.ndarray:
+        """(A, S): sum_s' P(s'|s, a) v(s') for every action a."""
+        ...
+
+    def weights(self, pi1: np.ndarray) -> np.ndarray:
+        """(S, C): the blocks' weights under policy pi1 (S, A)."""
+        ...
+
+    def blocks(self) -> list[csr_matrix]:
+        """The C blocks (S, S)."""
+        ...
 
 
 @dataclass(frozen=True, eq=False)

@@ -58,7 +58,7 @@ import numpy as np
 
 from proactive.sim.grid import N_ACTIONS, STAY
 from proactive.sim.motion import Floor
-from proactive.sim.physics import PhysicsFloor, PhysicsParams
+from proactive.sim.physics import PhysicsFloor, physics_params
 
 try:
     import gymnasium
@@ -138,7 +138,7 @@ class FloorParallelEnv(ParallelEnv):
                                  f"(0..{n - 1}) that is not a shelf")
         if None not in self.starts and self.starts[0] == self.starts[1]:
             raise ValueError("the two robots cannot start on the same cell")
-        params = dataclasses.replace(PhysicsParams.of(physics), threads=1)
+        params = dataclasses.replace(physics_params(physics), threads=1)
         self.physics = PhysicsFloor(floor, params, seed=None, n_robots=2, goals=goals)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []

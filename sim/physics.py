@@ -1,10 +1,7 @@
 """The physics backend: a MuJoCo factory floor on which grid actions are driven moves.
 
-``PhysicsFloor`` composes a floor with ``mujoco.MjSpec``: a plane textured one square per
-cell, border walls, shelves as solid boxes, hazard (sink) cells and goal cells as flat
-non-colliding markers, and the robot of ``models/robot.xml`` attached once per robot with
-the prefixes ``robot1/`` and ``robot2/`` (a single-robot floor has only ``robot2/``, the
-robot whose cells the single-robot scenarios observe).
+``PhysicsFloor`` steps the floor that :mod:`sim.composition` builds (walls, shelves,
+markers, one robot per robot); its batched rollouts are :mod:`sim.physics_rollouts`.
 
 A grid action becomes a target cell (``Floor.neighbours``: a move into a wall or a shelf
 targets the robot's own cell) and the controller of :mod:`sim.controller` drives the
@@ -28,36 +25,35 @@ the same seed gives the same cells and poses bit for bit (with any number of thr
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
-from importlib import resources
-from pathlib import Path
+from dataclasses import dataclass
 
 import mujoco
 import mujoco.rollout
 import numpy as np
 
 from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
+from proactive.sim.composition import (
+    MODELS,
+    ROBOT1_RGB,
+    ROBOT2_RGB,
+    ROBOT_XML,
+    PhysicsParams,
+    _first_line,
+    compose,
+    home_cells,
+    load_robot,
+    physics_params,
+)
 from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
 from proactive.sim.grid import EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST, XY
 from proactive.sim.motion import Floor
-from proactive.sim.rollout import policy_rows, sample_categorical
+from proactive.sim.physics_rollouts import Rollouts, _same_or_swap
 
-__all__ = ["LEFT", "RIGHT", "ROBOT_XML", "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError",
-           "PhysicsParams", "StepResult", "compose", "home_cells",
-           "load_robot"]
-
-MODELS = Path(str(resources.files("proactive.models")))
-"""The bundled MJCF folder (package data; an installed wheel unpacks it to disk)."""
-ROBOT_XML = MODELS / "robot.xml"
-"""The bundled robot model."""
-
-ROBOT2_RGB = (0.95, 0.55, 0.1)
-"""The shell colour of models/robot.xml (orange), which robot2 keeps."""
-ROBOT1_RGB = (0.15, 0.45, 0.95)
-"""Robot1's shell colour (blue) on a two-robot floor."""
+__all__ = ["LEFT", "MODELS", "RIGHT", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "PhysicsBlowUp",
+           "PhysicsFloor", "PhysicsModelError", "PhysicsParams", "StepResult", "compose",
+           "home_cells", "load_robot", "physics_params"]
 
 LEFT = np.array([STAY, WEST, EAST, NORTH, SOUTH])
 """The action to the left of each action (facing the move); Stay for Stay."""
@@ -70,31 +66,6 @@ _SLICE = 512
 """Simulations per rollout call (bounds the memory of the per-step outputs)."""
 _SHOVE_JITTER = 0.1
 """Relative spread (uniform, +-) of a slip shove's force."""
-
-
-@dataclass(frozen=True)
-class PhysicsParams:
-    """Physics settings; the same fields as the scenario's ``[physics]`` section
-    (scenarios.config.Physics), which documents and validates them."""
-
-    move_time: float = 1.0
-    timestep: float = 0.005
-    frame_rate: float = 20.0
-    max_force: float = 100.0
-    disturbance: float = 1.0
-    noise: float = 0.05
-    calibration_samples: int = 800
-    threads: int = 0
-    cache: str = "~/.cache/proactive/calibration"
-    robot_xml: str = ""
-
-    @classmethod
-    def of(cls, cfg=None) -> PhysicsParams:
-        """PhysicsParams from None (defaults), a PhysicsParams, or any object with these
-        attributes (a scenario's ``physics`` section)."""
-        if cfg is None or isinstance(cfg, cls):
-            return cfg or cls()
-        return cls(**{f.name: getattr(cfg, f.name) for f in fields(cls) if hasattr(cfg, f.name)})
 
 
 @dataclass(frozen=True)
@@ -111,198 +82,10 @@ class StepResult:
     """(R,) the nominal action that explains each robot's move (Floor.nominal_action)."""
 
 
-# ----------------------------------------------------------------------------- composition
-
-
-def _first_line(err: BaseException, limit: int = 300) -> str:
-    """An exception's message on one line (MuJoCo's span several), at most limit chars."""
-    text = " ".join(str(err).split()) or type(err).__name__
-    return text if len(text) <= limit else text[:limit - 3] + "..."
-
-
-def load_robot(path: str | os.PathLike | None = None, key: str = "physics.robot_xml"
-               ) -> mujoco.MjSpec:
-    """The robot MJCF as a spec (the bundled one when path is None or "").
-
-    A file that cannot be read or parsed raises PhysicsModelError(key, ...).
-    """
-    path = Path(path) if path else ROBOT_XML
-    try:
-        return mujoco.MjSpec.from_file(str(path))
-    except Exception as err:  # mujoco raises ValueError with the parser's message
-        raise PhysicsModelError(key, f"cannot load robot MJCF {path}: {_first_line(err)}"
-                                ) from None
-
-
-def _scale_robot(robot: mujoco.MjSpec, scale: float) -> None:
-    """Scale a robot's geometry (bodies, geoms, sites) by ``scale`` in place."""
-    if scale == 1.0:
-        return
-    for body in robot.bodies[1:]:
-        body.pos = np.asarray(body.pos) * scale
-    for geom in robot.geoms:
-        geom.pos = np.asarray(geom.pos) * scale
-        geom.size = np.asarray(geom.size) * scale
-    for site in robot.sites:
-        site.pos = np.asarray(site.pos) * scale
-        site.size = np.asarray(site.size) * scale
-
-
-def _footprint(robot: mujoco.MjSpec) -> float:
-    """Radius (m) in the floor plane of the robot's colliding geoms around its base."""
-    r = 0.0
-    for g in robot.geoms:
-        if not (g.contype or g.conaffinity):
-            continue
-        size = np.asarray(g.size)
-        if g.type == mujoco.mjtGeom.mjGEOM_BOX:
-            extent = math.hypot(size[0], size[1])
-        elif g.type in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CAPSULE,
-                        mujoco.mjtGeom.mjGEOM_CYLINDER):
-            extent = size[0]
-        else:
-            extent = float(np.max(size[:2]))
-        r = max(r, math.hypot(*np.asarray(g.pos)[:2]) + extent)
-    return r
-
-
-def home_cells(floor: Floor, n_robots: int) -> tuple[int, ...]:
-    """Where each robot is attached (its qpos = 0 pose): distinct cells that are not shelves,
-    robot1 first and robot2 last in row-major order."""
-    free = np.flatnonzero(~floor.shelf)
-    if len(free) < n_robots:
-        raise PhysicsModelError("floor.shelves", f"{n_robots} robots need {n_robots} cells "
-                                f"that are not shelves, the floor has {len(free)}")
-    return (int(free[-1]),) if n_robots == 1 else (int(free[0]), int(free[-1]))
-
-
-def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int = 2,
-            goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None
-            ) -> tuple[mujoco.MjSpec, tuple[str, ...]]:
-    """The floor's MjSpec and its robots' names ("robot1", "robot2"; one robot: "robot2").
-
-    Raises PhysicsModelError when the robot cannot be loaded or does not fit the floor.
-    """
-    p = PhysicsParams.of(params)
-    grid, h = floor.grid, floor.grid.cell_size
-    width, depth = grid.cols * h, grid.rows * h
-    xml = robot_xml if robot_xml else p.robot_xml
-    key = "physics.robot_xml" if xml else "models/robot.xml"
-    robot = load_robot(xml, key)
-    try:  # on its own first: copy and attach silently drop elements that do not resolve
-        robot.compile()
-    except Exception as err:
-        raise PhysicsModelError(key, f"robot MJCF {xml or ROBOT_XML} does not compile: "
-                                f"{_first_line(err)}") from None
-    names = ("robot2",) if n_robots == 1 else ("robot1", "robot2")
-    if n_robots not in (1, 2):
-        raise ValueError(f"n_robots must be 1 or 2, got {n_robots}")
-    roots = list(robot.worldbody.bodies)
-    if len(roots) != 1:
-        raise PhysicsModelError(key, f"the robot MJCF must have one body under <worldbody>, "
-                                f"got {len(roots)}")
-    base = roots[0].name or "base"
-    roots[0].name = base
-    design = next((float(nu.data[0]) for nu in robot.numerics if nu.name == "cell_size"
-                   and len(nu.data)), h)
-    _scale_robot(robot, h / design)
-    for j in robot.joints:
-        if j.type == mujoco.mjtJoint.mjJNT_SLIDE:
-            j.actfrcrange = [-p.max_force, p.max_force]
-            j.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    radius = _footprint(robot)
-    if not 0 < radius < 0.5 * h:
-        raise PhysicsModelError(key, f"the robot's footprint radius {radius:.3g} m must be "
-                                f"positive and below half a cell ({0.5 * h:.3g} m): robots in "
-                                "neighbouring cells would touch")
-    reach = min((float(a.ctrlrange[1] - a.ctrlrange[0]) / 2 for a in robot.actuators
-                 if a.trntype == mujoco.mjtTrn.mjTRN_JOINT and a.target in ("x", "y")
-                 and a.gaintype == mujoco.mjtGain.mjGAIN_FIXED and a.biasprm[1] != 0),
-                default=math.inf)
-    if max(width, depth) > reach:
-        key_f = "floor.cols" if width >= depth else "floor.rows"
-        raise PhysicsModelError(key_f, f"the floor is {width:g} x {depth:g} m but the robot's "
-                                f"drive reaches only +-{reach:g} m from its home cell "
-                                f"(position ctrlrange in {xml or ROBOT_XML})")
-
-    spec = mujoco.MjSpec()
-    spec.modelname = "factory_floor"
-    spec.compiler.degree = False
-    spec.option.timestep = p.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.stat.center = [width / 2, depth / 2, 0.0]
-    spec.stat.extent = max(width, depth)
-    spec.visual.global_.offwidth = 1280
-    spec.visual.global_.offheight = 720
-    world = spec.worldbody
-    # one checker square per cell (texrepeat 1/h, as the renderer shows); the plane is centred on
-    # the floor's south-west corner (a cell corner) and spans a whole number of 2x2 tiles
-    tile = 2 * h
-    half = tile * math.ceil(max(width, depth) / tile)
-    spec.add_texture(name="cells", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                     builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, mark=mujoco.mjtMark.mjMARK_EDGE,
-                     rgb1=[0.62, 0.62, 0.6], rgb2=[0.52, 0.52, 0.5], markrgb=[0.3, 0.3, 0.3],
-                     width=256, height=256)
-    spec.add_material(name="cells", textures=["", "cells"], texuniform=True,
-                      texrepeat=[2 / tile, 2 / tile])
-    spec.add_material(name="wall", rgba=[0.35, 0.38, 0.42, 1])
-    spec.add_material(name="shelf", rgba=[0.55, 0.38, 0.2, 1])
-    spec.add_material(name="hazard", rgba=[0.85, 0.1, 0.1, 1])
-    spec.add_material(name="goal", rgba=[0.1, 0.7, 0.25, 1])
-    world.add_light(name="sun", pos=[width / 2, depth / 2, 3 + max(width, depth)],
-                    dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
-                   material="cells", contype=0, conaffinity=0)
-    wall_h, thick = 0.5 * h * 2, 0.2 * h
-    for name, pos, size in (
-            ("wall_north", [width / 2, depth + thick, wall_h / 2], [width / 2 + 2 * thick, thick]),
-            ("wall_south", [width / 2, -thick, wall_h / 2], [width / 2 + 2 * thick, thick]),
-            ("wall_east", [width + thick, depth / 2, wall_h / 2], [thick, depth / 2]),
-            ("wall_west", [-thick, depth / 2, wall_h / 2], [thick, depth / 2])):
-        world.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos,
-                       size=[size[0], size[1], wall_h / 2], material="wall",
-                       friction=[0.5, 0.005, 0.0001])
-    for c in floor.shelves:
-        x, y = grid.to_xy(c)
-        world.add_geom(name=f"shelf_{c}", type=mujoco.mjtGeom.mjGEOM_BOX,
-                       pos=[x, y, 0.7 * h], size=[h / 2, h / 2, 0.7 * h], material="shelf",
-                       friction=[0.5, 0.005, 0.0001])
-    for c in floor.obstacles:
-        x, y = grid.to_xy(c)
-        world.add_geom(name=f"hazard_{c}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=[x, y, 0.002],
-                       size=[0.46 * h, 0.46 * h, 0.002], material="hazard", contype=0,
-                       conaffinity=0, group=1)
-    for i, c in enumerate(goals):
-        x, y = grid.to_xy(c)
-        world.add_geom(name=f"goal_{i}_{c}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                       pos=[x, y, 0.003], size=[0.3 * h, 0.003, 0], material="goal",
-                       contype=0, conaffinity=0, group=1)
-    for name, home in zip(names, home_cells(floor, n_robots), strict=True):
-        x, y = grid.to_xy(home)
-        frame = world.add_frame(name=f"{name}_home", pos=[x, y, 0.0])
-        spec.attach(robot.copy(), prefix=f"{name}/", frame=frame)
-    if n_robots == 2:  # tell the robots apart in replays and videos: robot1 blue
-        for m in spec.materials:
-            if m.name.startswith("robot1/") and tuple(m.rgba[:3]) == ROBOT2_RGB:
-                m.rgba = [*ROBOT1_RGB, m.rgba[3]]
-    xbody = mujoco.mjtObj.mjOBJ_XBODY
-    for name in names:
-        for kind, tag in ((mujoco.mjtSensor.mjSENS_FRAMEPOS, "pos"),
-                          (mujoco.mjtSensor.mjSENS_FRAMEXAXIS, "xaxis"),
-                          (mujoco.mjtSensor.mjSENS_FRAMEZAXIS, "zaxis")):
-            spec.add_sensor(name=f"{name}/{tag}", type=kind, objtype=xbody,
-                            objname=f"{name}/{base}")
-    if n_robots == 2:
-        spec.add_sensor(name="robots_contact", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                        objtype=xbody, objname=f"robot1/{base}", reftype=xbody,
-                        refname=f"robot2/{base}", intprm=[1, 0, 1])
-    return spec, names
-
-
 # ----------------------------------------------------------------------------- the floor
 
 
-class PhysicsFloor:
+class PhysicsFloor(Rollouts):
     """A MuJoCo floor for ``floor`` with one or two robots that execute grid actions.
 
     physics: PhysicsParams, a scenario's [physics] section, or None (defaults).
@@ -316,7 +99,7 @@ class PhysicsFloor:
     def __init__(self, floor: Floor, physics=None, seed=None, *, n_robots: int = 2,
                  goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None):
         self.floor, self.grid = floor, floor.grid
-        self.params = p = PhysicsParams.of(physics)
+        self.params = p = physics_params(physics)
         self.n_robots = n_robots
         self.rng = np.random.default_rng(seed)
         self._goals, self._robot_xml = tuple(goals), robot_xml
@@ -634,74 +417,6 @@ class PhysicsFloor:
         return StepResult(self._cells.copy(), self._collided, self.floor.sink[self._cells],
                           self.floor.nominal_action(before, self._cells))
 
-    # ------------------------------------------------------------------ rollouts
-
-    def _frame_slots(self, length: int) -> tuple[int, np.ndarray]:
-        total = self.timeline.total
-        nframes = 1 + (length * total) // self.frame_every
-        # the move (0-based) whose steps each frame 1..nframes-1 falls in
-        owner = (np.arange(1, nframes) * self.frame_every - 1) // total
-        return nframes, owner
-
-    def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
-                      rng: np.random.Generator, *, poses: bool = True) -> dict[str, np.ndarray]:
-        """Roll out both robots on the physics floor, like ``sim.joint.joint_rollout``.
-
-        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused), or one
-        per trajectory (D, S, 5); pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells
-        (robot1, robot2).
-        Returns ``states`` (D, T+1, 2), ``actions1`` (D, T), ``actions2`` (D, T) (0 after a
-        collision), ``collision_step`` (D,) (the move in which the robots touched, -1 if
-        never; they stay put afterwards), and ``poses`` (D, frames, 2, 3) (x, y, yaw) at
-        ``frame_rate`` (omitted when poses=False).
-        """
-        if self.n_robots != 2:
-            raise ValueError("rollout_joint needs a floor built with n_robots=2")
-        n = self.floor.n
-        starts = self.check_cells(np.asarray(starts).reshape(-1, 2))
-        D = len(starts)
-        states = np.empty((D, length + 1, 2), dtype=np.int64)
-        acts = np.zeros((D, length, 2), dtype=np.int64)
-        states[:, 0] = starts
-        hit_at = np.full(D, -1)
-        state = self.initial_state(starts)
-        nframes, owner = self._frame_slots(length)
-        out_poses = np.empty((D, nframes, 2, 3)) if poses else None
-        if poses:
-            out_poses[:, 0] = self._still_pose(starts)
-        sink = self.floor.sink
-        for t in range(length):
-            c = states[:, t]
-            s = c[:, 0] * n + c[:, 1]
-            a = np.stack([sample_categorical(policy_rows(pi1, s), rng),
-                          sample_categorical(pi2[s], rng)], 1)
-            alive = hit_at < 0
-            idx = np.flatnonzero(alive)
-            states[:, t + 1] = c
-            if len(idx) == 0:  # every trajectory has collided: all stay put
-                if poses:
-                    slots = np.flatnonzero(owner == t) + 1
-                    out_poses[:, slots] = out_poses[:, slots[0] - 1][:, None]
-                continue
-            res = self.moves(state[idx], c[idx], a[idx], rng, held=sink[c[idx]],
-                             step0=t * self.timeline.total)
-            state[idx] = res["state"]
-            hit = res["contact"] | _same_or_swap(c[idx], res["cells"])
-            hit_at[idx[hit]] = t
-            states[idx, t + 1] = res["cells"]
-            acts[idx, t] = a[idx]
-            if poses:
-                slots = np.flatnonzero(owner == t) + 1
-                frozen = np.flatnonzero(~alive)
-                out_poses[np.ix_(idx, slots)] = res["frames"]
-                if len(frozen) and len(slots):
-                    out_poses[np.ix_(frozen, slots)] = out_poses[frozen, slots[0] - 1][:, None]
-        out = {"states": states, "actions1": acts[..., 0], "actions2": acts[..., 1],
-               "collision_step": hit_at}
-        if poses:
-            out["poses"] = out_poses
-        return out
-
     def single(self) -> PhysicsFloor:
         """The same floor with one robot (robot2), for single-robot rollouts."""
         if self.n_robots == 1:
@@ -710,56 +425,3 @@ class PhysicsFloor:
             self._single = PhysicsFloor(self.floor, self.params, self.rng, n_robots=1,
                                         goals=self._goals, robot_xml=self._robot_xml)
         return self._single
-
-    def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
-                       rng: np.random.Generator, *, poses: bool = True
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """Roll out one robot, like ``sim.rollout.rollout``, on a one-robot floor.
-
-        pi: (n, 5); starts: (D,) cells.  Returns states (D, T+1), the hidden actions
-        (D, T), and poses (D, frames, 3) (None when poses=False).
-        """
-        pf = self.single()
-        starts = pf.check_cells(np.asarray(starts).reshape(-1, 1))[:, 0]
-        D = len(starts)
-        states = np.empty((D, length + 1), dtype=np.int64)
-        actions = np.empty((D, length), dtype=np.int64)
-        states[:, 0] = starts
-        state = pf.initial_state(starts[:, None])
-        nframes, owner = pf._frame_slots(length)
-        out_poses = np.empty((D, nframes, 3)) if poses else None
-        if poses:
-            out_poses[:, 0] = pf._still_pose(starts)
-        for t in range(length):
-            c = states[:, t]
-            a = sample_categorical(pi[c], rng)
-            res = pf.moves(state, c[:, None], a[:, None], rng, held=pf.floor.sink[c][:, None],
-                           step0=t * pf.timeline.total)
-            state = res["state"]
-            actions[:, t] = a
-            states[:, t + 1] = res["cells"][:, 0]
-            if poses:
-                out_poses[:, np.flatnonzero(owner == t) + 1] = res["frames"][:, :, 0]
-        return states, actions, out_poses
-
-    def sample_moves(self, cells: np.ndarray, actions: np.ndarray, rng: np.random.Generator
-                     ) -> tuple[np.ndarray, np.ndarray]:
-        """One move from rest in each of B fresh simulations (calibration).
-
-        cells, actions: (B, R).  Returns the end cells (B, R) and contact (B,).
-        """
-        cells = np.asarray(cells, dtype=np.int64).reshape(-1, self.n_robots)
-        res = self.moves(self.initial_state(cells), cells, actions.reshape(cells.shape), rng,
-                         held=self.floor.sink[cells])
-        return res["cells"], res["contact"]
-
-
-def _same_or_swap(before: np.ndarray, after: np.ndarray) -> np.ndarray | bool:
-    """Robots in the same cell, or swapped, after a move (..., 2); False for one robot."""
-    if before.shape[-1] != 2:
-        return np.zeros(before.shape[:-1], bool) if before.ndim > 1 else False
-    same = after[..., 0] == after[..., 1]
-    swap = (after[..., 0] == before[..., 1]) & (after[..., 1] == before[..., 0])
-    out = same | swap
-    return bool(out) if out.ndim == 0 else out
-

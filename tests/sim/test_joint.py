@@ -57,6 +57,10 @@ def test_slot_model_backups_and_policy_weights_match_brute_force():
     w = m.weights(pi1)
     assert np.allclose(sum(w[:, c, None] * B.toarray() for c, B in enumerate(m.blocks())), P_pi)
     assert m.B.nnz <= 25 * jf.S  # 5 x 5 entries per joint state at most
+    # the planners tell the two kinds of transition model apart by the protocol
+    from proactive.sim.joint import FactoredModel
+
+    assert isinstance(m, FactoredModel) and not isinstance(m.transitions(), FactoredModel)
 
 
 def test_swap_is_a_collision():

@@ -82,12 +82,17 @@ def test_home_poses_follow_the_grid_convention():
     np.testing.assert_allclose(pf.poses[0, :, :2], SMALL.grid.to_xy(np.array([0, 15])))
 
 
-def test_params_mirror_the_scenario_section():
-    assert [f.name for f in dataclasses.fields(PhysicsParams)] == \
-        [f.name for f in dataclasses.fields(Physics)]
-    assert PhysicsParams.of(Physics()) == PhysicsParams()
+def test_physics_takes_the_scenario_section_itself():
+    """One class holds the physics settings (no field-by-field copy): the scenario's
+    [physics] section, validated on construction."""
+    from proactive.config import ScenarioError
+    from proactive.sim.physics import physics_params
+
+    assert PhysicsParams is Physics and physics_params(None) == Physics()
     sc = scenario_from_dict({"floor": {"rows": 2, "cols": 2}, "physics": {"move_time": 2}})
-    assert PhysicsParams.of(sc.physics).move_time == 2.0
+    assert physics_params(sc.physics) is sc.physics and sc.physics.move_time == 2.0
+    with pytest.raises(ScenarioError, match="physics.threads"):
+        PhysicsParams(threads=-1)
 
 
 # ----------------------------------------------------------------------------- moves
@@ -348,16 +353,3 @@ def test_rollout_joint_continues_after_every_trajectory_collided():
     assert out["collision_step"][0] == 0
     assert (out["states"][0, 1:] == out["states"][0, 1]).all()
     assert np.isfinite(out["poses"]).all()
-
-
-def test_physics_params_mirror_the_scenario_section():
-    """sim must not import scenarios, so PhysicsParams repeats config.Physics: keep the
-    two in step (same fields, same defaults)."""
-    import dataclasses
-
-    from proactive.config import Physics
-    from proactive.sim.physics import PhysicsParams
-
-    ours = {f.name: f.default for f in dataclasses.fields(PhysicsParams)}
-    theirs = {f.name: f.default for f in dataclasses.fields(Physics)}
-    assert ours == theirs

@@ -1,0 +1,131 @@
+"""Batched rollouts on the physics floor: every trajectory of a batch moves in the same
+``mujoco.rollout`` calls (sim.physics.PhysicsFloor.moves), one grid move at a time."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from proactive.sim.rollout import policy_rows, sample_categorical
+
+
+class Rollouts:
+    """PhysicsFloor's rollouts: trajectories of one robot or both, and the single moves of
+    calibration.  Mixed into PhysicsFloor, whose ``moves`` they drive."""
+
+    def _frame_slots(self, length: int) -> tuple[int, np.ndarray]:
+        total = self.timeline.total
+        nframes = 1 + (length * total) // self.frame_every
+        # the move (0-based) whose steps each frame 1..nframes-1 falls in
+        owner = (np.arange(1, nframes) * self.frame_every - 1) // total
+        return nframes, owner
+
+    def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
+                      rng: np.random.Generator, *, poses: bool = True) -> dict[str, np.ndarray]:
+        """Roll out both robots on the physics floor, like ``sim.joint.joint_rollout``.
+
+        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused), or one
+        per trajectory (D, S, 5); pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells
+        (robot1, robot2).
+        Returns ``states`` (D, T+1, 2), ``actions1`` (D, T), ``actions2`` (D, T) (0 after a
+        collision), ``collision_step`` (D,) (the move in which the robots touched, -1 if
+        never; they stay put afterwards), and ``poses`` (D, frames, 2, 3) (x, y, yaw) at
+        ``frame_rate`` (omitted when poses=False).
+        """
+        if self.n_robots != 2:
+            raise ValueError("rollout_joint needs a floor built with n_robots=2")
+        n = self.floor.n
+        starts = self.check_cells(np.asarray(starts).reshape(-1, 2))
+        D = len(starts)
+        states = np.empty((D, length + 1, 2), dtype=np.int64)
+        acts = np.zeros((D, length, 2), dtype=np.int64)
+        states[:, 0] = starts
+        hit_at = np.full(D, -1)
+        state = self.initial_state(starts)
+        nframes, owner = self._frame_slots(length)
+        out_poses = np.empty((D, nframes, 2, 3)) if poses else None
+        if poses:
+            out_poses[:, 0] = self._still_pose(starts)
+        sink = self.floor.sink
+        for t in range(length):
+            c = states[:, t]
+            s = c[:, 0] * n + c[:, 1]
+            a = np.stack([sample_categorical(policy_rows(pi1, s), rng),
+                          sample_categorical(pi2[s], rng)], 1)
+            alive = hit_at < 0
+            idx = np.flatnonzero(alive)
+            states[:, t + 1] = c
+            if len(idx) == 0:  # every trajectory has collided: all stay put
+                if poses:
+                    slots = np.flatnonzero(owner == t) + 1
+                    out_poses[:, slots] = out_poses[:, slots[0] - 1][:, None]
+                continue
+            res = self.moves(state[idx], c[idx], a[idx], rng, held=sink[c[idx]],
+                             step0=t * self.timeline.total)
+            state[idx] = res["state"]
+            hit = res["contact"] | _same_or_swap(c[idx], res["cells"])
+            hit_at[idx[hit]] = t
+            states[idx, t + 1] = res["cells"]
+            acts[idx, t] = a[idx]
+            if poses:
+                slots = np.flatnonzero(owner == t) + 1
+                frozen = np.flatnonzero(~alive)
+                out_poses[np.ix_(idx, slots)] = res["frames"]
+                if len(frozen) and len(slots):
+                    out_poses[np.ix_(frozen, slots)] = out_poses[frozen, slots[0] - 1][:, None]
+        out = {"states": states, "actions1": acts[..., 0], "actions2": acts[..., 1],
+               "collision_step": hit_at}
+        if poses:
+            out["poses"] = out_poses
+        return out
+
+    def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
+                       rng: np.random.Generator, *, poses: bool = True
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Roll out one robot, like ``sim.rollout.rollout``, on a one-robot floor.
+
+        pi: (n, 5); starts: (D,) cells.  Returns states (D, T+1), the hidden actions
+        (D, T), and poses (D, frames, 3) (None when poses=False).
+        """
+        pf = self.single()
+        starts = pf.check_cells(np.asarray(starts).reshape(-1, 1))[:, 0]
+        D = len(starts)
+        states = np.empty((D, length + 1), dtype=np.int64)
+        actions = np.empty((D, length), dtype=np.int64)
+        states[:, 0] = starts
+        state = pf.initial_state(starts[:, None])
+        nframes, owner = pf._frame_slots(length)
+        out_poses = np.empty((D, nframes, 3)) if poses else None
+        if poses:
+            out_poses[:, 0] = pf._still_pose(starts)
+        for t in range(length):
+            c = states[:, t]
+            a = sample_categorical(pi[c], rng)
+            res = pf.moves(state, c[:, None], a[:, None], rng, held=pf.floor.sink[c][:, None],
+                           step0=t * pf.timeline.total)
+            state = res["state"]
+            actions[:, t] = a
+            states[:, t + 1] = res["cells"][:, 0]
+            if poses:
+                out_poses[:, np.flatnonzero(owner == t) + 1] = res["frames"][:, :, 0]
+        return states, actions, out_poses
+
+    def sample_moves(self, cells: np.ndarray, actions: np.ndarray, rng: np.random.Generator
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """One move from rest in each of B fresh simulations (calibration).
+
+        cells, actions: (B, R).  Returns the end cells (B, R) and contact (B,).
+        """
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, self.n_robots)
+        res = self.moves(self.initial_state(cells), cells, actions.reshape(cells.shape), rng,
+                         held=self.floor.sink[cells])
+        return res["cells"], res["contact"]
+
+
+def _same_or_swap(before: np.ndarray, after: np.ndarray) -> np.ndarray | bool:
+    """Robots in the same cell, or swapped, after a move (..., 2); False for one robot."""
+    if before.shape[-1] != 2:
+        return np.zeros(before.shape[:-1], bool) if before.ndim > 1 else False
+    same = after[..., 0] == after[..., 1]
+    swap = (after[..., 0] == before[..., 1]) & (after[..., 1] == before[..., 0])
+    out = same | swap
+    return bool(out) if out.ndim == 0 else out
