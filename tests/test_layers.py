@@ -24,7 +24,7 @@ def _layer_of_module(name: str) -> str | None:
 
 def _files():
     for layer, folder in FOLDERS.items():
-        for path in sorted((ROOT / folder).glob("*.py")):
+        for path in sorted((ROOT / folder).rglob("*.py")):
             yield layer, path
     for layer in ("atomic", "config", "api", "cli"):
         yield layer, ROOT / "proactive" / f"{layer}.py"
