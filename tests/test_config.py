@@ -12,7 +12,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from proactive.config import (
-    _SPECS,
     Floor,
     Inference,
     Loop,
@@ -26,6 +25,7 @@ from proactive.config import (
     scenario_from_dict,
     scenario_to_toml,
 )
+from proactive.config.scenario import _SPECS
 from tests.helpers import SCENARIOS
 
 SHIPPED = sorted(SCENARIOS.glob("*.toml"))

@@ -11,7 +11,7 @@ from tests.helpers import ROOT
 LAYERS = ["atomic", "config", "sim", "inference", "planner", "runs", "viz", "api", "cli"]
 """Bottom to top; a module may import its own layer and the layers below it."""
 
-FOLDERS = {"sim": "sim", "inference": "inference", "planner": "planner",
+FOLDERS = {"config": "proactive/config", "sim": "sim", "inference": "inference", "planner": "planner",
            "runs": "proactive/runs", "viz": "proactive/viz"}
 
 
@@ -26,7 +26,7 @@ def _files():
     for layer, folder in FOLDERS.items():
         for path in sorted((ROOT / folder).rglob("*.py")):
             yield layer, path
-    for layer in ("atomic", "config", "api", "cli"):
+    for layer in ("atomic", "api", "cli"):
         yield layer, ROOT / "proactive" / f"{layer}.py"
 
 

@@ -1,0 +1,206 @@
+"""The Scenario: its sections checked against the floor and against each other, in a fixed
+order; built from a dict (a parsed TOML file) with one-line errors and "did you mean" hints."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Mapping, Sequence
+from dataclasses import MISSING, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from proactive.config.errors import CODE, ScenarioError
+from proactive.config.fields import Parser, _check_fields, _dotted, _integer, _name, _show, _spec
+from proactive.config.sections import (
+    _SECTION_TYPES,
+    N_ACTIONS,
+    SECTIONS,
+    Floor,
+    Inference,
+    Loop,
+    Physics,
+    Robot1,
+    Robot2,
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """One fully resolved scenario; constructing one validates it (ScenarioError)."""
+
+    SECTION = ""
+
+    name: str = _spec(_name, "scenario")
+    """Run-folder prefix; when loaded and absent, the file's stem."""
+    seed: int = _spec(_integer(ge=0), 0)
+    """Root seed of every random stream, >= 0."""
+    floor: Floor
+    """The floor."""
+    robot2: Robot2 = Robot2()
+    """The uncontrollable robot."""
+    robot1: Robot1 | None = None
+    """The controllable robot; None in single-robot scenarios."""
+    inference: Inference = Inference()
+    """Inference settings."""
+    loop: Loop = Loop()
+    """Loop settings."""
+    physics: Physics = Physics()
+    """Physics backend settings."""
+    source: str = field(default="", compare=False)
+    """The path the scenario was read from ("" for a dict); not part of equality."""
+
+    def __post_init__(self) -> None:
+        file = self.source or CODE
+        for section, cls in _SECTION_TYPES.items():
+            obj = getattr(self, section)
+            if not isinstance(obj, cls) and not (obj is None and section == "robot1"):
+                raise ScenarioError(file, section, f"must be a {cls.__name__}, got "
+                                    f"{type(obj).__name__}")
+        f = self.floor
+        filled = set()
+        if self.robot2.goal is None:
+            object.__setattr__(self, "robot2", replace(self.robot2, goal=f.cols - 1))
+            filled.add("robot2.goal")
+        if self.robot1 is not None and self.robot1.start is None:
+            object.__setattr__(self, "robot1", replace(self.robot1, start=f.n - 1))
+            filled.add("robot1.start")
+        _check_fields(self, f, file)
+        for section in SECTIONS:
+            obj = getattr(self, section)
+            if obj is not None:
+                _check_fields(obj, f, file)
+        _cross_checks(self, file, filled)
+
+
+def resolve_kernels(kernels: str | Sequence[int], n: int) -> tuple[int, ...]:
+    """Kernel centre cells: every cell for "all", else the given cells."""
+    return tuple(range(n)) if kernels == "all" else tuple(kernels)
+
+
+_SPECS: dict[type, dict[str, Parser]] = {
+    cls: {f.name: f.metadata["parse"] for f in fields(cls) if "parse" in f.metadata}
+    for cls in (Scenario, *_SECTION_TYPES.values())
+}
+"""Per dataclass: its keys, in field (and validation) order, and their parsers."""
+
+
+def _unknown(file: str, section: str, key: Any, known: Sequence[str]) -> ScenarioError:
+    close = difflib.get_close_matches(str(key), known, n=1)
+    hint = f" (did you mean {_dotted(section, close[0])}?)" if close else ""
+    return ScenarioError(file, _dotted(section, str(key)), f"unknown key{hint}")
+
+
+def _table(file: str, key: str, v: Any) -> Mapping[str, Any]:
+    if not isinstance(v, Mapping):
+        what = "a scenario must be a table" if key == "-" else f"must be a table [{key}]"
+        raise ScenarioError(file, key, f"{what}, got {_show(v)}")
+    return v
+
+
+def _section(cls: type, section: str, raw: Mapping[str, Any], file: str):
+    """The section ``cls`` of a scenario table: unknown and missing keys, then the fields'
+    own checks (as ScenarioError naming ``file``)."""
+    known = list(_SPECS[cls])
+    for key in raw:
+        if key not in known:
+            raise _unknown(file, section, key, known)
+    for f in fields(cls):
+        if f.default is MISSING and f.name not in raw:
+            raise ScenarioError(file, _dotted(section, f.name), "missing (required)")
+    try:
+        return cls(**raw)
+    except ScenarioError as err:
+        raise ScenarioError(file, err.key, err.problem) from None
+
+
+def _free(file: str, key: str, cell: int, floor: Floor, filled: set[str]) -> None:
+    what = ("an obstacle (a sink)" if cell in floor.obstacles
+            else "a shelf" if cell in floor.shelves else None)
+    if what:
+        default = f" ({key} is not set; {cell} is its default)" if key in filled else ""
+        raise ScenarioError(file, key, f"cell {cell} is {what}; pick a free cell{default}")
+
+
+def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
+    """Rules across fields, in a fixed order (after every field passed on its own)."""
+    f, r2, r1, inf, loop = s.floor, s.robot2, s.robot1, s.inference, s.loop
+    if f.n < 2:
+        raise ScenarioError(file, "floor.cols", f"the floor needs at least 2 cells, "
+                            f"got {f.rows}x{f.cols}")
+    both = sorted(set(f.obstacles) & set(f.shelves))
+    if both:
+        raise ScenarioError(file, "floor.shelves", f"cell {both[0]} is also an obstacle")
+    if len(f.obstacles) + len(f.shelves) >= f.n:
+        raise ScenarioError(file, "floor.obstacles", "every cell is an obstacle or a shelf; "
+                            "at least one must be free")
+    _free(file, "robot2.goal", r2.goal, f, filled)
+    if isinstance(r2.start, int):
+        _free(file, "robot2.start", r2.start, f, filled)
+    for c in r2.stuck_cells:
+        if c in f.shelves:
+            raise ScenarioError(file, "robot2.stuck_cells", f"cell {c} is a shelf")
+    if r2.policy == "stuck" and not r2.stuck_cells:
+        raise ScenarioError(file, "robot2.stuck_cells", 'must not be empty for policy "stuck"')
+    k2 = f.n if r2.kernels == "all" else len(r2.kernels)
+    if r2.policy == "theta" and r2.theta is None:
+        raise ScenarioError(file, "robot2.theta", f'missing: policy "theta" needs {k2}*5 = '
+                            f"{k2 * N_ACTIONS} weights ({k2} robot2 kernels x 5 actions)")
+    if r2.theta is not None and len(r2.theta) != k2 * N_ACTIONS:
+        raise ScenarioError(file, "robot2.theta", f"must have {k2}*5 = {k2 * N_ACTIONS} weights "
+                            f"({k2} robot2 kernels x 5 actions), got {len(r2.theta)}")
+    if r2.policy in ("repulsive", "attracted") and r1 is None:
+        raise ScenarioError(file, "robot2.policy", f'policy "{r2.policy}" reacts to robot1 and '
+                            "needs a [robot1] section")
+    if r1 is not None:
+        if isinstance(r1.start, int):
+            _free(file, "robot1.start", r1.start, f, filled)
+        _free(file, "robot1.goal", r1.goal, f, filled)
+        if isinstance(r1.start, int) and r1.start == r2.start:
+            raise ScenarioError(file, "robot1.start", f"cell {r1.start} is robot2's start "
+                                "(robot1 starts on robot2's cell)")
+    k_inf = f.n if inf.kernels == "all" else len(inf.kernels)
+    if isinstance(inf.sigma, tuple) and len(inf.sigma) != k_inf:
+        raise ScenarioError(file, "inference.sigma", f"must have one width per kernel "
+                            f"({k_inf}), got {len(inf.sigma)}")
+    if inf.mobile_kernel and r1 is None:
+        raise ScenarioError(file, "inference.mobile_kernel", "true needs a [robot1] section "
+                            "(the mobile kernel is centred on robot1)")
+    if inf.max_iterations < inf.min_iterations:
+        raise ScenarioError(file, "inference.max_iterations", f"must be >= min_iterations "
+                            f"({inf.min_iterations}), got {inf.max_iterations}")
+    if loop.algorithm == "multi" and r1 is None:
+        raise ScenarioError(file, "loop.algorithm", '"multi" needs a [robot1] section')
+    ph = s.physics
+    if ph.timestep > ph.move_time / 20:
+        raise ScenarioError(file, "physics.timestep", f"must be at most move_time / 20 = "
+                            f"{ph.move_time / 20!r} (a move needs 20 steps), got {ph.timestep!r}")
+    if ph.frame_rate * ph.timestep > 1:
+        raise ScenarioError(file, "physics.frame_rate", f"must be at most 1 / timestep = "
+                            f"{1 / ph.timestep!r} Hz (one frame per physics step), "
+                            f"got {ph.frame_rate!r}")
+
+
+def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario:
+    """Validate a parsed scenario (as tomllib returns it) and fill in the defaults.
+
+    ``file`` names the source in messages; unless it looks like ``"<...>"`` it is also
+    the scenario's ``source`` and its stem the default ``name``.
+    """
+    file = str(file)
+    is_path = not (file.startswith("<") and file.endswith(">"))
+    raw = _table(file, "-", raw)
+    for key in raw:
+        if key not in _SPECS[Scenario] and key not in _SECTION_TYPES:
+            raise _unknown(file, "", key, [*_SPECS[Scenario], *SECTIONS])
+    if "floor" not in raw:
+        raise ScenarioError(file, "floor", "missing required section [floor] (rows and cols)")
+    values: dict[str, Any] = {"name": Path(file).stem if is_path else "scenario"}
+    values |= {k: v for k, v in raw.items() if k in _SPECS[Scenario]}
+    for section, cls in _SECTION_TYPES.items():
+        if section in raw or section != "robot1":  # [robot1] is the one optional section
+            table = _table(file, section, raw.get(section, {}))
+            values[section] = _section(cls, section, table, file)
+    try:
+        return Scenario(**values, source=file if is_path else "")
+    except ScenarioError as err:
+        raise ScenarioError(file, err.key, err.problem) from None
