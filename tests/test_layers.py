@@ -11,8 +11,8 @@ from tests.helpers import ROOT
 LAYERS = ["atomic", "config", "sim", "inference", "planner", "runs", "viz", "api", "cli"]
 """Bottom to top; a module may import its own layer and the layers below it."""
 
-FOLDERS = {"config": "proactive/config", "sim": "sim", "inference": "inference", "planner": "planner",
-           "runs": "proactive/runs", "viz": "proactive/viz"}
+FOLDERS = {"config": "proactive/config", "sim": "sim", "inference": "inference",
+           "planner": "planner", "runs": "proactive/runs", "viz": "proactive/viz"}
 
 
 def _layer_of_module(name: str) -> str | None:
