@@ -10,10 +10,6 @@ iterations and fit time, and the speed ratio against the thesis's method
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads (see sim/__init__.py)
-
 import argparse
 import dataclasses
 import sys

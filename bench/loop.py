@@ -8,10 +8,6 @@ against one process, all in this run.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads (see sim/__init__.py)
-
 import argparse
 import sys
 import tempfile

@@ -25,10 +25,6 @@ simulating it) and the step loop resets after one.  Best of --repeats timings.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads (see sim/__init__.py)
-
 import argparse
 import dataclasses
 import os

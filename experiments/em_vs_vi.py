@@ -9,10 +9,6 @@ at the thesis's joint state (robot1 13, robot2 12), against VI's, with run times
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads (see sim/__init__.py)
-
 import argparse
 import sys
 import time

@@ -9,10 +9,6 @@ L1 error lies on robot2 cells it never visited and on joint states never observe
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy loads (see sim/__init__.py)
-
 import argparse
 import sys
 from pathlib import Path

@@ -14,13 +14,9 @@ subpackages are ``proactive.sim`` (the floor, motion models, MuJoCo), ``proactiv
 ``proactive.runs`` (run folders, sweeps), ``proactive.viz`` (plots, replay, video).
 """
 
-import os as _os
+from proactive.threads import one_blas_thread as _one_blas_thread
 
-# Our linear algebra is small dense matrices; OpenBLAS threads only add contention
-# there (a ch2 fit took 16x longer with 2 threads on a busy 2-core machine).
-# Set before numpy loads (every subpackage import runs this first); an explicit
-# setting by the user wins.
-_os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+_one_blas_thread()  # before numpy loads, where it can (every subpackage import runs this first)
 
 __version__ = "0.2.0"
 

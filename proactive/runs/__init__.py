@@ -1,0 +1,1 @@
+"""What a run leaves behind: run folders, trajectory files, summaries, sweeps."""
