@@ -1,16 +1,19 @@
-"""The loops around inference.  Here: ``batch`` (one data set, Ch. 2), used by
-``proactive run`` and ``proactive infer``; the active loops (Alg. 1, 3, 4) build on
-the same pieces.
+"""The loops around inference: one skeleton, :func:`run_loop` (per batch: plan -> roll out
+-> fit on all data so far -> record), that every loop configures with its
+:class:`LoopSteps` -- here ``batch`` (one data set, Ch. 2: ``proactive run`` and
+``proactive infer``); Algorithms 1 and 3 in planner.single, Algorithm 4 and the Ch. 3
+joint batch in planner.multi.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
-from proactive.inference.data import single_transitions
+from proactive.inference.data import Transitions, single_transitions
 from proactive.inference.fit import fit
 from proactive.inference.metrics import error_fraction, l1, outcome_l1
 from proactive.inference.policy import softmax_policy
@@ -85,34 +88,129 @@ def _l1_path(world, fit_result: FitResult, kappa: float) -> np.ndarray:
                      for th in fit_result.path["mu"]])
 
 
-def _evaluate(world: SingleWorld, states: np.ndarray, hidden, sc, rng, progress,
-              timings: dict) -> RunOutput:
-    data = single_transitions(world.floor, world.F, states)
-    t0 = time.perf_counter()
-    res = fit(data, sc.inference, rng, progress=progress)
-    timings["inference"] = timings.get("inference", 0.0) + time.perf_counter() - t0
-    kappa = sc.inference.temperature
-    pi_hat = softmax_policy(world.F, res.mu, kappa)
-    batch = batch_record(1, world, pi_hat, res, data, states.shape[0])
-    return RunOutput(world, states, hidden, [batch], res, pi_hat, _l1_path(world, res, kappa),
-                     timings)
+class LoopSteps(Protocol):
+    """What a loop configures; :func:`run_loop` calls these in this order for every batch
+    b = 1, 2, ...  Each keeps what it needs between batches (its random streams, the last
+    posterior)."""
+
+    world: Any
+
+    def plan(self, b: int) -> Any:
+        """Batch b's plan: robot1's policies, or robot2's start distribution."""
+        ...
+
+    def roll(self, b: int, plan: Any) -> dict[str, np.ndarray]:
+        """Batch b's trajectories (a backend's rollout dict)."""
+        ...
+
+    def data(self, rolls: list[dict[str, np.ndarray]]) -> Transitions:
+        """The estimator's data from every batch's trajectories so far."""
+        ...
+
+    def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
+        """The posterior after batch b (``last``: after batch b - 1, None before)."""
+        ...
+
+    def record(self, b: int, plan: Any, roll: dict[str, np.ndarray], data: Transitions,
+               res: FitResult) -> dict:
+        """Batch b's row of metrics (batch_record)."""
+        ...
+
+    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+               res: FitResult) -> RunOutput:
+        """The run's output after the last batch."""
+        ...
+
+
+def run_loop(steps: LoopSteps, batches: int, progress=None,
+             timings: dict[str, float] | None = None, started: float | None = None
+             ) -> RunOutput:
+    """Run ``batches`` batches of ``steps``; each stage's seconds add up in ``timings``
+    (planning, rollout (with building the data), inference, evaluation; a loop may
+    start it with its own, its setup's).  ``progress`` (a tqdm bar, or None) counts the
+    batches.  timings["total"] runs from ``started`` (perf_counter; default now)."""
+    t_start = time.perf_counter() if started is None else started
+    timings = {"planning": 0.0, "rollout": 0.0, "inference": 0.0, "evaluation": 0.0,
+               **(timings or {})}
+    if progress is not None:
+        progress.total = batches
+        progress.refresh()
+    rolls: list[dict[str, np.ndarray]] = []
+    records: list[dict] = []
+    res = None
+    for b in range(1, batches + 1):
+        t0 = time.perf_counter()
+        plan = steps.plan(b)
+        t1 = time.perf_counter()
+        rolls.append(steps.roll(b, plan))
+        data = steps.data(rolls)
+        t2 = time.perf_counter()
+        res = steps.fit(b, data, res)
+        t3 = time.perf_counter()
+        records.append(steps.record(b, plan, rolls[-1], data, res))
+        t4 = time.perf_counter()
+        for key, dt in zip(("planning", "rollout", "inference", "evaluation"),
+                           (t1 - t0, t2 - t1, t3 - t2, t4 - t3), strict=True):
+            timings[key] += dt
+        if progress is not None:
+            progress.update(1)
+    out = steps.output(rolls, records, res)
+    out.timings = {**timings, "total": time.perf_counter() - t_start}
+    return out
+
+
+class BatchSteps:
+    """One data set of robot2 alone (rolled out on the backend, or given), fitted once
+    (Ch. 2); the fit reports its progress (a PGPE run's iterations)."""
+
+    def __init__(self, sc, states: np.ndarray | None = None, progress=None):
+        self.sc, self.states, self.progress = sc, states, progress
+        self.world = single_world(sc, shows(progress))
+        if states is None:
+            self.r_roll, self.r_fit = streams(sc.seed, 2)
+        else:
+            (self.r_fit,) = streams(sc.seed, 1)
+
+    def plan(self, b: int) -> np.ndarray | None:
+        if self.states is not None:
+            return None
+        return start_weights(self.world, self.sc.robot2.start)
+
+    def roll(self, b: int, plan: np.ndarray | None) -> dict[str, np.ndarray]:
+        if plan is None:
+            return {"states": self.states}
+        starts = sample_starts(plan, self.sc.loop.trajectories, self.r_roll)
+        return self.world.backend.rollout_single(self.world.pi2, starts, self.sc.loop.length,
+                                                 self.r_roll)
+
+    def data(self, rolls: list[dict[str, np.ndarray]]) -> Transitions:
+        return single_transitions(self.world.floor, self.world.F, rolls[-1]["states"])
+
+    def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
+        return fit(data, self.sc.inference, self.r_fit, progress=self.progress)
+
+    def record(self, b: int, plan, roll: dict[str, np.ndarray], data: Transitions,
+               res: FitResult) -> dict:
+        self.pi_hat = softmax_policy(self.world.F, res.mu, self.sc.inference.temperature)
+        return batch_record(1, self.world, self.pi_hat, res, data, roll["states"].shape[0])
+
+    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+               res: FitResult) -> RunOutput:
+        roll = rolls[-1]
+        out = RunOutput(self.world, roll["states"], roll.get("actions"), records, res,
+                        self.pi_hat, _l1_path(self.world, res, self.sc.inference.temperature))
+        if self.states is None:
+            out.extra.update(poses_extra(self.world, rolls))
+        return out
 
 
 def run_batch(sc, progress=None) -> RunOutput:
     """Roll out one data set of robot2 on the scenario's backend, infer, evaluate."""
-    t0 = time.perf_counter()
-    world = single_world(sc, shows(progress))
-    r_roll, r_fit = streams(sc.seed, 2)
-    starts = sample_starts(start_weights(world, sc.robot2.start), sc.loop.trajectories, r_roll)
-    roll = world.backend.rollout_single(world.pi2, starts, sc.loop.length, r_roll)
-    timings = {"rollout": time.perf_counter() - t0}
-    out = _evaluate(world, roll["states"], roll["actions"], sc, r_fit, progress, timings)
-    out.extra.update(poses_extra(world, [roll]))
-    return out
+    started = time.perf_counter()
+    return run_loop(BatchSteps(sc, progress=progress), 1, started=started)
 
 
 def infer_batch(sc, states: np.ndarray, progress=None) -> RunOutput:
     """Fit robot2's policy to given trajectories (D, T+1) and evaluate against the truth."""
-    world = single_world(sc, shows(progress))
-    (r_fit,) = streams(sc.seed, 1)
-    return _evaluate(world, states, None, sc, r_fit, progress, {})
+    started = time.perf_counter()
+    return run_loop(BatchSteps(sc, np.asarray(states), progress), 1, started=started)

@@ -23,7 +23,14 @@ from proactive.planner.backend import shows
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
 from proactive.planner.exploration import thompson_policy, voi_plan
-from proactive.planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
+from proactive.planner.loops import (
+    RunOutput,
+    _l1_path,
+    batch_record,
+    poses_extra,
+    run_loop,
+    streams,
+)
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.world import MultiWorld, multi_world
 from proactive.sim.rollout import sample_starts
@@ -150,97 +157,124 @@ def _goal_reached(states: np.ndarray, collision_step: np.ndarray, goal: int) -> 
     return ((states[:, :, 0] == goal) & alive).any(axis=1)
 
 
+class MultiSteps:
+    """Algorithm 4's batches: robot1's plans by the arm's design (choose_plan) against the
+    last estimate of robot2, both robots rolled out with the true pi2, a fit on every
+    batch so far warm-started from the last posterior, and the batch's task regret."""
+
+    def __init__(self, sc, progress=None):
+        self.sc = sc
+        self.world = world = multi_world(sc, shows(progress))
+        self.oracle = task_oracle(world, sc.robot1)
+        self.r_roll, self.r_fit, self.r_explore = streams(sc.seed, 3)  # the first two as in
+        self.pi2_hat = np.full((world.floor.n ** 2, 5), 0.2)  # every loop; the prior's mean
+        self.bonus = None
+        self.last = None
+        self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
+
+    def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
+        return choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
+                           self.r_explore)
+
+    def roll(self, b: int, plan) -> dict[str, np.ndarray]:
+        sc, world = self.sc, self.world
+        return world.backend.rollout_joint(batch_policy(plan[0]), world.pi2,
+                                           _starts(world, sc.loop.trajectories, self.r_roll),
+                                           sc.loop.length, self.r_roll)
+
+    def data(self, rolls: list[dict[str, np.ndarray]]):
+        self.states = np.concatenate([r["states"] for r in rolls])
+        self.hits = np.concatenate([r["collision_step"] for r in rolls])
+        return joint_transitions(self.world.floor, self.world.F, self.states, self.hits)
+
+    def fit(self, b: int, data, last: FitResult | None) -> FitResult:
+        mu, nu = (None, None) if last is None else (last.mu, last.nu)
+        self.last = fit(data, self.sc.inference, self.r_fit, mu=mu, nu=nu,
+                        nu0=None if last is None else last.info.get("nu0"))
+        return self.last
+
+    def record(self, b: int, plan, roll: dict[str, np.ndarray], data, res: FitResult) -> dict:
+        sc, world = self.sc, self.world
+        plans, design = plan
+        self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
+        self.om = omega(world.F, res.nu, sc.inference.known_threshold)
+        if world.floor.n ** 2 <= PER_BATCH_LIMIT:  # for the replay's per-batch overlays
+            self.per_batch["pi_hat_batches"].append(self.pi2_hat.astype(np.float32))
+            self.per_batch["omega_batches"].append(self.om.astype(np.float32))
+        self.bonus = (make_bonus(world, res, sc)
+                      if sc.loop.active and sc.loop.exploration == "bonus" else None)
+        self.pi1 = plans[0][0]  # the exploit plan (the batch's only plan unless it probes)
+        reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+        task = task_record(self.oracle, world, plans, self.pi2_hat)
+        return batch_record(
+            b, world, self.pi2_hat, res, data, self.states.shape[0], int(reached.sum()),
+            int((roll["collision_step"] >= 0).sum()),
+            planner_iterations=design["planning"]["iterations"],
+            bonus_max=float(self.bonus.max()) if self.bonus is not None else 0.0,
+            explored=design["explored"], evpi=design.get("evpi"),
+            prior_width=_widths(res), **task)
+
+    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+               res: FitResult) -> RunOutput:
+        out = RunOutput(self.world, self.states, np.concatenate([r["actions2"] for r in rolls]),
+                        records, res, self.pi2_hat,
+                        _l1_path(self.world, res, self.sc.inference.temperature))
+        out.extra = {"actions1": np.concatenate([r["actions1"] for r in rolls]),
+                     "collision_step": self.hits, "pi1": self.pi1, "omega": self.om,
+                     **poses_extra(self.world, rolls),
+                     **{k: np.stack(v) for k, v in self.per_batch.items() if v}}
+        return out
+
+
 def run_multi(sc, progress=None) -> RunOutput:
     """Algorithm 4: per batch plan pi1 (EM or VI) against pi2_hat with reward R (+ the
     Eq. 4.5 bonus when active), roll out with the true pi2, refit on all data warm-
     started from the last posterior (step by Eq. 4.4 when "auto")."""
-    t_start = time.perf_counter()
-    world = multi_world(sc, shows(progress))
-    oracle = task_oracle(world, sc.robot1)
-    r_roll, r_fit, r_explore = streams(sc.seed, 3)  # the first two as in every loop
-    n2 = world.floor.n ** 2
-    kappa = sc.inference.temperature
-    pi2_hat = np.full((n2, 5), 0.2)
-    bonus = None
-    mu = nu = None
-    res = None
-    chunks: list[dict] = []
-    batches = []
-    per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
-    timings = {"planning": 0.0, "rollout": 0.0, "inference": 0.0,
-               "oracle": time.perf_counter() - t_start, "evaluation": 0.0}
-    if progress is not None:
-        progress.total = sc.loop.batches
-    for b in range(1, sc.loop.batches + 1):
-        plans, design = choose_plan(world, sc, b, pi2_hat, res, bonus, r_explore)
-        pi1 = plans[0][0]  # the exploit plan (the batch's only plan unless it probes)
-        pinfo = design["planning"]
-        timings["planning"] += pinfo["seconds"]
-        t0 = time.perf_counter()
-        roll = world.backend.rollout_joint(batch_policy(plans), world.pi2,
-                                           _starts(world, sc.loop.trajectories, r_roll),
-                                           sc.loop.length, r_roll)
-        chunks.append(roll)
-        timings["rollout"] += time.perf_counter() - t0
-        states = np.concatenate([c["states"] for c in chunks])
-        hits = np.concatenate([c["collision_step"] for c in chunks])
-        data = joint_transitions(world.floor, world.F, states, hits)
-        res = fit(data, sc.inference, r_fit, mu=mu, nu=nu,
-                  nu0=None if res is None else res.info.get("nu0"))
-        timings["inference"] += res.seconds
-        mu, nu = res.mu, res.nu
-        pi2_hat = softmax_policy(world.F, mu, kappa)
-        om = omega(world.F, nu, sc.inference.known_threshold)
-        if n2 <= PER_BATCH_LIMIT:  # for the replay's per-batch overlays
-            per_batch["pi_hat_batches"].append(pi2_hat.astype(np.float32))
-            per_batch["omega_batches"].append(om.astype(np.float32))
-        bonus = (make_bonus(world, res, sc) if sc.loop.active and sc.loop.exploration == "bonus"
-                 else None)
+    started = time.perf_counter()
+    steps = MultiSteps(sc, progress)
+    return run_loop(steps, sc.loop.batches, progress,
+                    {"oracle": time.perf_counter() - started}, started)
+
+
+class JointBatchSteps(MultiSteps):
+    """Ch. 3 (§3.4): one data set with robot1 on its plan against the true pi2, fitted
+    once; the fit reports its progress."""
+
+    def __init__(self, sc, progress=None):
+        self.sc, self.progress = sc, progress
+        self.world = multi_world(sc, shows(progress))
+        self.r_roll, self.r_fit = streams(sc.seed, 2)
+
+    def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
+        pi1, _, info = plan(self.world, self.world.pi2, self.sc.robot1)
+        return [(pi1, self.sc.loop.trajectories)], {"planning": info}
+
+    def fit(self, b: int, data, last: FitResult | None) -> FitResult:
+        return fit(data, self.sc.inference, self.r_fit, progress=self.progress)
+
+    def record(self, b: int, plan, roll: dict[str, np.ndarray], data, res: FitResult) -> dict:
+        sc, world = self.sc, self.world
+        plans, design = plan
+        self.pi1 = plans[0][0]
+        self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
         reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
-        t0 = time.perf_counter()
-        task = task_record(oracle, world, plans, pi2_hat)
-        timings["evaluation"] += time.perf_counter() - t0
-        batches.append(batch_record(
-            b, world, pi2_hat, res, data, states.shape[0], int(reached.sum()),
-            int((roll["collision_step"] >= 0).sum()), planner_iterations=pinfo["iterations"],
-            bonus_max=float(bonus.max()) if bonus is not None else 0.0,
-            explored=design["explored"], evpi=design.get("evpi"),
-            prior_width=_widths(res), **task))
-        if progress is not None:
-            progress.update(1)
-    timings["total"] = time.perf_counter() - t_start
-    out = RunOutput(world, states, np.concatenate([c["actions2"] for c in chunks]), batches, res,
-                    pi2_hat, _l1_path(world, res, kappa), timings)
-    out.extra = {"actions1": np.concatenate([c["actions1"] for c in chunks]),
-                 "collision_step": hits, "pi1": pi1, "omega": om, **poses_extra(world, chunks),
-                 **{k: np.stack(v) for k, v in per_batch.items() if v}}
-    return out
+        task = task_record(task_oracle(world, sc.robot1), world, plans, self.pi2_hat)
+        return batch_record(1, world, self.pi2_hat, res, data, sc.loop.trajectories,
+                            int(reached.sum()), int((roll["collision_step"] >= 0).sum()),
+                            planner_iterations=design["planning"]["iterations"], bonus_max=0.0,
+                            **task)
+
+    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+               res: FitResult) -> RunOutput:
+        roll = rolls[-1]
+        out = RunOutput(self.world, roll["states"], roll["actions2"], records, res,
+                        self.pi2_hat, _l1_path(self.world, res, self.sc.inference.temperature))
+        out.extra = {"actions1": roll["actions1"], "collision_step": roll["collision_step"],
+                     "pi1": self.pi1, **poses_extra(self.world, rolls)}
+        return out
 
 
 def run_joint_batch(sc, progress=None) -> RunOutput:
     """Ch. 3 (§3.4): one data set with robot1 on its plan against the true pi2, then infer."""
-    t_start = time.perf_counter()
-    world = multi_world(sc, shows(progress))
-    r_roll, r_fit = streams(sc.seed, 2)
-    pi1, _, pinfo = plan(world, world.pi2, sc.robot1)
-    t0 = time.perf_counter()
-    roll = world.backend.rollout_joint(pi1, world.pi2,
-                                       _starts(world, sc.loop.trajectories, r_roll),
-                                       sc.loop.length, r_roll)
-    t_roll = time.perf_counter() - t0
-    data = joint_transitions(world.floor, world.F, roll["states"], roll["collision_step"])
-    res = fit(data, sc.inference, r_fit, progress=progress)
-    kappa = sc.inference.temperature
-    pi2_hat = softmax_policy(world.F, res.mu, kappa)
-    reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
-    task = task_record(task_oracle(world, sc.robot1), world, [(pi1, 1)], pi2_hat)
-    batch = batch_record(1, world, pi2_hat, res, data, sc.loop.trajectories, int(reached.sum()),
-                         int((roll["collision_step"] >= 0).sum()),
-                         planner_iterations=pinfo["iterations"], bonus_max=0.0, **task)
-    timings = {"planning": pinfo["seconds"], "rollout": t_roll, "inference": res.seconds,
-               "total": time.perf_counter() - t_start}
-    out = RunOutput(world, roll["states"], roll["actions2"], [batch], res, pi2_hat,
-                    _l1_path(world, res, kappa), timings)
-    out.extra = {"actions1": roll["actions1"], "collision_step": roll["collision_step"],
-                 "pi1": pi1, **poses_extra(world, [roll])}
-    return out
+    started = time.perf_counter()
+    return run_loop(JointBatchSteps(sc, progress), 1, started=started)

@@ -46,11 +46,19 @@ import time
 import numpy as np
 
 from proactive.inference.activity import omega, start_distribution
-from proactive.inference.data import single_transitions
+from proactive.inference.data import Transitions, single_transitions
 from proactive.inference.fit import fit
 from proactive.inference.policy import softmax_policy
+from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
-from proactive.planner.loops import RunOutput, _l1_path, batch_record, poses_extra, streams
+from proactive.planner.loops import (
+    RunOutput,
+    _l1_path,
+    batch_record,
+    poses_extra,
+    run_loop,
+    streams,
+)
 from proactive.planner.world import SingleWorld, single_world, start_weights
 from proactive.sim.rollout import sample_starts
 
@@ -68,54 +76,58 @@ def active_starts(world: SingleWorld, nu: np.ndarray, threshold: float) -> np.nd
     return start_distribution(omega(world.F, nu, threshold), world.start_cells)
 
 
+class SingleSteps:
+    """Algorithm 1's batches: robot2 alone from the batch's start distribution (uniform or
+    its fixed start cell; with active starts, Eq. 4.3 on the last posterior), fitted on
+    every batch so far, warm-started from the last posterior."""
+
+    def __init__(self, sc, batches: int, progress=None):
+        self.sc = sc
+        self.world = single_world(sc, shows(progress))
+        self.gens = streams(sc.seed, 2 * batches)  # per batch: rollout, fit
+        self.uniform = start_weights(self.world, sc.robot2.start)
+        self.fixed_start = not isinstance(sc.robot2.start, str)
+        self.last = None
+
+    def plan(self, b: int) -> np.ndarray:
+        """I0^(b): uniform (or the fixed start cell) for b = 1 or passive, else Eq. 4.3."""
+        if b == 1 or not self.sc.loop.active or self.fixed_start:
+            return self.uniform
+        return active_starts(self.world, self.last.nu, self.sc.inference.known_threshold)
+
+    def roll(self, b: int, plan: np.ndarray) -> dict[str, np.ndarray]:
+        rng = self.gens[2 * (b - 1)]
+        starts = sample_starts(plan, self.sc.loop.trajectories, rng)
+        return self.world.backend.rollout_single(self.world.pi2, starts, self.sc.loop.length,
+                                                 rng)
+
+    def data(self, rolls: list[dict[str, np.ndarray]]) -> Transitions:
+        self.states = np.concatenate([r["states"] for r in rolls])
+        return single_transitions(self.world.floor, self.world.F, self.states)
+
+    def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
+        mu, nu = (None, None) if last is None else (last.mu, last.nu)
+        self.last = fit(data, self.sc.inference, self.gens[2 * (b - 1) + 1], mu=mu, nu=nu)
+        return self.last
+
+    def record(self, b: int, plan: np.ndarray, roll: dict[str, np.ndarray], data: Transitions,
+               res: FitResult) -> dict:
+        self.pi_hat = softmax_policy(self.world.F, res.mu, self.sc.inference.temperature)
+        return batch_record(b, self.world, self.pi_hat, res, data, self.states.shape[0],
+                            start_entropy=entropy(plan))
+
+    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+               res: FitResult) -> RunOutput:
+        return RunOutput(self.world, self.states, np.concatenate([r["actions"] for r in rolls]),
+                         records, res, self.pi_hat,
+                         _l1_path(self.world, res, self.sc.inference.temperature),
+                         extra=poses_extra(self.world, rolls))
+
+
 def _loop(sc, batches: int, progress=None) -> RunOutput:
     """Algorithm 1 with ``batches`` batches (Algorithm 3 is the case batches = 2)."""
-    world = single_world(sc, shows(progress))
-    inf, loop = sc.inference, sc.loop
-    kappa = inf.temperature
-    fixed_start = not isinstance(sc.robot2.start, str)
-    uniform = start_weights(world, sc.robot2.start)
-    gens = streams(sc.seed, 2 * batches)
-    if progress is not None:
-        progress.total = batches
-        progress.refresh()
-
-    dist = uniform  # I0^(1): uniform (or the fixed start cell)
-    states_parts, hidden_parts, records = [], [], []
-    timings = {"rollout": 0.0, "inference": 0.0}
-    mu = nu = None  # batch 1 starts from the prior
-    res = None
-    rolls: list[dict] = []
-    for b in range(batches):
-        r_roll, r_fit = gens[2 * b], gens[2 * b + 1]
-        t0 = time.perf_counter()
-        starts = sample_starts(dist, loop.trajectories, r_roll)
-        roll = world.backend.rollout_single(world.pi2, starts, loop.length, r_roll)
-        rolls.append(roll)
-        states_parts.append(roll["states"])
-        hidden_parts.append(roll["actions"])
-        states = np.concatenate(states_parts)
-        data = single_transitions(world.floor, world.F, states)
-        timings["rollout"] += time.perf_counter() - t0
-
-        t0 = time.perf_counter()
-        res = fit(data, inf, r_fit, mu=mu, nu=nu)
-        timings["inference"] += time.perf_counter() - t0
-        mu, nu = res.mu, res.nu
-
-        pi_hat = softmax_policy(world.F, res.mu, kappa)
-        records.append(batch_record(b + 1, world, pi_hat, res, data, states.shape[0],
-                                    start_entropy=entropy(dist)))
-        # I0^(b+1): Eq. 4.3 on the new nu (active), else unchanged (uniform / fixed cell)
-        if loop.active and not fixed_start:
-            dist = active_starts(world, res.nu, inf.known_threshold)
-        if progress is not None:
-            progress.update(1)
-
-    states = np.concatenate(states_parts)
-    hidden = np.concatenate(hidden_parts)
-    return RunOutput(world, states, hidden, records, res, pi_hat,
-                     _l1_path(world, res, kappa), timings, poses_extra(world, rolls))
+    started = time.perf_counter()
+    return run_loop(SingleSteps(sc, batches, progress), batches, progress, started=started)
 
 
 def run_single(sc, progress=None) -> RunOutput:
