@@ -109,7 +109,7 @@ def joint(pf: PhysicsFloor, batch: int, length: int, seed: int = 0, lanes: bool 
     else:
         starts = np.array([rng.choice(free, 2, replace=False) for _ in range(batch)])
     out = pf.rollout_joint(pi1, pi2, starts, length, rng)
-    hit = out["collision_step"]
+    hit = out.collision_step
     return int(np.where(hit < 0, length, hit + 1).sum())
 
 

@@ -64,8 +64,8 @@ def run(behaviour: str, seed: int, batches: int) -> list[float]:
                                                                     r_roll),
                                            sc.loop.length, r_roll)
         chunks.append(roll)
-        states = np.concatenate([c["states"] for c in chunks])
-        hits = np.concatenate([c["collision_step"] for c in chunks])
+        states = np.concatenate([c.states for c in chunks])
+        hits = np.concatenate([c.collision_step for c in chunks])
         data = joint_transitions(world.floor, world.F, states, hits)
         res = fit(data, sc.inference, r_fit, mu=None if res is None else res.mu)
         pi2_hat = softmax_policy(world.F, res.mu, kappa)

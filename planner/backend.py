@@ -13,9 +13,9 @@ from typing import Protocol
 
 import numpy as np
 
-from proactive.sim.joint import JointFloor, joint_rollout
+from proactive.sim.joint import JointFloor, JointRollout, joint_rollout
 from proactive.sim.motion import Floor
-from proactive.sim.rollout import rollout
+from proactive.sim.rollout import SingleRollout, rollout
 
 
 class Backend(Protocol):
@@ -26,13 +26,13 @@ class Backend(Protocol):
     """Seconds spent measuring the motion model the planners use (None: nothing to measure)."""
 
     def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
-                       rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """Robot2 alone: ``states`` (D, T+1), ``actions`` (D, T) [, ``poses``]."""
+                       rng: np.random.Generator) -> SingleRollout:
+        """Robot2 alone (poses on the physics backend)."""
         ...
 
     def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
-                      rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """Both robots: the keys of sim.joint.joint_rollout [, ``poses``]."""
+                      rng: np.random.Generator) -> JointRollout:
+        """Both robots (poses on the physics backend)."""
         ...
 
 
@@ -46,14 +46,13 @@ class DiscreteBackend:
     """None: nothing to calibrate."""
 
     def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
-                       rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """One robot (robot2): ``states`` (D, T+1), ``actions`` (D, T)."""
-        states, actions = rollout(self.floor, pi, starts, length, rng)
-        return {"states": states, "actions": actions}
+                       rng: np.random.Generator) -> SingleRollout:
+        """One robot (robot2)."""
+        return SingleRollout(*rollout(self.floor, pi, starts, length, rng))
 
     def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
-                      rng: np.random.Generator) -> dict[str, np.ndarray]:
-        """Both robots: the keys of sim.joint.joint_rollout."""
+                      rng: np.random.Generator) -> JointRollout:
+        """Both robots (sim.joint.joint_rollout)."""
         return joint_rollout(JointFloor(self.floor, self.floor), pi1, pi2, starts, length, rng)
 
 
@@ -73,11 +72,10 @@ class PhysicsBackend:
     def frame_rate(self) -> float:
         return self.pf.frame_rate
 
-    def rollout_single(self, pi, starts, length, rng) -> dict[str, np.ndarray]:
-        states, actions, poses = self.pf.rollout_single(pi, starts, length, rng)
-        return {"states": states, "actions": actions, "poses": poses}
+    def rollout_single(self, pi, starts, length, rng) -> SingleRollout:
+        return self.pf.rollout_single(pi, starts, length, rng)
 
-    def rollout_joint(self, pi1, pi2, starts, length, rng) -> dict[str, np.ndarray]:
+    def rollout_joint(self, pi1, pi2, starts, length, rng) -> JointRollout:
         return self.pf.rollout_joint(pi1, pi2, starts, length, rng)
 
 

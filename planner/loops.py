@@ -20,7 +20,11 @@ from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
 from proactive.planner.world import SingleWorld, single_world, start_weights
-from proactive.sim.rollout import sample_starts
+from proactive.sim.joint import JointRollout
+from proactive.sim.rollout import SingleRollout, sample_starts
+
+Rollout = SingleRollout | JointRollout
+"""A batch's trajectories, of robot2 alone or of both robots."""
 
 
 @dataclass
@@ -44,12 +48,12 @@ class RunOutput:
     extra: dict = field(default_factory=dict)
 
 
-def poses_extra(world, rolls: list[dict]) -> dict:
+def poses_extra(world, rolls: list[Rollout]) -> dict:
     """``poses`` (D, frames, R, 3) and ``frame_rate`` of physics rollouts, for the
     trajectory file; nothing for the discrete backend."""
-    if not rolls or "poses" not in rolls[0]:
+    if not rolls or rolls[0].poses is None:
         return {}
-    return {"poses": np.concatenate([r["poses"] for r in rolls]),
+    return {"poses": np.concatenate([r.poses for r in rolls]),
             "frame_rate": np.array(world.backend.frame_rate)}
 
 
@@ -99,11 +103,11 @@ class LoopSteps(Protocol):
         """Batch b's plan: robot1's policies, or robot2's start distribution."""
         ...
 
-    def roll(self, b: int, plan: Any) -> dict[str, np.ndarray]:
+    def roll(self, b: int, plan: Any) -> Rollout:
         """Batch b's trajectories (a backend's rollout dict)."""
         ...
 
-    def data(self, rolls: list[dict[str, np.ndarray]]) -> Transitions:
+    def data(self, rolls: list[Rollout]) -> Transitions:
         """The estimator's data from every batch's trajectories so far."""
         ...
 
@@ -111,12 +115,12 @@ class LoopSteps(Protocol):
         """The posterior after batch b (``last``: after batch b - 1, None before)."""
         ...
 
-    def record(self, b: int, plan: Any, roll: dict[str, np.ndarray], data: Transitions,
+    def record(self, b: int, plan: Any, roll: Rollout, data: Transitions,
                res: FitResult) -> dict:
         """Batch b's row of metrics (batch_record)."""
         ...
 
-    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+    def output(self, rolls: list[Rollout], records: list[dict],
                res: FitResult) -> RunOutput:
         """The run's output after the last batch."""
         ...
@@ -135,7 +139,7 @@ def run_loop(steps: LoopSteps, batches: int, progress=None,
     if progress is not None:
         progress.total = batches
         progress.refresh()
-    rolls: list[dict[str, np.ndarray]] = []
+    rolls: list[Rollout] = []
     records: list[dict] = []
     res = None
     for b in range(1, batches + 1):
@@ -176,28 +180,28 @@ class BatchSteps:
             return None
         return start_weights(self.world, self.sc.robot2.start)
 
-    def roll(self, b: int, plan: np.ndarray | None) -> dict[str, np.ndarray]:
+    def roll(self, b: int, plan: np.ndarray | None) -> Rollout:
         if plan is None:
-            return {"states": self.states}
+            return SingleRollout(self.states, None)
         starts = sample_starts(plan, self.sc.loop.trajectories, self.r_roll)
         return self.world.backend.rollout_single(self.world.pi2, starts, self.sc.loop.length,
                                                  self.r_roll)
 
-    def data(self, rolls: list[dict[str, np.ndarray]]) -> Transitions:
-        return single_transitions(self.world.floor, self.world.F, rolls[-1]["states"])
+    def data(self, rolls: list[Rollout]) -> Transitions:
+        return single_transitions(self.world.floor, self.world.F, rolls[-1].states)
 
     def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
         return fit(data, self.sc.inference, self.r_fit, progress=self.progress)
 
-    def record(self, b: int, plan, roll: dict[str, np.ndarray], data: Transitions,
+    def record(self, b: int, plan, roll: Rollout, data: Transitions,
                res: FitResult) -> dict:
         self.pi_hat = softmax_policy(self.world.F, res.mu, self.sc.inference.temperature)
-        return batch_record(1, self.world, self.pi_hat, res, data, roll["states"].shape[0])
+        return batch_record(1, self.world, self.pi_hat, res, data, roll.states.shape[0])
 
-    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+    def output(self, rolls: list[Rollout], records: list[dict],
                res: FitResult) -> RunOutput:
         roll = rolls[-1]
-        out = RunOutput(self.world, roll["states"], roll.get("actions"), records, res,
+        out = RunOutput(self.world, roll.states, roll.actions, records, res,
                         self.pi_hat, _l1_path(self.world, res, self.sc.inference.temperature))
         if self.states is None:
             out.extra.update(poses_extra(self.world, rolls))

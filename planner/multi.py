@@ -33,6 +33,7 @@ from proactive.planner.loops import (
 )
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.world import MultiWorld, multi_world
+from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import sample_starts
 
 
@@ -176,15 +177,15 @@ class MultiSteps:
         return choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
                            self.r_explore)
 
-    def roll(self, b: int, plan) -> dict[str, np.ndarray]:
+    def roll(self, b: int, plan) -> JointRollout:
         sc, world = self.sc, self.world
         return world.backend.rollout_joint(batch_policy(plan[0]), world.pi2,
                                            _starts(world, sc.loop.trajectories, self.r_roll),
                                            sc.loop.length, self.r_roll)
 
-    def data(self, rolls: list[dict[str, np.ndarray]]):
-        self.states = np.concatenate([r["states"] for r in rolls])
-        self.hits = np.concatenate([r["collision_step"] for r in rolls])
+    def data(self, rolls: list[JointRollout]):
+        self.states = np.concatenate([r.states for r in rolls])
+        self.hits = np.concatenate([r.collision_step for r in rolls])
         return joint_transitions(self.world.floor, self.world.F, self.states, self.hits)
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
@@ -193,7 +194,7 @@ class MultiSteps:
                         nu0=None if last is None else last.info.get("nu0"))
         return self.last
 
-    def record(self, b: int, plan, roll: dict[str, np.ndarray], data, res: FitResult) -> dict:
+    def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
         sc, world = self.sc, self.world
         plans, design = plan
         self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
@@ -204,22 +205,22 @@ class MultiSteps:
         self.bonus = (make_bonus(world, res, sc)
                       if sc.loop.active and sc.loop.exploration == "bonus" else None)
         self.pi1 = plans[0][0]  # the exploit plan (the batch's only plan unless it probes)
-        reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+        reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(self.oracle, world, plans, self.pi2_hat)
         return batch_record(
             b, world, self.pi2_hat, res, data, self.states.shape[0], int(reached.sum()),
-            int((roll["collision_step"] >= 0).sum()),
+            int((roll.collision_step >= 0).sum()),
             planner_iterations=design["planning"]["iterations"],
             bonus_max=float(self.bonus.max()) if self.bonus is not None else 0.0,
             explored=design["explored"], evpi=design.get("evpi"),
             prior_width=_widths(res), **task)
 
-    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+    def output(self, rolls: list[JointRollout], records: list[dict],
                res: FitResult) -> RunOutput:
-        out = RunOutput(self.world, self.states, np.concatenate([r["actions2"] for r in rolls]),
+        out = RunOutput(self.world, self.states, np.concatenate([r.actions2 for r in rolls]),
                         records, res, self.pi2_hat,
                         _l1_path(self.world, res, self.sc.inference.temperature))
-        out.extra = {"actions1": np.concatenate([r["actions1"] for r in rolls]),
+        out.extra = {"actions1": np.concatenate([r.actions1 for r in rolls]),
                      "collision_step": self.hits, "pi1": self.pi1, "omega": self.om,
                      **poses_extra(self.world, rolls),
                      **{k: np.stack(v) for k, v in self.per_batch.items() if v}}
@@ -252,24 +253,24 @@ class JointBatchSteps(MultiSteps):
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
         return fit(data, self.sc.inference, self.r_fit, progress=self.progress)
 
-    def record(self, b: int, plan, roll: dict[str, np.ndarray], data, res: FitResult) -> dict:
+    def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
         sc, world = self.sc, self.world
         plans, design = plan
         self.pi1 = plans[0][0]
         self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
-        reached = _goal_reached(roll["states"], roll["collision_step"], sc.robot1.goal)
+        reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(task_oracle(world, sc.robot1), world, plans, self.pi2_hat)
         return batch_record(1, world, self.pi2_hat, res, data, sc.loop.trajectories,
-                            int(reached.sum()), int((roll["collision_step"] >= 0).sum()),
+                            int(reached.sum()), int((roll.collision_step >= 0).sum()),
                             planner_iterations=design["planning"]["iterations"], bonus_max=0.0,
                             **task)
 
-    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+    def output(self, rolls: list[JointRollout], records: list[dict],
                res: FitResult) -> RunOutput:
         roll = rolls[-1]
-        out = RunOutput(self.world, roll["states"], roll["actions2"], records, res,
+        out = RunOutput(self.world, roll.states, roll.actions2, records, res,
                         self.pi2_hat, _l1_path(self.world, res, self.sc.inference.temperature))
-        out.extra = {"actions1": roll["actions1"], "collision_step": roll["collision_step"],
+        out.extra = {"actions1": roll.actions1, "collision_step": roll.collision_step,
                      "pi1": self.pi1, **poses_extra(self.world, rolls)}
         return out
 

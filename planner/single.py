@@ -60,7 +60,7 @@ from proactive.planner.loops import (
     streams,
 )
 from proactive.planner.world import SingleWorld, single_world, start_weights
-from proactive.sim.rollout import sample_starts
+from proactive.sim.rollout import SingleRollout, sample_starts
 
 
 def entropy(p: np.ndarray) -> float:
@@ -95,14 +95,14 @@ class SingleSteps:
             return self.uniform
         return active_starts(self.world, self.last.nu, self.sc.inference.known_threshold)
 
-    def roll(self, b: int, plan: np.ndarray) -> dict[str, np.ndarray]:
+    def roll(self, b: int, plan: np.ndarray) -> SingleRollout:
         rng = self.gens[2 * (b - 1)]
         starts = sample_starts(plan, self.sc.loop.trajectories, rng)
         return self.world.backend.rollout_single(self.world.pi2, starts, self.sc.loop.length,
                                                  rng)
 
-    def data(self, rolls: list[dict[str, np.ndarray]]) -> Transitions:
-        self.states = np.concatenate([r["states"] for r in rolls])
+    def data(self, rolls: list[SingleRollout]) -> Transitions:
+        self.states = np.concatenate([r.states for r in rolls])
         return single_transitions(self.world.floor, self.world.F, self.states)
 
     def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
@@ -110,15 +110,15 @@ class SingleSteps:
         self.last = fit(data, self.sc.inference, self.gens[2 * (b - 1) + 1], mu=mu, nu=nu)
         return self.last
 
-    def record(self, b: int, plan: np.ndarray, roll: dict[str, np.ndarray], data: Transitions,
+    def record(self, b: int, plan: np.ndarray, roll: SingleRollout, data: Transitions,
                res: FitResult) -> dict:
         self.pi_hat = softmax_policy(self.world.F, res.mu, self.sc.inference.temperature)
         return batch_record(b, self.world, self.pi_hat, res, data, self.states.shape[0],
                             start_entropy=entropy(plan))
 
-    def output(self, rolls: list[dict[str, np.ndarray]], records: list[dict],
+    def output(self, rolls: list[SingleRollout], records: list[dict],
                res: FitResult) -> RunOutput:
-        return RunOutput(self.world, self.states, np.concatenate([r["actions"] for r in rolls]),
+        return RunOutput(self.world, self.states, np.concatenate([r.actions for r in rolls]),
                          records, res, self.pi_hat,
                          _l1_path(self.world, res, self.sc.inference.temperature),
                          extra=poses_extra(self.world, rolls))

@@ -227,16 +227,30 @@ class SlotModel:
         return out
 
 
+@dataclass
+class JointRollout:
+    """Trajectories of both robots."""
+
+    states: np.ndarray
+    """(D, T+1, 2) cells (robot1, robot2)."""
+    actions1: np.ndarray
+    """(D, T) robot1's actions (0 after a collision)."""
+    actions2: np.ndarray
+    """(D, T) robot2's hidden actions (0 after a collision)."""
+    collision_step: np.ndarray
+    """(D,) the step at which the robots collided (they stay put afterwards), or -1."""
+    poses: np.ndarray | None = None
+    """(D, frames, 2, 3) x, y, yaw at the physics backend's frame rate; None elsewhere."""
+
+
 def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray,
-                  length: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
+                  length: int, rng: np.random.Generator) -> JointRollout:
     """Roll out both robots at once.
 
     pi1: (S, 5) robot1's policy over joint states (row ``collision`` unused), or one
     policy per trajectory (D, S, 5);
     pi2: (n*n, 5) robot2's true policy; starts: (D, 2) cells (robot1, robot2).
-    Returns ``states`` (D, T+1, 2) cells, ``actions1`` (D, T), hidden ``actions2``
-    (D, T) and ``collision_step`` (D,): the step at which the robots collided (they
-    stay put afterwards) or -1.
+    Returns a JointRollout (no poses).
     """
     succ1, prob1 = jf.floor1.successors
     succ2, prob2 = jf.floor2.successors
@@ -259,8 +273,7 @@ def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.n
         states[:, t + 1, 1] = np.where(alive, n2, c2)
         actions[:, t, 0] = np.where(alive, a1, 0)
         actions[:, t, 1] = np.where(alive, a2, 0)
-    return {"states": states, "actions1": actions[..., 0], "actions2": actions[..., 1],
-            "collision_step": hit_at}
+    return JointRollout(states, actions[..., 0], actions[..., 1], hit_at)
 
 
 class JointKernel:

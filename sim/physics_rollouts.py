@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from proactive.sim.rollout import policy_rows, sample_categorical
+from proactive.sim.joint import JointRollout
+from proactive.sim.rollout import SingleRollout, policy_rows, sample_categorical
 
 
 class Rollouts:
@@ -20,16 +21,14 @@ class Rollouts:
         return nframes, owner
 
     def rollout_joint(self, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray, length: int,
-                      rng: np.random.Generator, *, poses: bool = True) -> dict[str, np.ndarray]:
+                      rng: np.random.Generator, *, poses: bool = True) -> JointRollout:
         """Roll out both robots on the physics floor, like ``sim.joint.joint_rollout``.
 
         pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused), or one
         per trajectory (D, S, 5); pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells
         (robot1, robot2).
-        Returns ``states`` (D, T+1, 2), ``actions1`` (D, T), ``actions2`` (D, T) (0 after a
-        collision), ``collision_step`` (D,) (the move in which the robots touched, -1 if
-        never; they stay put afterwards), and ``poses`` (D, frames, 2, 3) (x, y, yaw) at
-        ``frame_rate`` (omitted when poses=False).
+        A collision is a move in which the robots touched (or ended in the same cell, or
+        swapped); the poses are at ``frame_rate`` (None when poses=False).
         """
         if self.n_robots != 2:
             raise ValueError("rollout_joint needs a floor built with n_robots=2")
@@ -72,19 +71,14 @@ class Rollouts:
                 out_poses[np.ix_(idx, slots)] = res["frames"]
                 if len(frozen) and len(slots):
                     out_poses[np.ix_(frozen, slots)] = out_poses[frozen, slots[0] - 1][:, None]
-        out = {"states": states, "actions1": acts[..., 0], "actions2": acts[..., 1],
-               "collision_step": hit_at}
-        if poses:
-            out["poses"] = out_poses
-        return out
+        return JointRollout(states, acts[..., 0], acts[..., 1], hit_at, out_poses)
 
     def rollout_single(self, pi: np.ndarray, starts: np.ndarray, length: int,
                        rng: np.random.Generator, *, poses: bool = True
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+                       ) -> SingleRollout:
         """Roll out one robot, like ``sim.rollout.rollout``, on a one-robot floor.
 
-        pi: (n, 5); starts: (D,) cells.  Returns states (D, T+1), the hidden actions
-        (D, T), and poses (D, frames, 3) (None when poses=False).
+        pi: (n, 5); starts: (D,) cells; poses None when poses=False.
         """
         pf = self.single()
         starts = pf.check_cells(np.asarray(starts).reshape(-1, 1))[:, 0]
@@ -107,7 +101,7 @@ class Rollouts:
             states[:, t + 1] = res["cells"][:, 0]
             if poses:
                 out_poses[:, np.flatnonzero(owner == t) + 1] = res["frames"][:, :, 0]
-        return states, actions, out_poses
+        return SingleRollout(states, actions, out_poses)
 
     def sample_moves(self, cells: np.ndarray, actions: np.ndarray, rng: np.random.Generator
                      ) -> tuple[np.ndarray, np.ndarray]:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from proactive.sim.motion import Floor
@@ -19,6 +21,18 @@ def policy_rows(pi: np.ndarray, s: np.ndarray) -> np.ndarray:
     all trajectories, or of one policy per trajectory pi (D, S, 5)."""
     pi = np.asarray(pi)
     return pi[s] if pi.ndim == 2 else pi[np.arange(len(s)), s]
+
+
+@dataclass
+class SingleRollout:
+    """Trajectories of robot2 alone."""
+
+    states: np.ndarray
+    """(D, T+1) cells."""
+    actions: np.ndarray | None
+    """(D, T) robot2's hidden actions (never shown to the estimator); None for given data."""
+    poses: np.ndarray | None = None
+    """(D, frames, 3) x, y, yaw at the physics backend's frame rate; None elsewhere."""
 
 
 def rollout(floor: Floor, pi: np.ndarray, starts: np.ndarray, length: int,

@@ -14,8 +14,8 @@ import time
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, Protocol
 
-from proactive.threads import THREAD_VARS
 from proactive.config import ScenarioError
+from proactive.threads import THREAD_VARS
 
 EXECUTORS = ("local", "ray")
 """Executor kinds :func:`make_executor` knows."""

@@ -37,10 +37,10 @@ def test_value_matches_the_mean_discounted_return_of_rollouts(world_and_oracle):
     D, T, g = 40_000, 160, sc.robot1.gamma  # g^T ~ 5e-8
     starts = np.stack(w.joint.split(rng.choice(len(w.starts), D, p=w.starts)), axis=1)
     roll = joint_rollout(w.joint, pi1, w.pi2, starts, T, rng)
-    s = w.joint.index(roll["states"][:, :-1, 0], roll["states"][:, :-1, 1])
-    alive = (roll["collision_step"][:, None] < 0) | (
-        np.arange(T)[None] <= roll["collision_step"][:, None])
-    r = w.R[s, roll["actions1"]] * alive
+    s = w.joint.index(roll.states[:, :-1, 0], roll.states[:, :-1, 1])
+    alive = (roll.collision_step[:, None] < 0) | (
+        np.arange(T)[None] <= roll.collision_step[:, None])
+    r = w.R[s, roll.actions1] * alive
     returns = (r * g ** np.arange(T)).sum(axis=1)
     se = returns.std() / np.sqrt(D)
     assert exact == pytest.approx(returns.mean(), abs=4 * se)

@@ -15,9 +15,9 @@ import time
 
 import pytest
 
-from proactive.runs.sweep import RAY_MISSING, RayExecutor, SerialExecutor, make_executor, run_sweep
 from proactive import cli
 from proactive.config import ScenarioError, load_scenario
+from proactive.runs.sweep import RAY_MISSING, RayExecutor, SerialExecutor, make_executor, run_sweep
 from tests.helpers import proactive
 from tests.runs.test_sweep import TWO, kill_after_first_trial, numbers
 

@@ -13,6 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from proactive import api as proactive_api
+from proactive import cli
+from proactive.config import ScenarioError, load_scenario
 from proactive.runs.sweep import (
     ARMS,
     KNOWN_ARMS,
@@ -29,11 +32,7 @@ from proactive.runs.sweep import (
     run_trial,
     trial_seeds,
 )
-from proactive import api as proactive_api
-from proactive import cli
-from proactive.config import ScenarioError, load_scenario
 from tests.helpers import ROOT, proactive
-
 
 TWO = """\
 name = "tiny2"

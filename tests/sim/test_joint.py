@@ -87,8 +87,8 @@ def test_rollout_detects_swaps_and_freezes_after_collision():
     pi2 = np.zeros((4, 5))
     pi2[:, WEST] = 1
     out = joint_rollout(jf, pi1, pi2, np.array([[0, 1]]), 3, np.random.default_rng(0))
-    assert out["collision_step"][0] == 0
-    assert out["states"][0].tolist() == [[0, 1], [1, 0], [1, 0], [1, 0]]
+    assert out.collision_step[0] == 0
+    assert out.states[0].tolist() == [[0, 1], [1, 0], [1, 0], [1, 0]]
 
 
 def test_joint_rollout_frequencies_match_the_matrices():
@@ -100,7 +100,7 @@ def test_joint_rollout_frequencies_match_the_matrices():
     pi1[:, EAST] = 1
     start = np.tile([[0, 2]], (40000, 1))
     out = joint_rollout(jf, pi1, pi2, start, 1, rng)
-    nxt = np.where(out["collision_step"] == 0, jf.collision, jf.index(*out["states"][:, 1].T))
+    nxt = np.where(out.collision_step == 0, jf.collision, jf.index(*out.states[:, 1].T))
     freq = np.bincount(nxt, minlength=jf.S) / len(nxt)
     assert np.allclose(freq, jf.transitions(pi2)[EAST][jf.index(0, 2)].toarray().ravel(),
                        atol=0.01)

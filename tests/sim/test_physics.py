@@ -195,25 +195,26 @@ def test_joint_rollout_has_the_discrete_backends_keys_and_shapes(joint_run):
     out = run(1)
     ref = joint_rollout(JointFloor(floor, floor), np.full((257, 5), 0.2), np.full((256, 5), 0.2),
                         starts, 6, np.random.default_rng(0))
-    assert set(ref) <= set(out)
-    for k in ref:
-        assert out[k].shape == ref[k].shape and out[k].dtype == ref[k].dtype
+    assert type(out) is type(ref) and ref.poses is None and out.poses is not None
+    for k in ("states", "actions1", "actions2", "collision_step"):
+        assert getattr(out, k).shape == getattr(ref, k).shape
+        assert getattr(out, k).dtype == getattr(ref, k).dtype
     D = len(starts)
-    assert out["poses"].shape == (D, 1 + 6 * 20, 2, 3)
+    assert out.poses.shape == (D, 1 + 6 * 20, 2, 3)
     # poses at move ends sit on the reported cells' centres (frame 20 t ends move t)
-    end_xy = out["poses"][:, ::20, :, :2]
-    alive = np.arange(7)[None, :] <= np.where(out["collision_step"] < 0, 6,
-                                              out["collision_step"])[:, None]
-    dist = np.linalg.norm(end_xy - floor.grid.to_xy(out["states"]), axis=-1).max(axis=-1)
+    end_xy = out.poses[:, ::20, :, :2]
+    alive = np.arange(7)[None, :] <= np.where(out.collision_step < 0, 6,
+                                              out.collision_step)[:, None]
+    dist = np.linalg.norm(end_xy - floor.grid.to_xy(out.states), axis=-1).max(axis=-1)
     assert (dist[alive] < 0.25 * floor.grid.cell_size).all()
     for d in range(D):  # after a collision nothing moves, and no actions are recorded
-        t = out["collision_step"][d]
+        t = out.collision_step[d]
         if t >= 0:
-            assert (out["states"][d, t + 1:] == out["states"][d, t + 1]).all()
-            assert (out["actions1"][d, t + 1:] == 0).all()
-            assert (out["poses"][d, 20 * (t + 1):] == out["poses"][d, 20 * (t + 1)]).all()
+            assert (out.states[d, t + 1:] == out.states[d, t + 1]).all()
+            assert (out.actions1[d, t + 1:] == 0).all()
+            assert (out.poses[d, 20 * (t + 1):] == out.poses[d, 20 * (t + 1)]).all()
     # sinks absorb
-    s = out["states"]
+    s = out.states
     for r in range(2):
         sunk = floor.sink[s[:, :-1, r]]
         assert (s[:, 1:, r][sunk] == s[:, :-1, r][sunk]).all()
@@ -222,11 +223,11 @@ def test_joint_rollout_has_the_discrete_backends_keys_and_shapes(joint_run):
 def test_same_seed_same_run_bit_for_bit_with_any_thread_count(joint_run):
     _, run, _ = joint_run
     a, b, c = run(1), run(1), run(2)
-    for k in a:
-        np.testing.assert_array_equal(a[k], b[k])
-        np.testing.assert_array_equal(a[k], c[k])
+    for k in ("states", "actions1", "actions2", "collision_step", "poses"):
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+        np.testing.assert_array_equal(getattr(a, k), getattr(c, k))
     d = run(1, seed=8)
-    assert not np.array_equal(a["poses"], d["poses"])
+    assert not np.array_equal(a.poses, d.poses)
 
 
 def test_step_is_deterministic():
@@ -245,13 +246,14 @@ def test_single_robot_rollout():
     pf = PhysicsFloor(floor, FAST, n_robots=2)
     pi = np.random.default_rng(0).dirichlet(np.ones(5), size=floor.n)
     starts = np.array([0, 3, 6, 9, 12, 15, 10] * 3)
-    states, actions, poses = pf.rollout_single(pi, starts, 5, np.random.default_rng(1))
+    out = pf.rollout_single(pi, starts, 5, np.random.default_rng(1))
+    states, actions, poses = out.states, out.actions, out.poses
     assert states.shape == (len(starts), 6) and actions.shape == (len(starts), 5)
     assert poses.shape == (len(starts), 1 + 5 * 20, 3)
     assert not floor.shelf[states].any()
     assert (states[starts == 10] == 10).all()  # a sink start stays
     again = pf.rollout_single(pi, starts, 5, np.random.default_rng(1))
-    np.testing.assert_array_equal(again[2], poses)
+    np.testing.assert_array_equal(again.poses, poses)
 
 
 # ----------------------------------------------------------------------------- bad input
@@ -350,6 +352,6 @@ def test_rollout_joint_continues_after_every_trajectory_collided():
     pi2 = np.zeros((n * n, 5))
     pi2[:, WEST] = 1
     out = pf.rollout_joint(pi1, pi2, np.array([[0, 2]]), 4, np.random.default_rng(0))
-    assert out["collision_step"][0] == 0
-    assert (out["states"][0, 1:] == out["states"][0, 1]).all()
-    assert np.isfinite(out["poses"]).all()
+    assert out.collision_step[0] == 0
+    assert (out.states[0, 1:] == out.states[0, 1]).all()
+    assert np.isfinite(out.poses).all()
