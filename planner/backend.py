@@ -7,6 +7,7 @@ motion model *measured* on the physics floor (sim.calibration), not Table 2.1.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Protocol
@@ -99,5 +100,5 @@ def make_backend(sc, nominal: Floor, progress: bool = False
     seconds = time.perf_counter() - t0
     goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)
                   if g is not None)
-    model = Floor(nominal.grid, nominal.obstacles, nominal.shelves, nominal.slip, model=T)
+    model = dataclasses.replace(nominal, model=T)
     return PhysicsBackend(nominal, sc.physics, goals, seconds), model

@@ -27,12 +27,14 @@ class PhysicsBlowUp(RuntimeError):
 
 def read_cells(grid: Grid, xy: np.ndarray, *, check: np.ndarray | bool = True,
                z: np.ndarray | None = None, z0: np.ndarray | None = None,
-               up: np.ndarray | None = None, what: str = "robot") -> np.ndarray:
+               up: np.ndarray | None = None, what: str = "robot", centred: bool = True
+               ) -> np.ndarray:
     """Cells (...,) of settled positions xy (..., 2), checked where ``check`` is true.
 
     z (...,) and z0 (...,) are the base heights now and at rest, up (..., 3) the base's up
     axis in world coordinates; they are checked when given.  Raises PhysicsBlowUp naming
-    the first bad entry (index into the leading dimensions).
+    the first bad entry (index into the leading dimensions).  centred=False: a position
+    off its cell's centre is read as that cell (a wheeled robot on oil may not settle).
     """
     xy = np.asarray(xy, dtype=float)
     check = np.broadcast_to(np.asarray(check, dtype=bool), xy.shape[:-1])
@@ -52,8 +54,8 @@ def read_cells(grid: Grid, xy: np.ndarray, *, check: np.ndarray | bool = True,
     fail(cells < 0, "left the floor")
     centre = grid.to_xy(np.maximum(cells, 0))
     off = np.linalg.norm(xy - centre, axis=-1) / h
-    fail(off > CENTRE_TOLERANCE, f"ended between cells (more than {CENTRE_TOLERANCE} cell "
-         "from any cell centre after settling)")
+    fail((off > CENTRE_TOLERANCE) & centred, f"ended between cells (more than "
+         f"{CENTRE_TOLERANCE} cell from any cell centre after settling)")
     if z is not None and z0 is not None:
         fail(~np.isfinite(z) | (np.abs(np.asarray(z) - z0) > MAX_LIFT * h), "left the floor "
              "vertically")

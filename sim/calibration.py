@@ -44,10 +44,11 @@ from proactive.sim.physics import (
     LEFT,
     RIGHT,
     ROBOT_XML,
-    PhysicsFloor,
+    WHEELED_XML,
     PhysicsParams,
     physics_params,
 )
+from proactive.sim.wheeled import physics_floor
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")
 """Relative outcome categories, in column order."""
@@ -57,7 +58,14 @@ _DIRS = ((NORTH, "N"), (SOUTH, "S"), (EAST, "E"), (WEST, "W"))
 
 
 def cell_classes(floor: Floor) -> tuple[np.ndarray, list[str]]:
-    """Class of each cell: labels (n,) into names (-1 for hazard and shelf cells)."""
+    """Class of each cell: labels (n,) into names (-1 for hazard and shelf cells).
+
+    A class is the cell's surroundings (walls, shelves, hazards next to it) and, on a floor
+    with friction patches, the friction of the cell and of each neighbour that differs
+    from it ("mu 0.05, N mu 1"): a move's outcome depends on the floor it starts on and
+    the one it heads for."""
+    mu = floor.cell_friction
+    patched = bool(floor.patches)
     nb = floor.neighbours
     g = floor.grid
     row, col = g.to_rc(np.arange(floor.n))
@@ -76,6 +84,10 @@ def cell_classes(floor: Floor) -> tuple[np.ndarray, list[str]]:
             elif floor.sink[nb[s, a]]:
                 kinds[d] = "hazard"
         name = _class_name(kinds)
+        if patched:
+            name += f", mu {mu[s]:g}" + "".join(
+                f", {d} mu {mu[nb[s, a]]:g}" for a, d in _DIRS
+                if nb[s, a] != s and mu[nb[s, a]] != mu[s])
         if name not in names:
             names.append(name)
         labels[s] = names.index(name)
@@ -102,6 +114,29 @@ def categorise(floor: Floor, s: np.ndarray, a: np.ndarray, s_next: np.ndarray) -
     for k, target in ((2, nb[s, RIGHT[a]]), (1, nb[s, LEFT[a]]), (0, nb[s, a])):
         cat = np.where(s_next == target, k, cat)
     return np.where(s_next == s, 3, cat)
+
+
+def fold_to_slots(floor: Floor, counts: np.ndarray) -> np.ndarray:
+    """Counts (n, 5, n) with every outcome outside a move's four slots (the intended,
+    left and right neighbours and the start cell: an overshoot, a diagonal end) moved to
+    the nearest slot (Manhattan distance; ties to the earlier of intended, left, right,
+    stay).  The gantry's moves never leave their slots, so its counts pass unchanged."""
+    nb, g = floor.neighbours, floor.grid
+    s, a, s2 = np.nonzero(counts)
+    other = categorise(floor, s, a, s2) == len(OUTCOMES) - 1
+    if not other.any():
+        return counts
+    s, a, s2 = s[other], a[other], s2[other]
+    slots = np.stack([nb[s, a], nb[s, LEFT[a]], nb[s, RIGHT[a]], s], axis=1)  # (m, 4)
+    r2, c2 = g.to_rc(s2)
+    rs, cs = g.to_rc(slots)
+    nearest = slots[np.arange(len(s)), np.argmin(np.abs(rs - r2[:, None])
+                                                 + np.abs(cs - c2[:, None]), axis=1)]
+    out = counts.copy()
+    moved = counts[s, a, s2]
+    out[s, a, s2] = 0
+    np.add.at(out, (s, a, nearest), moved)
+    return out
 
 
 def class_counts(floor: Floor, counts: np.ndarray) -> tuple[np.ndarray, list[str]]:
@@ -167,19 +202,29 @@ def nominal_per_class(floor: Floor) -> np.ndarray:
 # ----------------------------------------------------------------------------- the run
 
 
+WHEELED_ONLY = ("robot", "payload", "wheel_friction_spread", "variants")
+"""[physics] keys that only the wheeled robot reads (left out of the gantry's cache key,
+so that its calibrations, and the numbers that come from them, stay as they were)."""
+
+
 def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
     """Hex digest identifying a calibration: floor, physics parameters, robot MJCF bytes,
     MuJoCo version and the calibration code version (threads and cache do not count)."""
-    xml = Path(params.robot_xml) if params.robot_xml else ROBOT_XML
+    wheeled = params.robot == "wheeled"
+    xml = Path(params.robot_xml) if params.robot_xml else WHEELED_XML if wheeled else ROBOT_XML
     try:
         robot = hashlib.sha256(xml.read_bytes()).hexdigest()
     except OSError:
         robot = str(xml)
     g = floor.grid
-    doc = {"floor": [g.rows, g.cols, g.cell_size, list(floor.obstacles), list(floor.shelves),
-                     floor.slip],
-           "physics": {k: v for k, v in vars(params).items() if k not in ("threads", "cache")},
-           "samples": samples, "robot": robot, "mujoco": mujoco.__version__, "version": VERSION}
+    floor_doc = [g.rows, g.cols, g.cell_size, list(floor.obstacles), list(floor.shelves),
+                 "-" if wheeled else floor.slip]  # the wheeled robot does not draw slips
+    skip = {"threads", "cache"} | ({"disturbance"} if wheeled else set(WHEELED_ONLY))
+    physics = {k: v for k, v in vars(params).items() if k not in skip}
+    if wheeled:  # the floor's friction decides; the gantry never touches the floor
+        floor_doc.append([float(mu) for mu in floor.cell_friction])
+    doc = {"floor": floor_doc, "physics": physics, "samples": samples, "robot": robot,
+           "mujoco": mujoco.__version__, "version": VERSION}
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
@@ -217,7 +262,7 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
             cells.append(members[np.arange(samples) % len(members)])
             actions.append(np.full(samples, a))
     cells, actions = np.concatenate(cells), np.concatenate(actions)
-    pf = PhysicsFloor(floor, params, n_robots=1)
+    pf = physics_floor(floor, params, n_robots=1)
     end = np.empty_like(cells)
     chunk = 4096
     bar = None
@@ -234,7 +279,7 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
         bar.close()
     counts = np.zeros((floor.n, N_ACTIONS, floor.n), dtype=np.int64)
     np.add.at(counts, (cells, actions, end), 1)
-    T = spread(floor, class_counts(floor, counts)[0])
+    T = spread(floor, class_counts(floor, fold_to_slots(floor, counts))[0])
     if use_cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         with atomic_path(path) as tmp, open(tmp, "wb") as fh:
@@ -283,10 +328,12 @@ def calibration_table(floor: Floor, counts: np.ndarray, *, moves_only: bool = Fa
     """A plain-text table of the measured outcome rates per (class, action) with 95%
     intervals and the nominal model's rate in brackets; '*' marks a nominal rate outside
     the interval.  moves_only drops the Stay rows."""
-    head = (f"{'class':<22} {'cells':>5} {'action':<6} {'n':>5}  "
+    rows = calibration_rows(floor, counts)
+    w = max([22] + [len(r["class"]) for r in rows])
+    head = (f"{'class':<{w}} {'cells':>5} {'action':<6} {'n':>5}  "
             + "  ".join(f"{o:^27}" for o in OUTCOMES[:4]) + f"  {'other':>5}")
     lines = [head, "-" * len(head)]
-    for row in calibration_rows(floor, counts):
+    for row in rows:
         if moves_only and row["action"] == ACTIONS[STAY]:
             continue
         cols = []
@@ -296,6 +343,6 @@ def calibration_table(floor: Floor, counts: np.ndarray, *, moves_only: bool = Fa
             cols.append(f"{r['rate']:.3f} [{r['lo']:.3f},{r['hi']:.3f}]({r['nominal']:.2f}){flag}"
                         .rjust(27))
         other = round(row["other"]["rate"] * row["n"]) if row["n"] else 0
-        lines.append(f"{row['class']:<22} {row['cells']:>5} {row['action']:<6} {row['n']:>5}  "
+        lines.append(f"{row['class']:<{w}} {row['cells']:>5} {row['action']:<6} {row['n']:>5}  "
                      + "  ".join(cols) + f"  {other:>5}")
     return "\n".join(lines)

@@ -27,7 +27,11 @@ __all__ = ["MODELS", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "PhysicsParams", "
 MODELS = Path(str(resources.files("proactive.models")))
 """The bundled MJCF folder (package data; an installed wheel unpacks it to disk)."""
 ROBOT_XML = MODELS / "robot.xml"
-"""The bundled robot model."""
+"""The bundled gantry robot (physics.robot = "gantry")."""
+WHEELED_XML = MODELS / "wheeled.xml"
+"""The bundled wheeled robot (physics.robot = "wheeled")."""
+WHEEL_CONTACT = 2
+"""Contact bit of the wheels: the floor and its patches have it as conaffinity."""
 
 ROBOT2_RGB = (0.95, 0.55, 0.1)
 """The shell colour of models/robot.xml (orange), which robot2 keeps."""
@@ -114,12 +118,15 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     grid, h = floor.grid, floor.grid.cell_size
     width, depth = grid.cols * h, grid.rows * h
     xml = robot_xml if robot_xml else p.robot_xml
-    key = "physics.robot_xml" if xml else "models/robot.xml"
+    wheeled = p.robot == "wheeled"
+    default = WHEELED_XML if wheeled else ROBOT_XML
+    key = "physics.robot_xml" if xml else f"models/{default.name}"
+    xml = xml or str(default)
     robot = load_robot(xml, key)
     try:  # on its own first: copy and attach silently drop elements that do not resolve
         robot.compile()
     except Exception as err:
-        raise PhysicsModelError(key, f"robot MJCF {xml or ROBOT_XML} does not compile: "
+        raise PhysicsModelError(key, f"robot MJCF {xml} does not compile: "
                                 f"{_first_line(err)}") from None
     names = ("robot2",) if n_robots == 1 else ("robot1", "robot2")
     if n_robots not in (1, 2):
@@ -150,7 +157,7 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
         key_f = "floor.cols" if width >= depth else "floor.rows"
         raise PhysicsModelError(key_f, f"the floor is {width:g} x {depth:g} m but the robot's "
                                 f"drive reaches only +-{reach:g} m from its home cell "
-                                f"(position ctrlrange in {xml or ROBOT_XML})")
+                                f"(position ctrlrange in {xml})")
 
     spec = mujoco.MjSpec()
     spec.modelname = "factory_floor"
@@ -178,8 +185,21 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     spec.add_material(name="goal", rgba=[0.1, 0.7, 0.25, 1])
     world.add_light(name="sun", pos=[width / 2, depth / 2, 3 + max(width, depth)],
                     dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    # the wheels touch the floor (the gantry never does): the floor's and the patches'
+    # friction decide (priority over the wheels' own); a patch is a tile 1 mm proud of
+    # the plane, so a wheel on it touches the tile alone
+    touch = WHEEL_CONTACT if wheeled else 0
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
-                   material="cells", contype=0, conaffinity=0)
+                   material="cells", contype=0, conaffinity=touch, priority=1,
+                   friction=[floor.friction, 0.005, 0.0001])
+    for i, patch in enumerate(floor.patches):
+        rgba = [0.08, 0.1, 0.22, 0.85] if patch.friction < 0.3 else [0.3, 0.45, 0.75, 0.6]
+        for c in patch.cells:
+            x, y = grid.to_xy(c)
+            world.add_geom(name=f"patch_{i}_{c}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                           pos=[x, y, 0.0005], size=[h / 2, h / 2, 0.0005], rgba=rgba,
+                           contype=0, conaffinity=touch, priority=2, group=1,
+                           friction=[patch.friction, 0.005, 0.0001])
     wall_h, thick = 0.5 * h * 2, 0.2 * h
     for name, pos, size in (
             ("wall_north", [width / 2, depth + thick, wall_h / 2], [width / 2 + 2 * thick, thick]),

@@ -37,6 +37,18 @@ class Floor:
     """Optional measured T (n, 5, n) (e.g. a physics calibration) replacing Table 2.1.
 
     Its outcomes must be nominal neighbours (or Stay); sinks and shelves stay absorbing."""
+    friction: float = 1.0
+    """Wheel-floor friction of every cell outside the patches (the wheeled robot)."""
+    patches: tuple = ()
+    """proactive.config.Patch: cells with their own friction (oil, wet)."""
+
+    @cached_property
+    def cell_friction(self) -> np.ndarray:
+        """(n,) the wheel-floor friction of every cell."""
+        mu = np.full(self.n, float(self.friction))
+        for p in self.patches:
+            mu[list(p.cells)] = p.friction
+        return mu
 
     @property
     def n(self) -> int:
@@ -175,4 +187,4 @@ def _first_slots(nb: np.ndarray) -> np.ndarray:
 def make_floor(cfg) -> Floor:
     """The discrete floor of a scenario's [floor] section (proactive.config.Floor)."""
     return Floor(Grid(cfg.rows, cfg.cols, cfg.cell_size), tuple(cfg.obstacles),
-                 tuple(cfg.shelves), cfg.slip)
+                 tuple(cfg.shelves), cfg.slip, friction=cfg.friction, patches=tuple(cfg.patches))

@@ -39,6 +39,7 @@ from proactive.sim.composition import (
     ROBOT1_RGB,
     ROBOT2_RGB,
     ROBOT_XML,
+    WHEELED_XML,
     PhysicsParams,
     _first_line,
     compose,
@@ -51,9 +52,9 @@ from proactive.sim.grid import EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST, XY
 from proactive.sim.motion import Floor
 from proactive.sim.physics_rollouts import Rollouts, _same_or_swap
 
-__all__ = ["LEFT", "MODELS", "RIGHT", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "PhysicsBlowUp",
-           "PhysicsFloor", "PhysicsModelError", "PhysicsParams", "StepResult", "compose",
-           "home_cells", "load_robot", "physics_params"]
+__all__ = ["LEFT", "MODELS", "RIGHT", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "WHEELED_XML",
+           "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError", "PhysicsParams", "StepResult",
+           "compose", "home_cells", "load_robot", "physics_params"]
 
 LEFT = np.array([STAY, WEST, EAST, NORTH, SOUTH])
 """The action to the left of each action (facing the move); Stay for Stay."""

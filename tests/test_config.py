@@ -434,3 +434,34 @@ def test_the_readme_lists_every_key_with_its_default_and_doc():
     from tests.helpers import ROOT
 
     assert keys_markdown() in (ROOT / "README.md").read_text()
+
+
+@pytest.mark.parametrize("patches, words", [
+    ([{"cells": [9], "friction": 0.05}], ["patch 1: cells", "off the floor"]),
+    ([{"cells": [4], "friction": 0}], ["patch 1: friction", "> 0"]),
+    ([{"cells": [4]}], ["patch 1: missing friction"]),
+    ([{"cells": [4], "friction": 1, "colour": "red"}], ["unknown key 'colour'"]),
+    ([{"cells": [4], "friction": 1}, {"cells": [5, 4], "friction": 2}],
+     ["cell 4 is in patch 1 and patch 2"]),
+    (3, ["array of tables"]),
+])
+def test_floor_patches_are_validated(patches, words):
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3, "patches": patches}})
+    assert_one_line(err.value, "<dict>", "floor.patches", *words)
+
+
+def test_floor_patches_round_trip_and_refuse_shelves():
+    raw = {"floor": {"rows": 3, "cols": 3, "friction": 0.9,
+                     "patches": [{"cells": [4, 5], "friction": 0.05, "label": "oil"},
+                                 {"cells": [0], "friction": 0.4}]}}
+    sc = scenario_from_dict(raw)
+    assert [p.label for p in sc.floor.patches] == ["oil", "patch"]
+    assert scenario_from_dict(tomllib.loads(scenario_to_toml(sc))) == sc
+    from proactive.planner.world import make_floor
+
+    mu = make_floor(sc.floor).cell_friction
+    assert mu[4] == mu[5] == 0.05 and mu[0] == 0.4 and mu[1] == 0.9
+    raw["floor"]["shelves"] = [5]
+    with pytest.raises(ScenarioError, match="cell 5 of patch 'oil' is a shelf"):
+        scenario_from_dict(raw)

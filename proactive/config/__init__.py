@@ -20,7 +20,7 @@ Cells are row-major with cell 0 the north-west corner; actions are ordered
 
 from proactive.config.docs import keys_markdown
 from proactive.config.errors import CODE, ScenarioError
-from proactive.config.fields import Parser
+from proactive.config.fields import Parser, Patch
 from proactive.config.files import apply_overrides, load_scenario, scenario_to_toml
 from proactive.config.scenario import Scenario, resolve_kernels, scenario_from_dict
 from proactive.config.sections import (
@@ -34,6 +34,7 @@ from proactive.config.sections import (
     PLANNERS,
     POLICIES,
     PRIOR_WIDTHS,
+    ROBOTS,
     SECTIONS,
     Floor,
     Inference,
@@ -46,7 +47,7 @@ from proactive.config.sections import (
 __all__ = [
     "ALGORITHMS", "BACKENDS", "BONUSES", "CODE", "ESTIMATORS", "EXPLORATIONS", "Floor",
     "Inference", "LIKELIHOODS", "Loop", "N_ACTIONS", "PLANNERS", "POLICIES", "PRIOR_WIDTHS",
-    "Parser", "Physics", "Robot1", "Robot2", "SECTIONS", "Scenario", "ScenarioError",
-    "apply_overrides", "keys_markdown", "load_scenario", "resolve_kernels",
+    "Parser", "Patch", "Physics", "ROBOTS", "Robot1", "Robot2", "SECTIONS", "Scenario",
+    "ScenarioError", "apply_overrides", "keys_markdown", "load_scenario", "resolve_kernels",
     "scenario_from_dict", "scenario_to_toml",
 ]

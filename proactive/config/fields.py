@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable
-from dataclasses import MISSING, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from typing import Any
 
 from proactive.config.errors import CODE, ScenarioError
@@ -152,6 +152,54 @@ def _cells(nonempty: bool = False) -> Parser:
             seen.add(c)
         return tuple(int(c) for c in v)
     return parse
+
+
+@dataclass(frozen=True)
+class Patch:
+    """Cells of the floor with their own friction (oil, wet): ``[[floor.patches]]``."""
+
+    cells: tuple[int, ...]
+    """The patch's cells (not shelves)."""
+    friction: float
+    """Coefficient of friction between a wheel and the patch, > 0."""
+    label: str = "patch"
+    """What it is, for plots and replays ("oil", "wet", ...)."""
+
+
+_PATCH_KEYS = ("cells", "friction", "label")
+
+
+def _patches(v, env):
+    """[[floor.patches]]: an array of tables {cells, friction, label?} (or Patch objects);
+    no cell in two patches."""
+    if not _is_list(v):
+        raise _Bad(f"must be an array of tables ([[floor.patches]]), got {_show(v)}")
+    out, seen = [], {}
+    for i, p in enumerate(v, start=1):
+        if isinstance(p, Patch):
+            p = {"cells": p.cells, "friction": p.friction, "label": p.label}
+        if not isinstance(p, dict):
+            raise _Bad(f"patch {i} must be a table with cells and friction, got {_show(p)}")
+        unknown = [k for k in p if k not in _PATCH_KEYS]
+        if unknown:
+            raise _Bad(f"patch {i}: unknown key {unknown[0]!r} (keys: {', '.join(_PATCH_KEYS)})")
+        for key in ("cells", "friction"):
+            if key not in p:
+                raise _Bad(f"patch {i}: missing {key}")
+        parsed = {}
+        for key, parse in (("cells", _cells(nonempty=True)), ("friction", _number(gt=0)),
+                           ("label", _text)):
+            try:
+                parsed[key] = parse(p.get(key, "patch"), env)
+            except _Bad as err:
+                raise _Bad(f"patch {i}: {key} {err}") from None
+        cells, friction, label = parsed["cells"], parsed["friction"], parsed["label"]
+        for c in cells:
+            if c in seen:
+                raise _Bad(f"cell {c} is in patch {seen[c]} and patch {i}")
+            seen[c] = i
+        out.append(Patch(cells, float(friction), label))
+    return tuple(out)
 
 
 def _word_or(word: str, accepts: Callable[[Any], bool], parse: Parser, what: str) -> Parser:

@@ -144,13 +144,20 @@ def scenario_to_toml(s: Scenario) -> str:
         if obj is None:
             continue
         out += ["", f"[{section}]"]
+        tables = []
         for key in _SPECS[type(obj)]:
             v = getattr(obj, key)
             if v is None:
                 continue
-            if section == "robot2" and key == "theta":  # one row of 5 weights per kernel
+            if section == "floor" and key == "patches":  # arrays of tables come last
+                tables += [["", "[[floor.patches]]", f"cells = {_toml_value(p.cells)}",
+                            f"friction = {_toml_value(p.friction)}",
+                            f"label = {_toml_value(p.label)}"] for p in v]
+            elif section == "robot2" and key == "theta":  # one row of 5 weights per kernel
                 rows = [v[i:i + N_ACTIONS] for i in range(0, len(v), N_ACTIONS)]
                 out.append("theta = [\n" + "".join(f"  {_toml_value(r)},\n" for r in rows) + "]")
             else:
                 out.append(f"{key} = {_toml_value(v)}")
+        for table in tables:
+            out += table
     return "\n".join(out) + "\n"

@@ -4,6 +4,7 @@ order; built from a dict (a parsed TOML file) with one-line errors and "did you 
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
@@ -22,6 +23,13 @@ from proactive.config.sections import (
     Robot1,
     Robot2,
 )
+
+MAX_ACCELERATION = 2.0
+"""m/s^2: the most a wheeled move's reference path asks of the base."""
+MIN_JERK_PEAK = 10 / math.sqrt(3)
+"""Peak acceleration of a minimum-jerk path of length d in time T, in units of d / T^2."""
+DRIVE_FRACTION = 0.65
+"""The drive phase's share of a move (sim.controller: DRIVE_END - DEPART)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -133,6 +141,11 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
     if len(f.obstacles) + len(f.shelves) >= f.n:
         raise ScenarioError(file, "floor.obstacles", "every cell is an obstacle or a shelf; "
                             "at least one must be free")
+    for p in f.patches:
+        shelf = sorted(set(p.cells) & set(f.shelves))
+        if shelf:
+            raise ScenarioError(file, "floor.patches", f"cell {shelf[0]} of patch "
+                                f"{p.label!r} is a shelf")
     _free(file, "robot2.goal", r2.goal, f, filled)
     if isinstance(r2.start, int):
         _free(file, "robot2.start", r2.start, f, filled)
@@ -174,6 +187,17 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
     if ph.timestep > ph.move_time / 20:
         raise ScenarioError(file, "physics.timestep", f"must be at most move_time / 20 = "
                             f"{ph.move_time / 20!r} (a move needs 20 steps), got {ph.timestep!r}")
+    if ph.robot == "wheeled":
+        if loop.backend == "physics":
+            raise ScenarioError(file, "physics.robot", 'the wheeled robot calibrates the motion '
+                                'model (proactive calibrate) but does not yet run loops; use '
+                                'robot = "gantry" with loop.backend = "physics"')
+        need = math.sqrt(MIN_JERK_PEAK * f.cell_size / MAX_ACCELERATION) / DRIVE_FRACTION
+        if ph.move_time < need:
+            raise ScenarioError(file, "physics.move_time", f"the wheeled robot needs at least "
+                                f"{need:.3g} s per move on cells of {f.cell_size:g} m (its "
+                                f"peak acceleration is at most {MAX_ACCELERATION:g} m/s^2), "
+                                f"got {ph.move_time!r}")
     if ph.frame_rate * ph.timestep > 1:
         raise ScenarioError(file, "physics.frame_rate", f"must be at most 1 / timestep = "
                             f"{1 / ph.timestep!r} Hz (one frame per physics step), "

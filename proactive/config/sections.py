@@ -21,6 +21,7 @@ from proactive.config.fields import (
     _integer,
     _number,
     _number_or,
+    _patches,
     _Section,
     _spec,
     _text,
@@ -44,6 +45,9 @@ ALGORITHMS = ("single", "update", "multi", "batch")
 
 
 BACKENDS = ("discrete", "physics")
+
+
+ROBOTS = ("gantry", "wheeled")
 
 
 BONUSES = ("thesis", "info", "variance")
@@ -74,9 +78,17 @@ class Floor(_Section):
     shelves: tuple[int, ...] = _spec(_cells(), ())
     """Blocking cells: a move into one is a Stay; never occupied."""
     slip: float = _spec(_number(ge=0, le=1), 0.2)
-    """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2)."""
+    """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2); the
+    wheeled robot does not use it (its slips come from the floor's friction)."""
     cell_size: float = _spec(_POSITIVE, 0.5)
     """Side of one cell in metres (physics backend), > 0."""
+    friction: float = _spec(_POSITIVE, 1.0)
+    """Coefficient of friction between a wheel and the floor, > 0 (physics.robot = "wheeled";
+    the gantry never touches the floor)."""
+    patches: tuple = _spec(_patches, ())
+    """[[floor.patches]] tables: ``cells``, ``friction`` (> 0) and an optional ``label``:
+    cells with their own friction (oil, wet), drawn in replays and videos; physics only
+    (the wheeled robot slips on them; the gantry does not touch the floor)."""
 
     @property
     def n(self) -> int:
@@ -270,7 +282,22 @@ class Physics(_Section):
     """Folder of cached calibrations (keyed by a hash of floor and physics); "" disables."""
     robot_xml: str = _spec(_text, "")
     """The robot MJCF (a path; relative paths start at the working directory); "" is the
-    bundled models/robot.xml."""
+    bundled model of ``robot``."""
+    robot: str = _spec(_choice(*ROBOTS), "gantry")
+    """gantry (models/robot.xml: a holonomic base on slide joints above the floor; slips
+    are drawn with probability floor.slip) | wheeled (models/wheeled.xml: a free chassis
+    on four steered wheels in contact with the floor; slips come from the floor's
+    friction and a slowly varying disturbance, and floor.slip and disturbance are
+    ignored; so far it calibrates the motion model, proactive calibrate, and runs no
+    loops)."""
+    payload: float = _spec(_NONNEG, 2.0)
+    """wheeled: the most payload (kg) a move carries; each of the ``variants`` models
+    carries an even share of 0 .. payload, >= 0."""
+    wheel_friction_spread: float = _spec(_number(ge=0, lt=1), 0.2)
+    """wheeled: the variants' tyres scale every floor friction by factors spread evenly
+    over 1 +- this, in [0, 1)."""
+    variants: int = _spec(_COUNT, 8)
+    """wheeled: model variants (payload, tyre) in the fixed pool a move draws from, >= 1."""
 
 
 _SECTION_TYPES: dict[str, type] = {

@@ -70,3 +70,14 @@ def test_floor_too_large_for_the_robot_model_exits_2(tmp_path):
     r = proactive("calibrate", sc, "--out", tmp_path / "out")
     assert r.returncode == 2, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "floor.cols" in r.stderr
+
+
+def test_calibrate_the_wheeled_robot_on_an_oil_patch(tmp_path):
+    sc = _write(tmp_path, "[floor]\nrows = 3\ncols = 3\n[[floor.patches]]\ncells = [4]\n"
+                "friction = 0.05\nlabel = \"oil\"\n[physics]\nrobot = \"wheeled\"\n"
+                "move_time = 2.0\ncalibration_samples = 6\ncache = \"\"\n", "oil.toml")
+    r = proactive("calibrate", sc, "--out", tmp_path / "cal")
+    assert r.returncode == 0, r.stderr
+    assert "interior, mu 0.05" in r.stdout  # the oil cell is a class of its own
+    with np.load(tmp_path / "cal" / "calibration.npz") as z:
+        assert z["T"].shape == (9, 5, 9) and np.allclose(z["T"].sum(axis=2), 1)

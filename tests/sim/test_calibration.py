@@ -93,7 +93,7 @@ def test_calibrations_are_cached_by_floor_and_physics(tmp_path, monkeypatch):
 
     def no_physics(*args, **kwargs):
         raise AssertionError("recalibrated although cached")
-    monkeypatch.setattr(calibration, "PhysicsFloor", no_physics)
+    monkeypatch.setattr(calibration, "physics_floor", no_physics)
     T2, counts2 = calibrate(floor, FAST, samples=4, cache=tmp_path)
     np.testing.assert_array_equal(T, T2)
     np.testing.assert_array_equal(counts, counts2)

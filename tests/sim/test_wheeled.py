@@ -1,0 +1,97 @@
+"""The wheeled robot (sim/wheeled.py): slips come from the floor's friction, not a draw."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from proactive.config import ScenarioError, scenario_from_dict  # noqa: E402
+from proactive.planner.world import make_floor  # noqa: E402
+from proactive.sim.calibration import calibrate, categorise, fold_to_slots, wilson  # noqa: E402
+from proactive.sim.grid import EAST, NORTH  # noqa: E402
+from proactive.sim.wheeled import WheeledFloor  # noqa: E402
+
+OIL = 12  # the centre of a 5x5 floor
+
+
+def scenario(**floor):
+    return scenario_from_dict({"floor": {"rows": 5, "cols": 5, "slip": 0.0, **floor},
+                          "physics": {"robot": "wheeled", "move_time": 2.0, "threads": 1,
+                                      "cache": ""}})
+
+
+@pytest.fixture(scope="module")
+def oily():
+    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05, "label": "oil"}])
+    return WheeledFloor(make_floor(sc.floor), sc.physics, n_robots=1)
+
+
+def moves(wf, cell, action, count=100, seed=0):
+    end, _ = wf.sample_moves(np.full((count, 1), cell), np.full((count, 1), action),
+                             np.random.default_rng(seed))
+    return end[:, 0]
+
+
+def test_dry_moves_arrive_and_oil_lowers_that(oily):
+    nb = oily.floor.neighbours
+    dry = [moves(oily, 6, a) == nb[6, a] for a in (EAST, NORTH)]  # 6 -> 7 and 6 -> 1: dry
+    assert all(d.mean() >= 0.99 for d in dry)
+    oil = moves(oily, OIL, EAST) == nb[OIL, EAST]
+    lo_dry, _ = wilson(sum(d.sum() for d in dry), 2 * len(dry[0]))
+    _, hi_oil = wilson(oil.sum(), len(oil))
+    assert hi_oil < lo_dry, (oil.mean(), [d.mean() for d in dry])
+
+
+def test_same_seed_same_cells_with_one_or_two_threads(oily):
+    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05}])
+    two = WheeledFloor(make_floor(sc.floor), replace(sc.physics, threads=2), n_robots=1)
+    a = moves(oily, OIL, NORTH, 40, seed=3)
+    np.testing.assert_array_equal(a, moves(two, OIL, NORTH, 40, seed=3))
+    np.testing.assert_array_equal(a, moves(oily, OIL, NORTH, 40, seed=3))
+    assert len(set(a.tolist())) > 1  # the oil does scatter them
+
+
+def test_floor_slip_is_not_used():
+    kw = {"patches": [{"cells": [OIL], "friction": 0.05}]}
+    a, b = (calibrate(make_floor(scenario(slip=s, **kw).floor), scenario(**kw).physics,
+                      samples=4) for s in (0.0, 0.3))
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[0], b[0])
+
+
+def test_patches_are_floor_geoms_with_their_friction(oily):
+    m = oily.models[0]
+    import mujoco
+
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"patch_0_{OIL}")
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    assert g >= 0 and m.geom_priority[g] > m.geom_priority[floor]
+    ratio = m.geom_friction[g, 0] / m.geom_friction[floor, 0]
+    assert ratio == pytest.approx(0.05)  # the variant's tyre scales both alike
+    tyres = [mm.geom_friction[floor, 0] for mm in oily.models]
+    assert min(tyres) == pytest.approx(0.8) and max(tyres) == pytest.approx(1.2)
+
+
+def test_outcomes_off_the_slots_fold_to_the_nearest_one():
+    floor = make_floor(scenario().floor)
+    counts = np.zeros((25, 5, 25), dtype=np.int64)
+    counts[12, EAST, 14] = 3  # an overshoot: two cells east
+    counts[12, EAST, 8] = 2  # a diagonal end: north-east
+    counts[12, EAST, 13] = 5
+    out = fold_to_slots(floor, counts)
+    assert out.sum() == counts.sum() and out[12, EAST, 13] == 10  # both nearest the target
+    s, a, s2 = np.nonzero(out)
+    assert (categorise(floor, s, a, s2) < 4).all()
+
+
+def test_wheeled_needs_slow_enough_moves_and_no_loop_yet():
+    with pytest.raises(ScenarioError, match="physics.move_time"):
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "physics": {"robot": "wheeled"}})
+    with pytest.raises(ScenarioError, match="physics.robot"):
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "loop": {"backend": "physics"},
+                       "physics": {"robot": "wheeled", "move_time": 2.0}})
