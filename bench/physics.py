@@ -13,7 +13,11 @@ one process.
     ``physics.threads`` 1 and 2;
 (d) one trial of --scenario with ``loop.backend = "physics"`` (calibration timed on its
     own, into a fresh cache folder), next to the same trial on the discrete backend;
-    skipped, with the reason, when the physics backend is not available.
+    skipped, with the reason, when the physics backend is not available;
+(e) the wheeled robot (``physics.robot = "wheeled"``, 2 s moves) on the same floor:
+    ``rollout_joint`` on --batch trajectories with threads 1 and 2, side by side with the
+    gantry's (c), and (unless --skip-scenario) the calibration of --scenario's floor and
+    one trial of it on the wheeled robot.
 
 Moves are counted where physics ran: a collision ends a trajectory (rollout_joint stops
 simulating it) and the step loop resets after one.  Best of --repeats timings.
@@ -220,7 +224,30 @@ def main(argv=None) -> int:
     if not args.skip_scenario:
         for line in scenario_rows(args):
             print(line, flush=True)
+    for line in wheeled_rows(args, floor, {t: k / s for w, t, k, s in rows
+                                           if w.startswith("(c)")}):
+        print(line, flush=True)
     return 0
+
+
+def wheeled_rows(args, floor: Floor, gantry: dict[int, float]) -> list[str]:
+    """(e): the wheeled robot's joint moves per second next to the gantry's, and (unless
+    --skip-scenario) --scenario's calibration and one trial on it."""
+    from proactive.config import Physics
+    from proactive.sim.wheeled import WheeledFloor
+
+    rows = ["", "| (e) wheeled robot | threads | moves | s | moves/s | gantry's (c) moves/s |",
+            "|---|---|---|---|---|---|"]
+    for t in (1, 2):
+        wf = WheeledFloor(floor, Physics(robot="wheeled", move_time=2.0, threads=t))
+        s, k = best(lambda wf=wf: joint(wf, args.batch, args.length), args.repeats)
+        rows.append(f"| `rollout_joint`, {args.batch} trajectories x {args.length} steps | {t} "
+                    f"| {k} | {s:.3f} | {k / s:,.0f} | {gantry[t]:,.0f} |")
+    if args.skip_scenario:
+        return rows
+    over = ['physics.robot="wheeled"', "physics.move_time=2.0", *args.overrides]
+    args = argparse.Namespace(**{**vars(args), "overrides": over})
+    return rows + [""] + [r.replace("(d)", "(e)") for r in scenario_rows(args)]
 
 
 if __name__ == "__main__":

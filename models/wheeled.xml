@@ -18,8 +18,6 @@
 <mujoco model="wheeled_robot">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.005" integrator="implicitfast"/>
-
   <default>
     <default class="wheeled">
       <default class="steer">

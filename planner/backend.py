@@ -58,14 +58,15 @@ class DiscreteBackend:
 
 
 class PhysicsBackend:
-    """Both robots as MuJoCo bodies executing grid actions (sim.physics.PhysicsFloor)."""
+    """Both robots as MuJoCo bodies executing grid actions (sim.physics.PhysicsFloor, or
+    sim.wheeled.WheeledFloor for physics.robot = "wheeled")."""
 
     name = "physics"
 
     def __init__(self, floor: Floor, physics, goals=(), calibration_seconds: float = 0.0):
-        from proactive.sim.physics import PhysicsFloor
+        from proactive.sim.wheeled import physics_floor
 
-        self.pf = PhysicsFloor(floor, physics, n_robots=2, goals=goals)
+        self.pf = physics_floor(floor, physics, n_robots=2, goals=goals)
         self.calibration_seconds = calibration_seconds
         """Seconds the motion model's calibration took (a cached one: its loading)."""
 

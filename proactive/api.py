@@ -308,7 +308,8 @@ class Plan:
 
 def plan(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None = None, *,
          force: bool = False) -> Plan:
-    """Robot1's plan against robot2's true policy; with ``out``, also plan.npz and summary.json."""
+    """Robot1's plan against robot2's true policy; with ``out``, also plan.npz, summary.json
+    and plan.png (the plan with robot2 at its start, friction patches hatched)."""
     from proactive.planner.multi import plan as plan_against
     from proactive.planner.world import multi_world
     from proactive.runs.folder import atomic_folder, write_summary
@@ -322,7 +323,10 @@ def plan(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None =
     if out is None:
         return Plan(V, pi1, value, info)
     with atomic_folder(out, force=force) as tmp:
+        from proactive.viz.run_plots import plot_plan
+
         np.savez_compressed(tmp / "plan.npz", V=V, pi1=pi1)
+        plot_plan(tmp / "plan.png", sc, pi1)
         write_summary(tmp, {"scenario": sc.name, "seed": sc.seed, "planner": info["planner"],
                             "iterations": info["iterations"], "seconds": info["seconds"],
                             "value_at_start": value})

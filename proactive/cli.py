@@ -169,7 +169,7 @@ def _plan(args, sc: Scenario) -> Path:
     if not args.quiet:
         print(f"{p.info['planner']} plan: {p.info['iterations']} iterations, "
               f"{p.info['seconds']:.3f} s, value at start {p.value:.4f}")
-        print(f"plan: {p.path / 'plan.npz'}")
+        print(f"plan: {p.path / 'plan.npz'} (plot: {p.path / 'plan.png'})")
     return p.path
 
 

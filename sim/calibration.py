@@ -205,6 +205,8 @@ def nominal_per_class(floor: Floor) -> np.ndarray:
 WHEELED_ONLY = ("robot", "payload", "wheel_friction_spread", "variants")
 """[physics] keys that only the wheeled robot reads (left out of the gantry's cache key,
 so that its calibrations, and the numbers that come from them, stay as they were)."""
+LATER = ("cone",)
+"""Keys added later still: left out of the key at their default, for the same reason."""
 
 
 def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
@@ -220,7 +222,8 @@ def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
     floor_doc = [g.rows, g.cols, g.cell_size, list(floor.obstacles), list(floor.shelves),
                  "-" if wheeled else floor.slip]  # the wheeled robot does not draw slips
     skip = {"threads", "cache"} | ({"disturbance"} if wheeled else set(WHEELED_ONLY))
-    physics = {k: v for k, v in vars(params).items() if k not in skip}
+    physics = {k: v for k, v in vars(params).items() if k not in skip
+               and not (k in LATER and v == getattr(type(params)(), k))}
     if wheeled:  # the floor's friction decides; the gantry never touches the floor
         floor_doc.append([float(mu) for mu in floor.cell_friction])
     doc = {"floor": floor_doc, "physics": physics, "samples": samples, "robot": robot,

@@ -164,6 +164,8 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     spec.compiler.degree = False
     spec.option.timestep = p.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    if p.cone == "elliptic":
+        spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.stat.center = [width / 2, depth / 2, 0.0]
     spec.stat.extent = max(width, depth)
     spec.visual.global_.offwidth = 1280

@@ -139,6 +139,9 @@ class FloorParallelEnv(ParallelEnv):
         if None not in self.starts and self.starts[0] == self.starts[1]:
             raise ValueError("the two robots cannot start on the same cell")
         params = dataclasses.replace(physics_params(physics), threads=1)
+        if params.robot != "gantry":
+            raise ValueError('the PettingZoo env steps the gantry robot (physics.robot = '
+                             f'"gantry"), got {params.robot!r}')
         self.physics = PhysicsFloor(floor, params, seed=None, n_robots=2, goals=goals)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []

@@ -127,6 +127,10 @@ class PhysicsFloor(Rollouts):
                                     "x and y")
         self._qx = np.array([m.jnt_qposadr[i] for i in jid["x"]])
         self._qy = np.array([m.jnt_qposadr[i] for i in jid["y"]])
+        yaw = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{r}/yaw")
+                        for r in self.robots])
+        self._has_yaw = yaw >= 0  # a custom robot may lack the yaw hinge
+        self._jadr = {"x": self._qx, "y": self._qy, "yaw": m.jnt_qposadr[yaw[yaw >= 0]]}
         self._act = {}
         for kind in ("x", "y", "x_vel", "y_vel"):
             ids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{r}/{kind}")
@@ -176,20 +180,11 @@ class PhysicsFloor(Rollouts):
         state[:, self._qpos0 + self._qy] += xy[..., 1]
         return state[0] if single else state
 
-    def check_cells(self, cells: np.ndarray) -> np.ndarray:
-        """cells (..., R) as int64, or ValueError if one is off the floor, a shelf, or two
-        robots share a cell."""
-        cells = np.asarray(cells, dtype=np.int64)
-        if cells.shape[-1:] != (self.n_robots,):
-            raise ValueError(f"expected {self.n_robots} cells per row, got shape {cells.shape}")
-        if ((cells < 0) | (cells >= self.floor.n)).any():
-            raise ValueError(f"start cells must be on the floor (0..{self.floor.n - 1})")
-        if self.floor.shelf[cells].any():
-            bad = sorted(set(cells[self.floor.shelf[cells]].tolist()))
-            raise ValueError(f"a start cell is a shelf: {bad}")
-        if self.n_robots == 2 and (cells[..., 0] == cells[..., 1]).any():
-            raise ValueError("the two robots cannot start on the same cell")
-        return cells
+    def pose_qpos(self, qpos: np.ndarray, pose: np.ndarray) -> None:
+        """Write poses (R, 3) (x, y, yaw) into ``qpos`` (a model's, at qpos0 otherwise)."""
+        qpos[self._jadr["x"]] = pose[:, 0] - self.home[:, 0]
+        qpos[self._jadr["y"]] = pose[:, 1] - self.home[:, 1]
+        qpos[self._jadr["yaw"]] = pose[self._has_yaw, 2]
 
     @property
     def qpos(self) -> slice:
@@ -214,10 +209,6 @@ class PhysicsFloor(Rollouts):
     def poses(self) -> np.ndarray:
         """(frames, R, 3) recorded poses (x, y, yaw) since the last reset, at frame_rate."""
         return np.concatenate(self._frames)
-
-    def _still_pose(self, cells: np.ndarray) -> np.ndarray:
-        xy = self.grid.to_xy(cells)
-        return np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1)
 
     # ------------------------------------------------------------------ moves
 

@@ -11,7 +11,28 @@ from proactive.sim.rollout import SingleRollout, policy_rows, sample_categorical
 
 class Rollouts:
     """PhysicsFloor's rollouts: trajectories of one robot or both, and the single moves of
-    calibration.  Mixed into PhysicsFloor, whose ``moves`` they drive."""
+    calibration.  Mixed into PhysicsFloor and WheeledFloor, whose ``moves`` they drive;
+    these need ``floor``, ``grid``, ``n_robots``, ``timeline``, ``frame_every``,
+    ``initial_state`` and ``single``."""
+
+    def check_cells(self, cells: np.ndarray) -> np.ndarray:
+        """cells (..., R) as int64, or ValueError if one is off the floor, a shelf, or two
+        robots share a cell."""
+        cells = np.asarray(cells, dtype=np.int64)
+        if cells.shape[-1:] != (self.n_robots,):
+            raise ValueError(f"expected {self.n_robots} cells per row, got shape {cells.shape}")
+        if ((cells < 0) | (cells >= self.floor.n)).any():
+            raise ValueError(f"start cells must be on the floor (0..{self.floor.n - 1})")
+        if self.floor.shelf[cells].any():
+            bad = sorted(set(cells[self.floor.shelf[cells]].tolist()))
+            raise ValueError(f"a start cell is a shelf: {bad}")
+        if self.n_robots == 2 and (cells[..., 0] == cells[..., 1]).any():
+            raise ValueError("the two robots cannot start on the same cell")
+        return cells
+
+    def _still_pose(self, cells: np.ndarray) -> np.ndarray:
+        xy = self.grid.to_xy(cells)
+        return np.concatenate([xy, np.zeros(xy.shape[:-1] + (1,))], axis=-1)
 
     def _frame_slots(self, length: int) -> tuple[int, np.ndarray]:
         total = self.timeline.total

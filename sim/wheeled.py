@@ -15,9 +15,12 @@ velocity it asks for is the minimum-jerk path's plus a proportional pull onto it
 at 1.2 cells/s), the heading is held at 0; each module steers along its wheel's velocity
 in the chassis frame (turning the short way, reversing the wheel instead of steering more
 than 90 degrees) and its wheel's velocity servo drives it.  In the settle phase the target
-is the centre of the cell the robot is in.  A slowly varying horizontal force (an
-Ornstein-Uhlenbeck process, standard deviation ``physics.noise * max_force``, 0.3 s
-correlation time) stands for the uneven floor and cable drag: on a dry floor the wheels
+is the centre of the nearest of the move's four slots (the intended, left and right
+neighbours and the start cell: the support of Table 2.1) to the cell the robot is in, so
+an overshoot or a diagonal end is driven back onto the model's support.  A slowly
+varying horizontal force (an Ornstein-Uhlenbeck process, standard deviation
+``physics.noise * max_force``, 0.3 s correlation time) stands for the uneven floor and
+cable drag: on a dry floor the wheels
 hold against it, on oil they cannot, so a move may end short, beside or past its target.
 ``floor.slip`` and ``physics.disturbance`` (the gantry's drawn slips) are not used.
 
@@ -26,7 +29,8 @@ same generator gives the same variants, forces, cells and poses bit for bit with
 number of threads.  The end pose is read by :func:`sim.abstraction.read_cells` (the cell
 under the chassis centre; a robot that left the floor, fell through it or tipped over is
 a PhysicsBlowUp; one that ended off a cell centre is counted, not refused: on oil it
-happens).
+happens; one that still ended outside its slots is read as the nearest slot and counted
+in ``folded``).
 """
 
 from __future__ import annotations
@@ -44,6 +48,8 @@ from proactive.sim.abstraction import PhysicsModelError, read_cells
 from proactive.sim.composition import PhysicsParams, _first_line, compose, physics_params
 from proactive.sim.controller import timeline
 from proactive.sim.motion import Floor
+from proactive.sim.physics import LEFT, RIGHT
+from proactive.sim.physics_rollouts import Rollouts
 
 __all__ = ["CONTROL_PERIOD", "WheeledFloor"]
 
@@ -62,13 +68,14 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 
 
-class WheeledFloor:
+class WheeledFloor(Rollouts):
     """A MuJoCo floor for ``floor`` with one or two wheeled robots that execute grid actions.
 
     physics: a scenario's [physics] section (None: defaults; its robot must be "wheeled").
     Attributes: ``models`` (the variants' MjModels), ``model`` (the first), ``robots``
     (names), ``timeline``, ``off_centre`` (moves that ended more than 0.2 cell from a
-    centre, and moves simulated, since construction).
+    centre, and moves simulated, since construction), ``folded`` (moves that ended
+    outside their four slots and were read as the nearest slot, and moves simulated).
     """
 
     def __init__(self, floor: Floor, physics=None, *, n_robots: int = 2,
@@ -77,6 +84,7 @@ class WheeledFloor:
         if p.robot != "wheeled":
             p = replace(p, robot="wheeled")
         self.floor, self.grid, self.params, self.n_robots = floor, floor.grid, p, n_robots
+        self._goals, self._robot_xml, self._single = tuple(goals), robot_xml, None
         self.models = []
         for v in range(p.variants):  # composed afresh: an MjSpec with attachments won't copy
             spec, self.robots = compose(floor, p, n_robots=n_robots, goals=goals,
@@ -84,6 +92,8 @@ class WheeledFloor:
             self.models.append(self._variant(spec, v))
         self.model = m = self.models[0]
         self.timeline = timeline(p.move_time, p.timestep)
+        self.frame_every = max(1, round(1.0 / (p.frame_rate * p.timestep)))
+        self.frame_rate = 1.0 / (self.frame_every * p.timestep)
         self.chunk = max(1, round(CONTROL_PERIOD / p.timestep))
         self.nstate = mujoco.mj_stateSize(m, _STATE)
         self._layout(m)
@@ -91,6 +101,7 @@ class WheeledFloor:
         self._datas = [mujoco.MjData(m) for _ in range(self.nthread)]
         self._roll = mujoco.rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
         self.off_centre = [0, 0]
+        self.folded = [0, 0]
 
     # ------------------------------------------------------------------ the model
 
@@ -147,6 +158,14 @@ class WheeledFloor:
         self.zaxis_adr = np.array([m.sensor_adr[s] for s in zaxis])
         # control columns of the horizontal force on each chassis (R, 2), after the ctrls
         self.xfrc = m.nu + 6 * self.base[:, None] + np.arange(2)
+        self.home = m.qpos0[self.qadr[:, None] + np.arange(2)].copy()  # (R, 2) where attached
+
+    def pose_qpos(self, qpos: np.ndarray, pose: np.ndarray) -> None:
+        """Write poses (R, 3) (x, y, yaw) into ``qpos`` (a model's): the chassis upright at
+        its rest height."""
+        for r, adr in enumerate(self.qadr):
+            x, y, yaw = pose[r]
+            qpos[adr:adr + 7] = [x, y, self.z0[r], math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
 
     def initial_state(self, cells: np.ndarray) -> np.ndarray:
         """(B, nstate) every robot at rest, heading 0, at its cell's centre; cells (B, R)."""
@@ -196,14 +215,38 @@ class WheeledFloor:
         ang = np.where(still, steer_prev, steer_prev + turn)
         return ang, rate
 
+    def _nearest_slot(self, cells, actions, held, now) -> np.ndarray:
+        """(B, R) of the cells a move from ``cells`` by ``actions`` may end in (the intended,
+        left and right neighbours and the start: Table 2.1's support), the one nearest
+        (Manhattan; ties in that order) to the cells ``now``; a held robot's own cell."""
+        nb, g = self.floor.neighbours, self.grid
+        slots = np.stack([nb[cells, actions], nb[cells, LEFT[actions]],
+                          nb[cells, RIGHT[actions]], cells], axis=-1)  # (B, R, 4)
+        r, c = g.to_rc(np.maximum(now, 0))
+        rs, cs = g.to_rc(slots)
+        dist = np.abs(rs - r[..., None]) + np.abs(cs - c[..., None])
+        best = np.take_along_axis(slots, np.argmin(dist, axis=-1)[..., None], -1)[..., 0]
+        return np.where(held if held is not None else False, cells, best)
+
+    def single(self) -> WheeledFloor:
+        """The same floor with one robot (robot2), for single-robot rollouts."""
+        if self.n_robots == 1:
+            return self
+        if self._single is None:
+            self._single = WheeledFloor(self.floor, self.params, n_robots=1, goals=self._goals,
+                                        robot_xml=self._robot_xml)
+        return self._single
+
     def moves(self, state: np.ndarray, cells: np.ndarray, actions: np.ndarray,
-              rng: np.random.Generator, *, held: np.ndarray | None = None) -> dict:
+              rng: np.random.Generator, *, held: np.ndarray | None = None,
+              step0: int = 0) -> dict:
         """One grid move of every robot in B simulations at once.
 
         state (B, nstate), cells and actions (B, R); held (B, R): robots that do not move
-        (sunk).  Returns ``state``, ``cells`` (B, R) after settling, ``contact`` (B,) (the
-        robots touched at some step) and ``off`` (B, R) (distance from the cell centre, in
-        cells).
+        (sunk); step0: physics steps before this move (the frame clock).  Returns
+        ``state``, ``cells`` (B, R) after settling, ``contact`` (B,) (the robots touched
+        at some step), ``off`` (B, R) (distance from the cell centre, in cells) and
+        ``frames`` (B, F, R, 3) the poses at this move's frame times.
         """
         B, R = cells.shape
         h, tl, K = self.grid.cell_size, self.timeline, self.chunk
@@ -222,12 +265,14 @@ class WheeledFloor:
         contact = np.zeros(B, dtype=bool)
         total, t_drive = tl.total, tl.drive * dt
         ctrl = np.zeros((B, m.nu + 6 * m.nbody))
+        frames = []
         for k0 in range(0, total, K):
             t = k0 * dt - tl.depart * dt  # time into the drive phase
             xy, yaw, _ = self._pose(state)
-            if k0 >= tl.depart + tl.drive:  # settle on the centre of the cell it is in
+            if k0 >= tl.depart + tl.drive:  # settle on the nearest of the move's slots
                 if settle_ref is None:
-                    settle_ref = self.grid.to_xy(self.grid.from_xy(xy))
+                    settle_ref = self.grid.to_xy(self._nearest_slot(
+                        cells, actions, held, self.grid.from_xy(xy)))
                 ref, vel = settle_ref, np.zeros_like(xy)
             else:
                 s = min(max(t / t_drive, 0.0), 1.0)
@@ -247,15 +292,24 @@ class WheeledFloor:
             self._roll.rollout(models, self._datas, np.ascontiguousarray(state), control,
                                control_spec=_CONTROL, state=out, sensordata=sens)
             state = out[:, -1].copy()
+            steps = step0 + k0 + 1 + np.arange(n)
+            for j in np.flatnonzero(steps % self.frame_every == 0):
+                fxy, fyaw, _ = self._pose(out[:, j])
+                frames.append(np.concatenate([fxy, fyaw[..., None]], axis=-1))
             if self.contact_adr is not None:
                 contact |= (sens[:, :, self.contact_adr] > 0).any(axis=1)
         xy, yaw, z = self._pose(state)
         up = sens[:, -1][:, self.zaxis_adr[:, None] + np.arange(3)]
         end = read_cells(self.grid, xy, z=z, z0=self.z0, up=up, centred=False)
+        slot = self._nearest_slot(cells, actions, held, end)
+        self.folded[0] += int((slot != end).sum())
+        self.folded[1] += end.size
+        end = slot
         off = np.linalg.norm(xy - self.grid.to_xy(end), axis=-1) / h
         self.off_centre[0] += int((off > 0.2).sum())
         self.off_centre[1] += off.size
-        return {"state": state, "cells": end, "contact": contact, "off": off}
+        frames = np.stack(frames, axis=1) if frames else np.zeros((B, 0, R, 3))
+        return {"state": state, "cells": end, "contact": contact, "off": off, "frames": frames}
 
     def sample_moves(self, cells: np.ndarray, actions: np.ndarray, rng: np.random.Generator
                      ) -> tuple[np.ndarray, np.ndarray]:

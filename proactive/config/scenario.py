@@ -28,6 +28,8 @@ MAX_ACCELERATION = 2.0
 """m/s^2: the most a wheeled move's reference path asks of the base."""
 MIN_JERK_PEAK = 10 / math.sqrt(3)
 """Peak acceleration of a minimum-jerk path of length d in time T, in units of d / T^2."""
+WHEELED_MAX_TIMESTEP = 0.005
+"""s: the wheeled robot's rates agree within 0.02 between 5 ms and 2.5 ms, not at 10 ms."""
 DRIVE_FRACTION = 0.65
 """The drive phase's share of a move (sim.controller: DRIVE_END - DEPART)."""
 
@@ -188,10 +190,11 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
         raise ScenarioError(file, "physics.timestep", f"must be at most move_time / 20 = "
                             f"{ph.move_time / 20!r} (a move needs 20 steps), got {ph.timestep!r}")
     if ph.robot == "wheeled":
-        if loop.backend == "physics":
-            raise ScenarioError(file, "physics.robot", 'the wheeled robot calibrates the motion '
-                                'model (proactive calibrate) but does not yet run loops; use '
-                                'robot = "gantry" with loop.backend = "physics"')
+        if ph.timestep > WHEELED_MAX_TIMESTEP:
+            raise ScenarioError(file, "physics.timestep", f"the wheeled robot needs at most "
+                                f"{WHEELED_MAX_TIMESTEP:g} s (its wheel contacts on a slippery "
+                                "patch are not resolved at 10 ms: outcome rates move by 0.13; "
+                                f"experiments/wheeled_floor.py), got {ph.timestep!r}")
         need = math.sqrt(MIN_JERK_PEAK * f.cell_size / MAX_ACCELERATION) / DRIVE_FRACTION
         if ph.move_time < need:
             raise ScenarioError(file, "physics.move_time", f"the wheeled robot needs at least "

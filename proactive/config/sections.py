@@ -50,6 +50,9 @@ BACKENDS = ("discrete", "physics")
 ROBOTS = ("gantry", "wheeled")
 
 
+CONES = ("pyramidal", "elliptic")
+
+
 BONUSES = ("thesis", "info", "variance")
 
 
@@ -288,8 +291,7 @@ class Physics(_Section):
     are drawn with probability floor.slip) | wheeled (models/wheeled.xml: a free chassis
     on four steered wheels in contact with the floor; slips come from the floor's
     friction and a slowly varying disturbance, and floor.slip and disturbance are
-    ignored; so far it calibrates the motion model, proactive calibrate, and runs no
-    loops)."""
+    ignored; it needs move_time of about 1.85 s or more on 0.5 m cells)."""
     payload: float = _spec(_NONNEG, 2.0)
     """wheeled: the most payload (kg) a move carries; each of the ``variants`` models
     carries an even share of 0 .. payload, >= 0."""
@@ -298,6 +300,9 @@ class Physics(_Section):
     over 1 +- this, in [0, 1)."""
     variants: int = _spec(_COUNT, 8)
     """wheeled: model variants (payload, tyre) in the fixed pool a move draws from, >= 1."""
+    cone: str = _spec(_choice(*CONES), "pyramidal")
+    """MuJoCo's friction cone: pyramidal (its default) | elliptic (a check that outcome
+    rates are physics, not solver artefacts)."""
 
 
 _SECTION_TYPES: dict[str, type] = {

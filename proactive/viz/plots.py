@@ -50,6 +50,8 @@ ACTION_COLORS: tuple[str, ...] = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#
 DPI = 100
 OBSTACLE_COLOR = (0.85, 0.12, 0.12)
 SHELF_COLOR = (0.3, 0.3, 0.3)
+SLIPPERY_COLOR = (0.55, 0.68, 0.9)
+"""Cells of a friction patch (oil, wet)."""
 GOAL_COLOR = (1.0, 0.88, 0.15)
 HIGHLIGHT_COLOR = (0.68, 0.85, 0.98)
 KERNEL_COLOR = (0.1, 0.3, 0.95)
@@ -199,8 +201,10 @@ def _arrow_polygons(cx: np.ndarray, cy: np.ndarray, direction: np.ndarray,
 
 def _draw_policy(ax: Axes, rows: int, cols: int, pi: np.ndarray, cell_in: float, *,
                  obstacles: Sequence[int], shelves: Sequence[int], goal: int | None,
-                 kernels: Sequence[int], title: str, highlight: int | None) -> None:
-    """Draw policy ``pi`` (n, 5) on a prepared grid axes."""
+                 kernels: Sequence[int], title: str, highlight: int | None,
+                 slippery: Sequence[int] = ()) -> None:
+    """Draw policy ``pi`` (n, 5) on a prepared grid axes; ``slippery`` cells (a friction
+    patch) light blue, hatched."""
     n = rows * cols
     pi = np.asarray(pi, dtype=float)
     if pi.shape != (n, 5):
@@ -217,6 +221,10 @@ def _draw_policy(ax: Axes, rows: int, cols: int, pi: np.ndarray, cell_in: float,
         _fill(ax, h, rows, cols, HIGHLIGHT_COLOR, zorder=1.1)
         if goal is not None and int(goal) == h:  # keep the goal visible as a yellow frame
             _outline(ax, h, rows, cols, GOAL_COLOR, lw=max(1.0, 4 * cell_in), zorder=1.2)
+    for s in _cells(slippery, n, "slippery"):
+        x0, y0 = _xy(s, rows, cols)
+        ax.add_patch(Rectangle((x0, y0), 1, 1, facecolor=SLIPPERY_COLOR, edgecolor="white",
+                               hatch="///", linewidth=0, zorder=1.05))
     for s in obst:
         _fill(ax, s, rows, cols, OBSTACLE_COLOR, zorder=2)
     for s in shel:
@@ -256,26 +264,29 @@ def _draw_policy(ax: Axes, rows: int, cols: int, pi: np.ndarray, cell_in: float,
 
 def plot_policy(path, rows: int, cols: int, pi: np.ndarray, *, obstacles: Sequence[int] = (),
                 shelves: Sequence[int] = (), goal: int | None = None, kernels: Sequence[int] = (),
-                title: str = "", highlight: int | None = None) -> Path:
+                title: str = "", highlight: int | None = None,
+                slippery: Sequence[int] = ()) -> Path:
     """Policy map (Figs 2.1/2.8): ``pi`` has shape (rows*cols, 5), rows summing to 1.
 
-    Obstacles red, shelves dark grey, goal yellow, ``highlight`` light blue. In every free cell
+    Obstacles red, shelves dark grey, goal yellow, ``highlight`` light blue, ``slippery``
+    (friction patch) cells hatched blue. In every free cell
     an arrow per move action (length and alpha proportional to its probability, North up) and a
     black dot whose diameter is proportional to P(Stay); blue rings mark kernel centres.
     """
     return _policy_panels(path, rows, cols, [(pi, title)], obstacles=obstacles,
-                          shelves=shelves, goal=goal, kernels=kernels, highlight=highlight)
+                          shelves=shelves, goal=goal, kernels=kernels, highlight=highlight,
+                          slippery=slippery)
 
 
 def plot_policy_pair(path, rows: int, cols: int, pi_true: np.ndarray, pi_hat: np.ndarray, *,
                      obstacles: Sequence[int] = (), shelves: Sequence[int] = (),
                      goal: int | None = None, kernels: Sequence[int] = (),
                      titles: tuple[str, str] = ("hidden", "inferred"),
-                     highlight: int | None = None) -> Path:
+                     highlight: int | None = None, slippery: Sequence[int] = ()) -> Path:
     """Hidden (left) and inferred (right) policies, each (rows*cols, 5), side by side."""
     return _policy_panels(path, rows, cols, list(zip((pi_true, pi_hat), titles, strict=True)),
                           obstacles=obstacles, shelves=shelves, goal=goal, kernels=kernels,
-                          highlight=highlight)
+                          highlight=highlight, slippery=slippery)
 
 
 def _policy_panels(path, rows: int, cols: int, panels: list, **draw) -> Path:

@@ -15,6 +15,25 @@ from proactive.sim.joint import robot2_given_robot1, shown_cell
 from proactive.viz import plots
 
 
+def slippery_cells(sc: Scenario) -> tuple[int, ...]:
+    """The cells of every friction patch of the scenario's floor."""
+    return tuple(c for patch in sc.floor.patches for c in patch.cells)
+
+
+def plot_plan(path, sc: Scenario, pi1: np.ndarray) -> Path:
+    """Robot1's plan (S, 5) over joint states as its policy over its own cells with robot2
+    held at robot2's start cell (or its goal when it starts anywhere), friction patches
+    hatched."""
+    fl = sc.floor
+    n = fl.n
+    c2 = sc.robot2.start if isinstance(sc.robot2.start, int) else sc.robot2.goal
+    pi = np.array(pi1[:n * n].reshape(n, n, 5)[:, c2])
+    pi[c2] = 0.2  # robot1 is never on robot2's cell
+    return plots.plot_policy(path, fl.rows, fl.cols, pi, obstacles=fl.obstacles,
+                             shelves=fl.shelves, goal=sc.robot1.goal, highlight=c2,
+                             slippery=slippery_cells(sc),
+                             title=f"robot1's plan, robot2 at {c2} (highlighted)")
+
 def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
     w, fl = out.world, out.world.floor
     R, C, n = fl.grid.rows, fl.grid.cols, fl.n
@@ -25,10 +44,12 @@ def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
              f"L1 {out.batches[-1]['l1']:.3f})")
     if not isinstance(w, MultiWorld):
         plots.plot_policy_pair(p / "policy.png", R, C, w.pi2, out.pi_hat, goal=goal, kernels=kern,
-                               titles=("hidden policy of robot2", title), **geo)
+                               titles=("hidden policy of robot2", title), **geo,
+                               slippery=slippery_cells(sc))
         return
     # Fig. 3.3: robot2's policy given robot1's cell, at robot1's start and goal
     cells = {"start": shown_cell(sc.robot1.start, n), "goal": sc.robot1.goal}
+    geo = {**geo, "slippery": slippery_cells(sc)}
     for name, c1 in cells.items():
         pt, ph = robot2_given_robot1(w.pi2, n, c1), robot2_given_robot1(out.pi_hat, n, c1)
         plots.plot_policy_pair(p / f"policy_robot1_at_{name}.png", R, C, pt, ph, goal=goal,

@@ -202,11 +202,6 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     # a 4096-pixel shadow map costs 3x the frame on a software GL; 2048 looks the same here
     model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), 2048)
     data = mujoco.MjData(model)
-    ids = {j: np.array([mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{r}/{j}")
-                        for r in run.robots]) for j in ("x", "y", "yaw")}
-    adr = {j: model.jnt_qposadr[i[i >= 0]] for j, i in ids.items()}  # a robot may lack yaw
-    has_yaw = ids["yaw"] >= 0
-    home = pf.home  # (R, 2) the robots' positions at qpos0: joints are displacements
     cam = _camera(camera, model, run)
     poses = run.poses[trajs]  # (D', F, R, 3)
     if stride < 1:
@@ -227,9 +222,7 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
                        file=sys.stderr, leave=False, delay=1.0)
             for i, pose in zip(index, bar, strict=True):
                 data.qpos[:] = model.qpos0
-                data.qpos[adr["x"]] = pose[:, 0] - home[:, 0]
-                data.qpos[adr["y"]] = pose[:, 1] - home[:, 1]
-                data.qpos[adr["yaw"]] = pose[has_yaw, 2]
+                pf.pose_qpos(data.qpos, pose)
                 mujoco.mj_forward(model, data)
                 if camera == "track":
                     cam.lookat[:2] = pose[-1, :2]  # robot2 (the last robot)

@@ -224,3 +224,4 @@ def test_two_robot_run_and_plan(tmp_path):
     with np.load(tmp_path / "plan" / "plan.npz") as p:
         assert p["V"].shape == (82,) and p["pi1"].shape == (82, 5)
         assert np.allclose(p["pi1"].sum(axis=1), 1)
+    assert (tmp_path / "plan" / "plan.png").is_file()  # the plan drawn, robot2 at its start

@@ -89,9 +89,48 @@ def test_outcomes_off_the_slots_fold_to_the_nearest_one():
     assert (categorise(floor, s, a, s2) < 4).all()
 
 
-def test_wheeled_needs_slow_enough_moves_and_no_loop_yet():
-    with pytest.raises(ScenarioError, match="physics.move_time"):
+def test_the_wheeled_robot_needs_moves_slow_enough_for_2_m_s2():
+    with pytest.raises(ScenarioError, match="physics.move_time: the wheeled robot needs at "
+                                            "least 1.85 s"):
         scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "physics": {"robot": "wheeled"}})
-    with pytest.raises(ScenarioError, match="physics.robot"):
-        scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "loop": {"backend": "physics"},
-                       "physics": {"robot": "wheeled", "move_time": 2.0}})
+    scenario_from_dict({"floor": {"rows": 3, "cols": 3, "cell_size": 0.25},
+                        "physics": {"robot": "wheeled", "move_time": 1.4}})
+    with pytest.raises(ScenarioError, match="physics.timestep: the wheeled robot needs at "
+                                            "most 0.005 s"):
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3},
+                            "physics": {"robot": "wheeled", "move_time": 2.0, "timestep": 0.01}})
+
+
+def test_a_two_robot_run_on_the_wheeled_robot(tmp_path):
+    """A loop runs on the wheeled backend: poses recorded, replay written, a video pose
+    puts each chassis where its recorded pose says."""
+    import json
+
+    import mujoco
+
+    import proactive
+
+    sc = proactive.load_scenario({
+        "floor": {"rows": 3, "cols": 3, "slip": 0.0,
+                  "patches": [{"cells": [4], "friction": 0.05, "label": "oil"}]},
+        "robot2": {"policy": "goal", "goal": 2, "start": 6, "temperature": 0.5},
+        "robot1": {"start": 8, "goal": 0, "planner": "vi"},
+        "inference": {"kernels": [0, 2, 6, 8], "mobile_kernel": True},
+        "loop": {"algorithm": "multi", "batches": 1, "trajectories": 2, "length": 2,
+                 "backend": "physics"},
+        "physics": {"robot": "wheeled", "move_time": 2.0, "calibration_samples": 3,
+                    "cache": "", "threads": 1}})
+    run = proactive.run(sc, tmp_path / "run")
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["backend"] == "physics" and s["timings"]["calibration"] > 0
+    poses = run.trajectories["poses"]
+    assert poses.shape[0] == 2 and poses.shape[2:] == (2, 3) and np.isfinite(poses).all()
+    assert (tmp_path / "run" / "replay.html").is_file()
+    from proactive.viz.replay import load_run
+
+    pf = load_run(tmp_path / "run").physics
+    assert isinstance(pf, WheeledFloor)
+    data = mujoco.MjData(pf.model)
+    pf.pose_qpos(data.qpos, poses[1, -1])
+    mujoco.mj_forward(pf.model, data)
+    np.testing.assert_allclose(data.xpos[pf.base][:, :2], poses[1, -1, :, :2], atol=1e-9)

@@ -300,3 +300,16 @@ def test_robot2_given_robot1_slices_the_joint_policy():
     got = robot2_given_robot1(pi, n, 1)
     assert np.array_equal(got[[0, 2]], pi[[3, 5]]) and np.allclose(got[1], 0.2)
     assert shown_cell(4, n * n) == 4 and shown_cell("uniform", n * n) == n * n - 1
+
+
+def test_friction_patches_are_drawn_on_policy_plots(tmp_path):
+    pi = np.full((9, 5), 0.2)
+    a = mpimg.imread(P.plot_policy(tmp_path / "a.png", 3, 3, pi))
+    b = mpimg.imread(P.plot_policy(tmp_path / "b.png", 3, 3, pi, slippery=[4]))
+    assert a.shape == b.shape
+    diff = np.abs(a[..., :3] - b[..., :3]).sum(axis=-1) > 0.1
+    rows, cols = np.nonzero(diff)
+    h, w = diff.shape
+    # the change lies in the middle third of the picture: cell 4 of the 3x3 floor
+    assert diff.mean() > 0.01
+    assert h / 4 < rows.mean() < 3 * h / 4 and w / 4 < cols.mean() < 3 * w / 4

@@ -74,7 +74,8 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     from proactive.config import load_scenario
     from proactive.planner.world import make_floor
     from proactive.sim.abstraction import PhysicsModelError
-    from proactive.sim.physics import PhysicsFloor, physics_params
+    from proactive.sim.physics import physics_params
+    from proactive.sim.wheeled import physics_floor
 
     folder = Path(run_dir)
     if not folder.is_dir():
@@ -139,7 +140,7 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)
                   if g is not None)
     try:
-        pf = PhysicsFloor(floor, replace(physics_params(sc.physics), threads=1),
+        pf = physics_floor(floor, replace(physics_params(sc.physics), threads=1),
                           n_robots=R, goals=goals)
     except PhysicsModelError as err:
         raise ScenarioError(str(folder / "scenario.toml"), err.key, err.problem) from None
