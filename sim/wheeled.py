@@ -126,19 +126,15 @@ class WheeledFloor(Rollouts):
 
     def _layout(self, m: mujoco.MjModel) -> None:
         """Addresses of each robot's free joint, base, modules and actuators."""
-        def jid(name: str) -> int:
-            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)
+        def find(kind: str, name: str) -> int:
+            i = mujoco.mj_name2id(m, getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper()}"), name)
             if i < 0:
                 raise PhysicsModelError("physics.robot_xml", f"the wheeled robot has no "
-                                        f"joint {name!r}")
+                                        f"{kind} {name!r}")
             return i
 
-        def aid(name: str) -> int:
-            i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-            if i < 0:
-                raise PhysicsModelError("physics.robot_xml", f"the wheeled robot has no "
-                                        f"actuator {name!r}")
-            return i
+        jid = lambda name: find("joint", name)  # noqa: E731
+        aid = lambda name: find("actuator", name)  # noqa: E731
 
         root = [jid(f"{r}/root") for r in self.robots]
         self.qadr = np.array([m.jnt_qposadr[j] for j in root])  # x y z qw qx qy qz
@@ -310,17 +306,6 @@ class WheeledFloor(Rollouts):
         self.off_centre[1] += off.size
         frames = np.stack(frames, axis=1) if frames else np.zeros((B, 0, R, 3))
         return {"state": state, "cells": end, "contact": contact, "off": off, "frames": frames}
-
-    def sample_moves(self, cells: np.ndarray, actions: np.ndarray, rng: np.random.Generator
-                     ) -> tuple[np.ndarray, np.ndarray]:
-        """One move from rest in each of B fresh simulations (calibration).
-
-        cells, actions: (B, R).  Returns the end cells (B, R) and contact (B,).
-        """
-        cells = np.asarray(cells, dtype=np.int64).reshape(-1, self.n_robots)
-        res = self.moves(self.initial_state(cells), cells, actions.reshape(cells.shape), rng,
-                         held=self.floor.sink[cells])
-        return res["cells"], res["contact"]
 
 
 def physics_floor(floor: Floor, physics: PhysicsParams | None = None, **kw):
