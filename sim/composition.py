@@ -226,6 +226,9 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
         world.add_geom(name=f"goal_{i}_{c}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                        pos=[x, y, 0.003], size=[0.3 * h, 0.003, 0], material="goal",
                        contype=0, conaffinity=0, group=1)
+    robot.option.timestep = spec.option.timestep  # the floor's options win; say so quietly
+    robot.option.integrator = spec.option.integrator
+    robot.option.cone = spec.option.cone
     for name, home in zip(names, home_cells(floor, n_robots), strict=True):
         x, y = grid.to_xy(home)
         frame = world.add_frame(name=f"{name}_home", pos=[x, y, 0.0])
