@@ -69,6 +69,8 @@ regret)
     sweep regret-$s scenarios/$s.toml --trials 50 --arms $A
   done
   .venv/bin/python experiments/ceiling.py --trials 50 --workers "$W" > "$OUT/../ceiling.md"
-  .venv/bin/python experiments/gaps.py > "$OUT/../gaps.md" ;;
+  .venv/bin/python experiments/gaps.py > "$OUT/../gaps.md"
+  .venv/bin/python experiments/oracle_goals.py > "$OUT/../oracle_goals.md"
+  sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
