@@ -14,10 +14,11 @@ one process.
 (d) one trial of --scenario with ``loop.backend = "physics"`` (calibration timed on its
     own, into a fresh cache folder), next to the same trial on the discrete backend;
     skipped, with the reason, when the physics backend is not available;
-(e) the wheeled robot (``physics.robot = "wheeled"``, 2 s moves) on the same floor:
-    ``rollout_joint`` on --batch trajectories with threads 1 and 2, side by side with the
-    gantry's (c), and (unless --skip-scenario) the calibration of --scenario's floor and
-    one trial of it on the wheeled robot.
+(e) the wheeled robot (``physics.robot = "wheeled"``, 2 s moves) and the differential
+    drive (``"diffdrive"``, 3 s moves) on the same floor: ``rollout_joint`` on --batch
+    trajectories with threads 1 and 2, side by side with the gantry's (c), and (unless
+    --skip-scenario) the calibration of --scenario's floor and one trial of it on the
+    wheeled robot.
 
 Moves are counted where physics ran: a collision ends a trajectory (rollout_joint stops
 simulating it) and the step loop resets after one.  Best of --repeats timings.
@@ -231,18 +232,24 @@ def main(argv=None) -> int:
 
 
 def wheeled_rows(args, floor: Floor, gantry: dict[int, float]) -> list[str]:
-    """(e): the wheeled robot's joint moves per second next to the gantry's, and (unless
-    --skip-scenario) --scenario's calibration and one trial on it."""
+    """(e): the wheeled robot's (and the differential drive's) joint moves per second next
+    to the gantry's, and (unless --skip-scenario) --scenario's calibration and one trial on
+    the wheeled robot."""
     from proactive.config import Physics
     from proactive.sim.wheeled import WheeledFloor
 
     rows = ["", "| (e) wheeled robot | threads | moves | s | moves/s | gantry's (c) moves/s |",
             "|---|---|---|---|---|---|"]
-    for t in (1, 2):
-        wf = WheeledFloor(floor, Physics(robot="wheeled", move_time=2.0, threads=t))
+    from proactive.sim.diffdrive import DiffDriveFloor
+
+    for kind, t in (("wheeled", 1), ("wheeled", 2), ("diffdrive", 1), ("diffdrive", 2)):
+        make = WheeledFloor if kind == "wheeled" else DiffDriveFloor
+        wf = make(floor, Physics(robot=kind, move_time=2.0 if kind == "wheeled" else 3.0,
+                                 threads=t))
         s, k = best(lambda wf=wf: joint(wf, args.batch, args.length), args.repeats)
-        rows.append(f"| `rollout_joint`, {args.batch} trajectories x {args.length} steps | {t} "
-                    f"| {k} | {s:.3f} | {k / s:,.0f} | {gantry[t]:,.0f} |")
+        label = "" if kind == "wheeled" else " (diffdrive, 3 s moves)"
+        rows.append(f"| `rollout_joint`, {args.batch} trajectories x {args.length} steps"
+                    f"{label} | {t} | {k} | {s:.3f} | {k / s:,.0f} | {gantry[t]:,.0f} |")
     if args.skip_scenario:
         return rows
     over = ['physics.robot="wheeled"', "physics.move_time=2.0", *args.overrides]

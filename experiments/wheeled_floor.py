@@ -3,22 +3,26 @@ whether that is physics or the solver, and what it costs inference to ignore it.
 
 (a) Outcome rates on a 5x5 floor with oil (friction 0.05) on the centre cell, calibrated
     with --samples moves per (cell class, action): dry moves against moves off the oil,
-    95% Wilson intervals, per direction.
-(b) The same calibration at a 2.5 ms and a 10 ms timestep (which scenarios refuse for the
-    wheeled robot: this shows why) and with MuJoCo's elliptic friction cone, with the same
-    random draws: the largest change of any outcome rate.
+    95% Wilson intervals, per direction; for the swerve robot (physics.robot = "wheeled")
+    and the differential drive ("diffdrive"), which turns on the spot to go North or South.
+(b) Moves off the oil under each MuJoCo integrator (physics.integrator), timestep and
+    friction cone, the same draws: whether the rates are physics or solver artefacts.
 (c) floor.slip 0 and 0.3 give the same calibrated T (the wheeled robot draws no slips).
 (d) Inference of robot2's policy (a goal policy across the oil) from physics trajectories,
     fitted with the calibrated T and with the nominal Table 2.1 T (the thesis's, slip 0.2,
     and slip 0): error fraction over --seeds seeds.
+(e) A floor that rises towards North (floor.slope): moves off the oil uphill, downhill and
+    across, --samples per direction.
 
-    python experiments/wheeled_floor.py [--samples 800] [--seeds 5] [--trajectories 300]
+    python experiments/wheeled_floor.py [--samples 800] [--oil-moves 2000] [--seeds 5]
+                                        [--trajectories 300] [--parts abcde]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import time
 
 import numpy as np
@@ -28,6 +32,7 @@ from proactive.planner.loops import infer_batch, run_batch
 from proactive.planner.world import make_floor
 from proactive.sim.calibration import calibrate, class_counts, wilson
 from proactive.sim.grid import ACTIONS, EAST, NORTH, SOUTH, WEST
+from proactive.sim.wheeled import WheeledFloor
 
 OIL = 12
 BASE = {"floor": {"rows": 5, "cols": 5, "slip": 0.0,
@@ -49,10 +54,16 @@ def rates(sc, samples: int, seed: int = 0, **physics):
     return class_counts(floor, counts)
 
 
-def part_a(samples: int) -> dict:
-    per, names = rates(scenario(), samples)
-    print(f"(a) 5x5 floor, oil (friction 0.05) on cell {OIL}; {samples} moves per class and "
-          "action; arrive = the intended cell, rate [95% Wilson interval]\n")
+MOVE_TIME = {"wheeled": 2.0, "diffdrive": 3.0}
+"""Seconds per move of each robot (about the least its scenario checks allow)."""
+
+
+def part_a(samples: int, robot: str = "wheeled") -> dict:
+    sc = scenario(physics={"robot": robot, "move_time": MOVE_TIME[robot]})
+    per, names = rates(sc, samples)
+    print(f"(a, {robot}) 5x5 floor, oil (friction 0.05) on cell {OIL}; {samples} moves per "
+          f"class and action; {MOVE_TIME[robot]:g} s moves; arrive = the intended cell, rate "
+          "[95% Wilson interval]\n")
     print("| class | action | moves | arrive | stay | sideways | other |")
     print("|---|---|---|---|---|---|---|")
     dry = [c for c, n in enumerate(names) if n == "interior, mu 1"]
@@ -63,25 +74,75 @@ def part_a(samples: int) -> dict:
             lo, hi = wilson(k, np.full(5, n))
             print(f"| {names[c]} | {ACTIONS[a]} | {n} | {k[0] / n:.3f} [{lo[0]:.3f},{hi[0]:.3f}] "
                   f"| {k[3] / n:.3f} | {(k[1] + k[2]) / n:.3f} | {k[4] / n:.3f} |")
+    if oil:  # North and South against East and West off the oil, pooled
+        k = per[oil[0]]
+        ns, ew = k[NORTH, 0] + k[SOUTH, 0], k[EAST, 0] + k[WEST, 0]
+        n2 = k[NORTH].sum() + k[SOUTH].sum()
+        (lo1, hi1), (lo2, hi2) = wilson(ns, n2), wilson(ew, k[EAST].sum() + k[WEST].sum())
+        print(f"\nOff the oil, North and South arrive {ns / n2:.3f} [{lo1:.3f},{hi1:.3f}], "
+              f"East and West {ew / n2:.3f} [{lo2:.3f},{hi2:.3f}]")
     return {"per": per, "names": names}
 
 
-def part_b(samples: int, base: dict) -> None:
-    print("\n(b) the same calibration (the same draws) at another timestep and cone: the "
-          "largest change of an outcome rate over every class and move\n")
-    print("| setting | largest change | where |")
-    print("|---|---|---|")
-    per0, names = base["per"], base["names"]
-    r0 = per0 / np.maximum(per0.sum(axis=2, keepdims=True), 1)
-    for label, physics in (("timestep 2.5 ms", {"timestep": 0.0025}),
-                           ("timestep 10 ms", {"timestep": 0.01}),
-                           ("elliptic cone", {"cone": "elliptic"})):
-        per, names2 = rates(scenario(), samples, **physics)
-        assert names2 == names
-        r = per / np.maximum(per.sum(axis=2, keepdims=True), 1)
-        d = np.abs(r - r0)[:, 1:]  # moves only
-        c, a, k = np.unravel_index(np.argmax(d), d.shape)
-        print(f"| {label} | {d.max():.3f} | {names[c]}, {ACTIONS[a + 1]}, outcome {k} |")
+SETTINGS = [("implicitfast", 0.00125, "pyramidal"), ("implicitfast", 0.0025, "pyramidal"),
+            ("implicitfast", 0.005, "pyramidal"), ("implicitfast", 0.01, "pyramidal"),
+            ("implicitfast", 0.00125, "elliptic"), ("implicitfast", 0.005, "elliptic"),
+            ("euler", 0.00125, "pyramidal"), ("euler", 0.0025, "pyramidal"),
+            ("euler", 0.005, "pyramidal"), ("euler", 0.01, "pyramidal"),
+            ("rk4", 0.0025, "pyramidal"), ("rk4", 0.005, "pyramidal"), ("rk4", 0.01, "pyramidal")]
+REFERENCE = ("implicitfast", 0.00125, "pyramidal")
+"""The finest step: the other settings are measured against it."""
+
+
+def oil_rates(moves: int, **physics) -> tuple[np.ndarray, float]:
+    """Arrive rates (4,) of ``moves`` moves North, South, East, West off the oil cell
+    (the same draws for every setting) and the seconds they took."""
+    sc = scenario()
+    floor = make_floor(sc.floor)
+    pf = WheeledFloor(floor, dataclasses.replace(sc.physics, **physics), n_robots=1)
+    t0 = time.perf_counter()
+    out = []
+    for a in (NORTH, SOUTH, EAST, WEST):
+        cells = np.full((moves, 1), OIL)
+        end = pf.moves(pf.initial_state(cells), cells, np.full((moves, 1), a),
+                       np.random.default_rng(a))["cells"][:, 0]
+        out.append(np.mean(end == floor.neighbours[OIL, a]))
+    return np.array(out), time.perf_counter() - t0
+
+
+def part_b(moves: int) -> None:
+    print(f"\n(b) {moves} moves per direction off the oil cell (the one class whose moves do "
+          "not all arrive in (a)), the same draws, per MuJoCo integrator, timestep and "
+          "friction cone: arrive rate (every other move stays), and the largest change "
+          "against the finest step (implicitfast, 1.25 ms, pyramidal)\n")
+    print("| integrator | timestep | cone | North | South | East | West | against 1.25 ms "
+          "| seconds |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    got, rows = {}, []
+    for setting in [REFERENCE] + [x for x in SETTINGS if x != REFERENCE]:
+        integ, dt, cone = setting
+        got[setting], sec = oil_rates(moves, integrator=integ, timestep=dt, cone=cone)
+        rows.append((setting, sec))
+    for setting, sec in sorted(rows, key=lambda r: SETTINGS.index(r[0])):
+        integ, dt, cone = setting
+        r, d = got[setting], np.abs(got[setting] - got[REFERENCE]).max()
+        print(f"| {integ} | {dt * 1000:g} ms | {cone} | " + " | ".join(f"{x:.3f}" for x in r)
+              + f" | {d:.3f} | {sec:.0f} |", flush=True)
+    se = math.sqrt(2 * 0.25 / moves)
+    print(f"\nLargest change of an arrive rate (standard error of one difference at most "
+          f"{se:.3f}):\n")
+    print("| integrator | 5 ms against 10 ms | 2.5 ms against 5 ms | pyramidal against elliptic |")
+    print("|---|---|---|---|")
+    def change(integ, a, b):
+        return f"{np.abs(got[(integ, *a)] - got[(integ, *b)]).max():.3f}"
+
+    five, ten, fine = (0.005, "pyramidal"), (0.01, "pyramidal"), (0.0025, "pyramidal")
+    for integ in ("implicitfast", "euler", "rk4"):
+        cones = "" if integ != "implicitfast" else (
+            f"{change(integ, five, (0.005, 'elliptic'))} at 5 ms, "
+            f"{change(integ, (0.00125, 'pyramidal'), (0.00125, 'elliptic'))} at 1.25 ms")
+        print(f"| {integ} | {change(integ, five, ten)} | {change(integ, fine, five)} "
+              f"| {cones} |")
 
 
 def part_c(samples: int) -> None:
@@ -122,17 +183,47 @@ def part_d(seeds: int, trajectories: int) -> None:
           + " |")
 
 
+def part_e(moves: int) -> None:
+    print(f"\n(e) the floor rising towards North ([floor] slope = [0, g]): {moves} moves per "
+          "direction off the oil, the same draws; arrive rate, and the dry interior's "
+          "North move's\n")
+    print("| grade North | North | South | East | West | dry, North |")
+    print("|---|---|---|---|---|---|")
+    for grade in (0.0, 0.02, 0.05):
+        sc = scenario({"slope": [0.0, grade]})
+        floor = make_floor(sc.floor)
+        pf = WheeledFloor(floor, sc.physics, n_robots=1)
+        rates = []
+        for cell in (OIL, 6):
+            for a in ((NORTH, SOUTH, EAST, WEST) if cell == OIL else (NORTH,)):
+                cells = np.full((moves, 1), cell)
+                end = pf.moves(pf.initial_state(cells), cells, np.full((moves, 1), a),
+                               np.random.default_rng(a))["cells"][:, 0]
+                rates.append(np.mean(end == floor.neighbours[cell, a]))
+        print(f"| {grade:g} | " + " | ".join(f"{x:.3f}" for x in rates) + " |", flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--samples", type=int, default=800)
+    ap.add_argument("--oil-moves", type=int, default=2000)
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--trajectories", type=int, default=300)
+    ap.add_argument("--parts", default="abcde", help="which parts to run (default abcde)")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    base = part_a(args.samples)
-    part_b(args.samples, base)
-    part_c(args.samples)
-    part_d(args.seeds, args.trajectories)
+    if "a" in args.parts:
+        part_a(args.samples)
+        print()
+        part_a(args.samples, "diffdrive")
+    if "b" in args.parts:
+        part_b(args.oil_moves)
+    if "c" in args.parts:
+        part_c(args.samples)
+    if "d" in args.parts:
+        part_d(args.seeds, args.trajectories)
+    if "e" in args.parts:
+        part_e(args.samples)
     print(f"\n{time.perf_counter() - t0:.0f} s in all")
 
 

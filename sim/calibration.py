@@ -38,16 +38,11 @@ import mujoco
 import numpy as np
 
 from proactive.atomic import atomic_path
+from proactive.config.sections import ON_WHEELS
+from proactive.sim.composition import ROBOT_MODELS
 from proactive.sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
-from proactive.sim.physics import (
-    LEFT,
-    RIGHT,
-    ROBOT_XML,
-    WHEELED_XML,
-    PhysicsParams,
-    physics_params,
-)
+from proactive.sim.physics import LEFT, RIGHT, PhysicsParams, physics_params
 from proactive.sim.wheeled import physics_floor
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")
@@ -205,15 +200,15 @@ def nominal_per_class(floor: Floor) -> np.ndarray:
 WHEELED_ONLY = ("robot", "payload", "wheel_friction_spread", "variants")
 """[physics] keys that only the wheeled robot reads (left out of the gantry's cache key,
 so that its calibrations, and the numbers that come from them, stay as they were)."""
-LATER = ("cone",)
+LATER = ("cone", "integrator")
 """Keys added later still: left out of the key at their default, for the same reason."""
 
 
 def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
     """Hex digest identifying a calibration: floor, physics parameters, robot MJCF bytes,
     MuJoCo version and the calibration code version (threads and cache do not count)."""
-    wheeled = params.robot == "wheeled"
-    xml = Path(params.robot_xml) if params.robot_xml else WHEELED_XML if wheeled else ROBOT_XML
+    wheeled = params.robot in ON_WHEELS
+    xml = Path(params.robot_xml) if params.robot_xml else ROBOT_MODELS[params.robot]
     try:
         robot = hashlib.sha256(xml.read_bytes()).hexdigest()
     except OSError:
@@ -226,6 +221,8 @@ def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
                and not (k in LATER and v == getattr(type(params)(), k))}
     if wheeled:  # the floor's friction decides; the gantry never touches the floor
         floor_doc.append([float(mu) for mu in floor.cell_friction])
+    if any(floor.slope):
+        floor_doc.append(["slope", *map(float, floor.slope)])
     doc = {"floor": floor_doc, "physics": physics, "samples": samples, "robot": robot,
            "mujoco": mujoco.__version__, "version": VERSION}
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()

@@ -18,11 +18,12 @@ import mujoco
 import numpy as np
 
 from proactive.config import Physics as PhysicsParams
+from proactive.config.sections import ON_WHEELS
 from proactive.sim.abstraction import PhysicsModelError
 from proactive.sim.motion import Floor
 
-__all__ = ["MODELS", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "PhysicsParams", "compose",
-           "home_cells", "load_robot", "physics_params"]
+__all__ = ["DIFFDRIVE_XML", "MODELS", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_MODELS", "ROBOT_XML",
+           "PhysicsParams", "compose", "home_cells", "load_robot", "physics_params"]
 
 MODELS = Path(str(resources.files("proactive.models")))
 """The bundled MJCF folder (package data; an installed wheel unpacks it to disk)."""
@@ -30,6 +31,10 @@ ROBOT_XML = MODELS / "robot.xml"
 """The bundled gantry robot (physics.robot = "gantry")."""
 WHEELED_XML = MODELS / "wheeled.xml"
 """The bundled wheeled robot (physics.robot = "wheeled")."""
+DIFFDRIVE_XML = MODELS / "diffdrive.xml"
+"""The bundled differential-drive robot (physics.robot = "diffdrive")."""
+ROBOT_MODELS = {"gantry": ROBOT_XML, "wheeled": WHEELED_XML, "diffdrive": DIFFDRIVE_XML}
+"""The bundled MJCF of each physics.robot."""
 WHEEL_CONTACT = 2
 """Contact bit of the wheels: the floor and its patches have it as conaffinity."""
 
@@ -118,8 +123,8 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     grid, h = floor.grid, floor.grid.cell_size
     width, depth = grid.cols * h, grid.rows * h
     xml = robot_xml if robot_xml else p.robot_xml
-    wheeled = p.robot == "wheeled"
-    default = WHEELED_XML if wheeled else ROBOT_XML
+    wheeled = p.robot in ON_WHEELS
+    default = ROBOT_MODELS[p.robot]
     key = "physics.robot_xml" if xml else f"models/{default.name}"
     xml = xml or str(default)
     robot = load_robot(xml, key)
@@ -163,9 +168,14 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     spec.modelname = "factory_floor"
     spec.compiler.degree = False
     spec.option.timestep = p.timestep
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.integrator = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+                              "euler": mujoco.mjtIntegrator.mjINT_EULER,
+                              "rk4": mujoco.mjtIntegrator.mjINT_RK4}[p.integrator]
     if p.cone == "elliptic":
         spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    if any(floor.slope):  # a tilted floor in the floor's frame: gravity leans downhill
+        sx, sy = floor.slope
+        spec.option.gravity = -9.81 * np.array([sx, sy, 1.0]) / math.sqrt(1 + sx * sx + sy * sy)
     spec.stat.center = [width / 2, depth / 2, 0.0]
     spec.stat.extent = max(width, depth)
     spec.visual.global_.offwidth = 1280
@@ -229,6 +239,7 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     robot.option.timestep = spec.option.timestep  # the floor's options win; say so quietly
     robot.option.integrator = spec.option.integrator
     robot.option.cone = spec.option.cone
+    robot.option.gravity = spec.option.gravity
     for name, home in zip(names, home_cells(floor, n_robots), strict=True):
         x, y = grid.to_xy(home)
         frame = world.add_frame(name=f"{name}_home", pos=[x, y, 0.0])

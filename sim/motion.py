@@ -41,6 +41,8 @@ class Floor:
     """Wheel-floor friction of every cell outside the patches (the wheeled robot)."""
     patches: tuple = ()
     """proactive.config.Patch: cells with their own friction (oil, wet)."""
+    slope: tuple[float, float] = (0.0, 0.0)
+    """Grade (rise over run) towards East and North (physics: gravity's pull downhill)."""
 
     @cached_property
     def cell_friction(self) -> np.ndarray:
@@ -187,4 +189,5 @@ def _first_slots(nb: np.ndarray) -> np.ndarray:
 def make_floor(cfg) -> Floor:
     """The discrete floor of a scenario's [floor] section (proactive.config.Floor)."""
     return Floor(Grid(cfg.rows, cfg.cols, cfg.cell_size), tuple(cfg.obstacles),
-                 tuple(cfg.shelves), cfg.slip, friction=cfg.friction, patches=tuple(cfg.patches))
+                 tuple(cfg.shelves), cfg.slip, friction=cfg.friction, patches=tuple(cfg.patches),
+                 slope=tuple(cfg.slope))

@@ -1,8 +1,10 @@
 """A PettingZoo ``ParallelEnv`` over the physics floor: two robots, simultaneous moves.
 
-``FloorParallelEnv`` wraps one :class:`~sim.physics.PhysicsFloor` with two robots, the
-agents ``"robot1"`` and ``"robot2"``.  Every ``step`` is one simultaneous grid move of
-both robots in MuJoCo (``PhysicsFloor.step``).
+``FloorParallelEnv`` wraps one physics floor of ``physics.robot`` (a
+:class:`~sim.physics.PhysicsFloor`, or for the robots on wheels a
+:class:`~sim.wheeled.WheeledFloor`) with two robots, the agents ``"robot1"`` and
+``"robot2"``.  Every ``step`` is one simultaneous grid move of both robots in MuJoCo
+(the floor's ``step``).
 
 Spaces, the same for both agents:
 
@@ -58,7 +60,8 @@ import numpy as np
 
 from proactive.sim.grid import N_ACTIONS, STAY
 from proactive.sim.motion import Floor
-from proactive.sim.physics import PhysicsFloor, physics_params
+from proactive.sim.physics import physics_params
+from proactive.sim.wheeled import physics_floor
 
 try:
     import gymnasium
@@ -139,10 +142,7 @@ class FloorParallelEnv(ParallelEnv):
         if None not in self.starts and self.starts[0] == self.starts[1]:
             raise ValueError("the two robots cannot start on the same cell")
         params = dataclasses.replace(physics_params(physics), threads=1)
-        if params.robot != "gantry":
-            raise ValueError('the PettingZoo env steps the gantry robot (physics.robot = '
-                             f'"gantry"), got {params.robot!r}')
-        self.physics = PhysicsFloor(floor, params, seed=None, n_robots=2, goals=goals)
+        self.physics = physics_floor(floor, params, seed=None, n_robots=2, goals=goals)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         obs_space = gymnasium.spaces.MultiDiscrete(np.array([n, n]), dtype=np.int64)

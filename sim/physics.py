@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import mujoco
 import mujoco.rollout
@@ -48,9 +47,9 @@ from proactive.sim.composition import (
     physics_params,
 )
 from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
-from proactive.sim.grid import EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST, XY
+from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, XY
 from proactive.sim.motion import Floor
-from proactive.sim.physics_rollouts import Rollouts, _same_or_swap
+from proactive.sim.physics_rollouts import Rollouts, StepResult
 
 __all__ = ["LEFT", "MODELS", "RIGHT", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "WHEELED_XML",
            "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError", "PhysicsParams", "StepResult",
@@ -67,20 +66,6 @@ _SLICE = 512
 """Simulations per rollout call (bounds the memory of the per-step outputs)."""
 _SHOVE_JITTER = 0.1
 """Relative spread (uniform, +-) of a slip shove's force."""
-
-
-@dataclass(frozen=True)
-class StepResult:
-    """One simultaneous grid move of all robots."""
-
-    cells: np.ndarray
-    """(R,) each robot's cell after the move."""
-    collided: bool
-    """The robots touched during the move (or had collided before: they stay frozen)."""
-    sunk: np.ndarray
-    """(R,) bool: the robot is in a hazard cell (a sink)."""
-    nominal: np.ndarray
-    """(R,) the nominal action that explains each robot's move (Floor.nominal_action)."""
 
 
 # ----------------------------------------------------------------------------- the floor
@@ -190,25 +175,6 @@ class PhysicsFloor(Rollouts):
     def qpos(self) -> slice:
         """Where qpos lies in a full physics state vector."""
         return slice(self._qpos0, self._qvel0)
-
-    def reset(self, cells) -> None:
-        """Put every robot at rest on the centre of its cell; clears poses and collisions."""
-        cells = self.check_cells(np.asarray(cells).reshape(self.n_robots))
-        self.state = self.initial_state(cells)
-        self._cells = cells.copy()
-        self._collided = False
-        self._steps = 0
-        self._frames = [self._still_pose(cells)[None]]
-
-    @property
-    def cells(self) -> np.ndarray:
-        """(R,) the robots' current cells."""
-        return self._cells.copy()
-
-    @property
-    def poses(self) -> np.ndarray:
-        """(frames, R, 3) recorded poses (x, y, yaw) since the last reset, at frame_rate."""
-        return np.concatenate(self._frames)
 
     # ------------------------------------------------------------------ moves
 
@@ -378,36 +344,11 @@ class PhysicsFloor(Rollouts):
     # ------------------------------------------------------------------ one robot team
 
     def step(self, actions, *, slip=None, force=None) -> StepResult:
-        """One simultaneous grid move of all robots from their current poses.
-
-        actions: (R,) action ids.  Robots in a sink stay put; after a collision both
-        robots stay frozen until ``reset``.  slip (R,) forces the slip choice (-1 right,
-        0 none, +1 left); force (R, 2) adds a constant force (N) for the whole move.
-        """
-        actions = np.asarray(actions, dtype=np.int64).reshape(self.n_robots)
-        if ((actions < 0) | (actions >= N_ACTIONS)).any():
-            raise ValueError(f"actions must be in 0..{N_ACTIONS - 1}, got {actions.tolist()}")
-        before = self._cells
-        tl = self.timeline
-        if self._collided:
-            nframes = ((self._steps + tl.total) // self.frame_every
-                       - self._steps // self.frame_every)
-            self._frames.append(np.repeat(self._frames[-1][-1:], nframes, axis=0))
-            self._steps += tl.total
-            return StepResult(before.copy(), True, self.floor.sink[before],
-                              np.zeros(self.n_robots, np.int64))
-        res = self.moves(self.state[None], before[None], actions[None], self.rng,
-                         held=self.floor.sink[before][None],
-                         side=None if slip is None else np.asarray(slip)[None],
-                         force=None if force is None else np.asarray(force, float)[None],
-                         step0=self._steps)
-        self.state = res["state"][0]
-        self._cells = res["cells"][0]
-        self._collided = bool(res["contact"][0]) or _same_or_swap(before, self._cells)
-        self._steps += tl.total
-        self._frames.append(res["frames"][0])
-        return StepResult(self._cells.copy(), self._collided, self.floor.sink[self._cells],
-                          self.floor.nominal_action(before, self._cells))
+        """One simultaneous grid move of all robots from their current poses (see
+        Rollouts.step); slip (R,) forces the slip choice (-1 right, 0 none, +1 left);
+        force (R, 2) adds a constant force (N) for the whole move."""
+        return super().step(actions, side=None if slip is None else np.asarray(slip)[None],
+                            force=None if force is None else np.asarray(force, float)[None])
 
     def single(self) -> PhysicsFloor:
         """The same floor with one robot (robot2), for single-robot rollouts."""

@@ -3,17 +3,84 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from proactive.sim.grid import N_ACTIONS
 from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import SingleRollout, policy_rows, sample_categorical
 
 
+@dataclass(frozen=True)
+class StepResult:
+    """One simultaneous grid move of all robots."""
+
+    cells: np.ndarray
+    """(R,) each robot's cell after the move."""
+    collided: bool
+    """The robots touched during the move (or had collided before: they stay frozen)."""
+    sunk: np.ndarray
+    """(R,) bool: the robot is in a hazard cell (a sink)."""
+    nominal: np.ndarray
+    """(R,) the nominal action that explains each robot's move (Floor.nominal_action)."""
+
+
 class Rollouts:
-    """PhysicsFloor's rollouts: trajectories of one robot or both, and the single moves of
-    calibration.  Mixed into PhysicsFloor and WheeledFloor, whose ``moves`` they drive;
-    these need ``floor``, ``grid``, ``n_robots``, ``timeline``, ``frame_every``,
-    ``initial_state`` and ``single``."""
+    """The physics floors' rollouts: trajectories of one robot or both, the single moves of
+    calibration, and one robot set stepped move by move (sim.pettingzoo_env).  Mixed into
+    PhysicsFloor and WheeledFloor, whose ``moves`` they drive; these need ``floor``,
+    ``grid``, ``n_robots``, ``timeline``, ``frame_every``, ``initial_state``, ``single``
+    and (for ``step``) ``rng``."""
+
+    def reset(self, cells) -> None:
+        """Put every robot at rest on the centre of its cell; clears poses and collisions."""
+        cells = self.check_cells(np.asarray(cells).reshape(self.n_robots))
+        self.state = self.initial_state(cells)
+        self._cells = cells.copy()
+        self._collided = False
+        self._steps = 0
+        self._frames = [self._still_pose(cells)[None]]
+
+    @property
+    def cells(self) -> np.ndarray:
+        """(R,) the robots' current cells."""
+        return self._cells.copy()
+
+    @property
+    def poses(self) -> np.ndarray:
+        """(frames, R, 3) recorded poses (x, y, yaw) since the last reset, at frame_rate."""
+        return np.concatenate(self._frames)
+
+    def step(self, actions, **options) -> StepResult:
+        """One simultaneous grid move of all robots from their current poses.
+
+        actions: (R,) action ids.  Robots in a sink stay put; after a collision both
+        robots stay frozen until ``reset``.  options: the floor's own ``moves`` keywords,
+        each (1, ...) or None (left out).
+        """
+        actions = np.asarray(actions, dtype=np.int64).reshape(self.n_robots)
+        if ((actions < 0) | (actions >= N_ACTIONS)).any():
+            raise ValueError(f"actions must be in 0..{N_ACTIONS - 1}, got {actions.tolist()}")
+        before = self._cells
+        tl = self.timeline
+        if self._collided:
+            nframes = ((self._steps + tl.total) // self.frame_every
+                       - self._steps // self.frame_every)
+            self._frames.append(np.repeat(self._frames[-1][-1:], nframes, axis=0))
+            self._steps += tl.total
+            return StepResult(before.copy(), True, self.floor.sink[before],
+                              np.zeros(self.n_robots, np.int64))
+        res = self.moves(self.state[None], before[None], actions[None], self.rng,
+                         held=self.floor.sink[before][None], step0=self._steps,
+                         **{k: v for k, v in options.items() if v is not None})
+        self.state = res["state"][0]
+        self._cells = res["cells"][0]
+        self._collided = bool(res["contact"][0]) or _same_or_swap(before, self._cells)
+        self._steps += tl.total
+        self._frames.append(res["frames"][0])
+        return StepResult(self._cells.copy(), self._collided, self.floor.sink[self._cells],
+                          self.floor.nominal_action(before, self._cells))
 
     def check_cells(self, cells: np.ndarray) -> np.ndarray:
         """cells (..., R) as int64, or ValueError if one is off the floor, a shelf, or two

@@ -45,7 +45,13 @@ import mujoco.rollout
 import numpy as np
 
 from proactive.sim.abstraction import PhysicsModelError, read_cells
-from proactive.sim.composition import PhysicsParams, _first_line, compose, physics_params
+from proactive.sim.composition import (
+    PhysicsParams,
+    _first_line,
+    compose,
+    home_cells,
+    physics_params,
+)
 from proactive.sim.controller import timeline
 from proactive.sim.motion import Floor
 from proactive.sim.physics import LEFT, RIGHT
@@ -68,21 +74,34 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 _CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 
 
+def min_jerk_at(s: float, duration: float) -> tuple[float, float]:
+    """A minimum-jerk path's share of the way at phase s (clipped to [0, 1]) of a path
+    that takes ``duration`` seconds, and its rate in 1/s (0 outside (0, 1))."""
+    s = min(max(s, 0.0), 1.0)
+    rate = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration if 0 < s < 1 else 0.0
+    return 10 * s**3 - 15 * s**4 + 6 * s**5, rate
+
+
 class WheeledFloor(Rollouts):
     """A MuJoCo floor for ``floor`` with one or two wheeled robots that execute grid actions.
 
-    physics: a scenario's [physics] section (None: defaults; its robot must be "wheeled").
+    physics: a scenario's [physics] section (None: defaults; its robot is taken to be
+    ``ROBOT``); seed: the generator of ``step`` (the rollouts take theirs as an argument).
     Attributes: ``models`` (the variants' MjModels), ``model`` (the first), ``robots``
     (names), ``timeline``, ``off_centre`` (moves that ended more than 0.2 cell from a
     centre, and moves simulated, since construction), ``folded`` (moves that ended
     outside their four slots and were read as the nearest slot, and moves simulated).
     """
 
+    ROBOT = "wheeled"
+    """The physics.robot this floor simulates."""
+
     def __init__(self, floor: Floor, physics=None, *, n_robots: int = 2,
-                 goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None):
+                 goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None,
+                 seed=None):
         p = physics_params(physics)
-        if p.robot != "wheeled":
-            p = replace(p, robot="wheeled")
+        if p.robot != self.ROBOT:
+            p = replace(p, robot=self.ROBOT)
         self.floor, self.grid, self.params, self.n_robots = floor, floor.grid, p, n_robots
         self._goals, self._robot_xml, self._single = tuple(goals), robot_xml, None
         self.models = []
@@ -102,6 +121,8 @@ class WheeledFloor(Rollouts):
         self._roll = mujoco.rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
         self.off_centre = [0, 0]
         self.folded = [0, 0]
+        self.rng = np.random.default_rng(seed)  # for step(); the rollouts take their own
+        self.reset(np.array(home_cells(floor, n_robots)))
 
     # ------------------------------------------------------------------ the model
 
@@ -133,20 +154,11 @@ class WheeledFloor(Rollouts):
                                         f"{kind} {name!r}")
             return i
 
-        jid = lambda name: find("joint", name)  # noqa: E731
-        aid = lambda name: find("actuator", name)  # noqa: E731
-
-        root = [jid(f"{r}/root") for r in self.robots]
+        root = [find("joint", f"{r}/root") for r in self.robots]
         self.qadr = np.array([m.jnt_qposadr[j] for j in root])  # x y z qw qx qy qz
         self.base = np.array([m.jnt_bodyid[j] for j in root])
         self.z0 = m.qpos0[self.qadr + 2].copy()
-        body = lambda name: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)  # noqa: E731
-        self.offsets = np.array([m.body_pos[body(f"{self.robots[0]}/module_{k}")][:2]
-                                 for k in _MODULES])  # (4, 2) in the chassis frame
-        wheel = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{self.robots[0]}/wheel_ne")
-        self.radius = float(m.geom_size[m.body_geomadr[wheel], 0])
-        self.steer = np.array([[aid(f"{r}/steer_{k}") for k in _MODULES] for r in self.robots])
-        self.drive = np.array([[aid(f"{r}/drive_{k}") for k in _MODULES] for r in self.robots])
+        self._drive_layout(m, find)
         contact = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, "robots_contact")
         self.contact_adr = int(m.sensor_adr[contact]) if contact >= 0 else None
         zaxis = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"{r}/zaxis")
@@ -156,6 +168,18 @@ class WheeledFloor(Rollouts):
         self.xfrc = m.nu + 6 * self.base[:, None] + np.arange(2)
         self.home = m.qpos0[self.qadr[:, None] + np.arange(2)].copy()  # (R, 2) where attached
 
+    def _drive_layout(self, m: mujoco.MjModel, find) -> None:
+        """The swerve modules' offsets (4, 2) in the chassis frame, the wheel radius, and
+        the steering and drive actuators (R, 4)."""
+        r0 = self.robots[0]
+        self.offsets = np.array([m.body_pos[find("body", f"{r0}/module_{k}")][:2]
+                                 for k in _MODULES])
+        self.radius = float(m.geom_size[m.body_geomadr[find("body", f"{r0}/wheel_ne")], 0])
+        self.steer = np.array([[find("actuator", f"{r}/steer_{k}") for k in _MODULES]
+                               for r in self.robots])
+        self.drive = np.array([[find("actuator", f"{r}/drive_{k}") for k in _MODULES]
+                               for r in self.robots])
+
     def pose_qpos(self, qpos: np.ndarray, pose: np.ndarray) -> None:
         """Write poses (R, 3) (x, y, yaw) into ``qpos`` (a model's): the chassis upright at
         its rest height."""
@@ -164,7 +188,9 @@ class WheeledFloor(Rollouts):
             qpos[adr:adr + 7] = [x, y, self.z0[r], math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
 
     def initial_state(self, cells: np.ndarray) -> np.ndarray:
-        """(B, nstate) every robot at rest, heading 0, at its cell's centre; cells (B, R)."""
+        """(B, nstate) every robot at rest, heading 0, at its cell's centre; cells (B, R)
+        (or (R,) for one state, giving (nstate,))."""
+        single = np.ndim(cells) == 1
         cells = np.asarray(cells, dtype=np.int64).reshape(-1, self.n_robots)
         data = self._datas[0]
         out = np.empty((len(cells), self.nstate))
@@ -175,7 +201,7 @@ class WheeledFloor(Rollouts):
                 data.qpos[adr:adr + 7] = [xy[b, r, 0], xy[b, r, 1], self.z0[r], 1, 0, 0, 0]
             mujoco.mj_forward(self.model, data)
             mujoco.mj_getState(self.model, data, out[b], _STATE)
-        return out
+        return out[0] if single else out
 
     # ------------------------------------------------------------------ moves
 
@@ -211,6 +237,40 @@ class WheeledFloor(Rollouts):
         ang = np.where(still, steer_prev, steer_prev + turn)
         return ang, rate
 
+    def _begin(self, cells: np.ndarray, actions: np.ndarray, held: np.ndarray | None) -> dict:
+        """What the controller keeps through one move of robots at ``cells`` (B, R)."""
+        target = np.where(held if held is not None else False, cells,
+                          self.floor.neighbours[cells, actions])
+        return {"cells": cells, "actions": actions, "held": held,
+                "start": self.grid.to_xy(cells), "goal": self.grid.to_xy(target),
+                "settle": None, "steer": np.zeros(cells.shape + (4,))}
+
+    def _settle_target(self, move: dict, xy: np.ndarray) -> np.ndarray:
+        """(B, R, 2): the centre of the nearest of the move's slots, fixed when the settle
+        phase begins."""
+        if move["settle"] is None:
+            move["settle"] = self.grid.to_xy(self._nearest_slot(
+                move["cells"], move["actions"], move["held"], self.grid.from_xy(xy)))
+        return move["settle"]
+
+    def _control(self, ctrl: np.ndarray, k0: int, xy: np.ndarray, yaw: np.ndarray,
+                 move: dict) -> None:
+        """Write the steering and drive commands for the chunk starting at step k0 into
+        ``ctrl`` (B, nu + ...): the minimum-jerk path, then the settle target."""
+        tl, dt = self.timeline, self.params.timestep
+        if k0 >= tl.depart + tl.drive:  # settle on the nearest of the move's slots
+            ref, vel = self._settle_target(move, xy), np.zeros_like(xy)
+        else:
+            t_drive = tl.drive * dt
+            shape, dshape = min_jerk_at((k0 * dt - tl.depart * dt) / t_drive, t_drive)
+            ref = move["start"] + (move["goal"] - move["start"]) * shape
+            vel = (move["goal"] - move["start"]) * dshape
+        steer, rate = self._command(xy, yaw, ref, vel, move["steer"])
+        move["steer"] = steer
+        B = len(ctrl)
+        ctrl[:, self.steer.ravel()] = steer.reshape(B, -1)
+        ctrl[:, self.drive.ravel()] = rate.reshape(B, -1)
+
     def _nearest_slot(self, cells, actions, held, now) -> np.ndarray:
         """(B, R) of the cells a move from ``cells`` by ``actions`` may end in (the intended,
         left and right neighbours and the start: Table 2.1's support), the one nearest
@@ -229,8 +289,8 @@ class WheeledFloor(Rollouts):
         if self.n_robots == 1:
             return self
         if self._single is None:
-            self._single = WheeledFloor(self.floor, self.params, n_robots=1, goals=self._goals,
-                                        robot_xml=self._robot_xml)
+            self._single = type(self)(self.floor, self.params, n_robots=1, goals=self._goals,
+                                      robot_xml=self._robot_xml)
         return self._single
 
     def moves(self, state: np.ndarray, cells: np.ndarray, actions: np.ndarray,
@@ -245,41 +305,23 @@ class WheeledFloor(Rollouts):
         ``frames`` (B, F, R, 3) the poses at this move's frame times.
         """
         B, R = cells.shape
-        h, tl, K = self.grid.cell_size, self.timeline, self.chunk
+        tl, K = self.timeline, self.chunk
         dt = self.params.timestep
-        target = np.where(held if held is not None else False, cells,
-                          self.floor.neighbours[cells, actions])
-        start_xy, goal_xy = self.grid.to_xy(cells), self.grid.to_xy(target)
         variant = rng.integers(0, len(self.models), B)
         models = [self.models[v] for v in variant]
         m = self.model
         f_std = self.params.noise * self.params.max_force
         decay = math.exp(-K * dt / _DRIFT_TIME)
         force = rng.normal(0.0, f_std, (B, R, 2))
-        steer = np.zeros((B, R, 4))
-        settle_ref = None
+        move = self._begin(cells, actions, held)
         contact = np.zeros(B, dtype=bool)
-        total, t_drive = tl.total, tl.drive * dt
+        total = tl.total
         ctrl = np.zeros((B, m.nu + 6 * m.nbody))
         frames = []
         for k0 in range(0, total, K):
-            t = k0 * dt - tl.depart * dt  # time into the drive phase
             xy, yaw, _ = self._pose(state)
-            if k0 >= tl.depart + tl.drive:  # settle on the nearest of the move's slots
-                if settle_ref is None:
-                    settle_ref = self.grid.to_xy(self._nearest_slot(
-                        cells, actions, held, self.grid.from_xy(xy)))
-                ref, vel = settle_ref, np.zeros_like(xy)
-            else:
-                s = min(max(t / t_drive, 0.0), 1.0)
-                shape = 10 * s**3 - 15 * s**4 + 6 * s**5
-                dshape = (30 * s**2 - 60 * s**3 + 30 * s**4) / t_drive if 0 < s < 1 else 0.0
-                ref = start_xy + (goal_xy - start_xy) * shape
-                vel = (goal_xy - start_xy) * dshape
-            steer, rate = self._command(xy, yaw, ref, vel, steer)
+            self._control(ctrl, k0, xy, yaw, move)
             force = decay * force + math.sqrt(1 - decay * decay) * rng.normal(0, f_std, force.shape)
-            ctrl[:, self.steer.ravel()] = steer.reshape(B, -1)
-            ctrl[:, self.drive.ravel()] = rate.reshape(B, -1)
             ctrl[:, self.xfrc] = force
             n = min(K, total - k0)
             out = np.empty((B, n, self.nstate))
@@ -301,7 +343,7 @@ class WheeledFloor(Rollouts):
         self.folded[0] += int((slot != end).sum())
         self.folded[1] += end.size
         end = slot
-        off = np.linalg.norm(xy - self.grid.to_xy(end), axis=-1) / h
+        off = np.linalg.norm(xy - self.grid.to_xy(end), axis=-1) / self.grid.cell_size
         self.off_centre[0] += int((off > 0.2).sum())
         self.off_centre[1] += off.size
         frames = np.stack(frames, axis=1) if frames else np.zeros((B, 0, R, 3))
@@ -309,10 +351,15 @@ class WheeledFloor(Rollouts):
 
 
 def physics_floor(floor: Floor, physics: PhysicsParams | None = None, **kw):
-    """The physics floor of ``physics.robot``: a PhysicsFloor (gantry) or a WheeledFloor."""
+    """The physics floor of ``physics.robot``: a PhysicsFloor (gantry), a WheeledFloor or
+    a DiffDriveFloor."""
     from proactive.sim.physics import PhysicsFloor
 
-    if physics_params(physics).robot == "wheeled":
-        kw.pop("seed", None)
+    robot = physics_params(physics).robot
+    if robot == "wheeled":
         return WheeledFloor(floor, physics, **kw)
+    if robot == "diffdrive":
+        from proactive.sim.diffdrive import DiffDriveFloor
+
+        return DiffDriveFloor(floor, physics, **kw)
     return PhysicsFloor(floor, physics, **kw)

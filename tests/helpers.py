@@ -16,3 +16,27 @@ def proactive(*args, cwd=None, env=None, timeout=300, **kw) -> subprocess.Comple
     return subprocess.run([sys.executable, "-m", "proactive.cli", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd or ROOT, timeout=timeout,
                           env={**os.environ, **(env or {})}, **kw)
+
+
+OIL = 12
+"""The centre of the 5x5 floor of :func:`wheeled_scenario`."""
+
+
+def wheeled_scenario(robot: str = "wheeled", **floor):
+    """A 5x5 floor (slip 0, ``floor`` keys added) for a robot on wheels: one thread, no
+    calibration cache, the least move time the robot allows (rounded up)."""
+    from proactive.config import scenario_from_dict
+
+    move_time = {"wheeled": 2.0, "diffdrive": 3.0}[robot]
+    return scenario_from_dict({"floor": {"rows": 5, "cols": 5, "slip": 0.0, **floor},
+                               "physics": {"robot": robot, "move_time": move_time,
+                                           "threads": 1, "cache": ""}})
+
+
+def end_cells(pf, cell: int, action: int, count: int = 100, seed: int = 0):
+    """(count,) cells where ``count`` single-robot moves of ``action`` from ``cell`` end."""
+    import numpy as np
+
+    end, _ = pf.sample_moves(np.full((count, 1), cell), np.full((count, 1), action),
+                             np.random.default_rng(seed))
+    return end[:, 0]

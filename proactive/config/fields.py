@@ -237,6 +237,19 @@ def _floats(length: int) -> Parser:
     return parse
 
 
+MAX_GRADE = 0.25
+"""The steepest floor grade (rise over run, about 14 degrees) a scenario may set."""
+
+
+def _slope(v, env):
+    """Two grades (rise over run) towards East and North, each within +-MAX_GRADE."""
+    out = _floats(2)(v, env)
+    if any(abs(x) > MAX_GRADE for x in out):
+        raise _Bad(f"must be two grades (rise over run) within +-{MAX_GRADE:g}, "
+                   f"got {_show(v)}")
+    return out
+
+
 def _theta(v, env):
     """A flat array of numbers, or an array of arrays of 5 numbers (one per kernel)."""
     if _finite_list(v):

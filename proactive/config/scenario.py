@@ -15,6 +15,7 @@ from proactive.config.fields import Parser, _check_fields, _dotted, _integer, _n
 from proactive.config.sections import (
     _SECTION_TYPES,
     N_ACTIONS,
+    ON_WHEELS,
     SECTIONS,
     Floor,
     Inference,
@@ -29,9 +30,18 @@ MAX_ACCELERATION = 2.0
 MIN_JERK_PEAK = 10 / math.sqrt(3)
 """Peak acceleration of a minimum-jerk path of length d in time T, in units of d / T^2."""
 WHEELED_MAX_TIMESTEP = 0.005
-"""s: the wheeled robot's rates agree within 0.02 between 5 ms and 2.5 ms, not at 10 ms."""
+"""s: the robots on wheels' outcome rates on oil are within about 0.035 of a 1.25 ms
+step's at 5 ms (the implicitfast integrator), 0.09 off at 10 ms with any integrator
+(experiments/wheeled_floor.py)."""
 DRIVE_FRACTION = 0.65
 """The drive phase's share of a move (sim.controller: DRIVE_END - DEPART)."""
+TURN_SHARE = 0.22
+"""diffdrive: the share of a move each turn on the spot takes (to North or South, and
+back to East after); sim/diffdrive.py."""
+DIFF_DRIVE_SHARE = 0.42
+"""diffdrive: the drive phase's share of a move, between the two turns."""
+HALF_TRACK = 0.18
+"""diffdrive: half the distance between its wheels, in cells (models/diffdrive.xml)."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -189,22 +199,34 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
     if ph.timestep > ph.move_time / 20:
         raise ScenarioError(file, "physics.timestep", f"must be at most move_time / 20 = "
                             f"{ph.move_time / 20!r} (a move needs 20 steps), got {ph.timestep!r}")
-    if ph.robot == "wheeled":
+    if ph.robot in ON_WHEELS:
         if ph.timestep > WHEELED_MAX_TIMESTEP:
-            raise ScenarioError(file, "physics.timestep", f"the wheeled robot needs at most "
-                                f"{WHEELED_MAX_TIMESTEP:g} s (its wheel contacts on a slippery "
-                                "patch are not resolved at 10 ms: outcome rates move by 0.13; "
-                                f"experiments/wheeled_floor.py), got {ph.timestep!r}")
-        need = math.sqrt(MIN_JERK_PEAK * f.cell_size / MAX_ACCELERATION) / DRIVE_FRACTION
+            raise ScenarioError(file, "physics.timestep", f"the {ph.robot} robot needs at "
+                                f"most {WHEELED_MAX_TIMESTEP:g} s (at 10 ms its outcome "
+                                "rates on a slippery patch move by 0.1 or more, with any "
+                                f"integrator; experiments/wheeled_floor.py), "
+                                f"got {ph.timestep!r}")
+        need = _least_move_time(ph.robot, f.cell_size)
         if ph.move_time < need:
-            raise ScenarioError(file, "physics.move_time", f"the wheeled robot needs at least "
-                                f"{need:.3g} s per move on cells of {f.cell_size:g} m (its "
-                                f"peak acceleration is at most {MAX_ACCELERATION:g} m/s^2), "
-                                f"got {ph.move_time!r}")
+            raise ScenarioError(file, "physics.move_time", f"the {ph.robot} robot needs at "
+                                f"least {need:.3g} s per move on cells of {f.cell_size:g} m "
+                                f"(its wheels' peak acceleration is at most "
+                                f"{MAX_ACCELERATION:g} m/s^2), got {ph.move_time!r}")
     if ph.frame_rate * ph.timestep > 1:
         raise ScenarioError(file, "physics.frame_rate", f"must be at most 1 / timestep = "
                             f"{1 / ph.timestep!r} Hz (one frame per physics step), "
                             f"got {ph.frame_rate!r}")
+
+
+def _least_move_time(robot: str, cell_size: float) -> float:
+    """Seconds a move of ``robot`` needs on cells of ``cell_size`` m for its minimum-jerk
+    paths to stay within MAX_ACCELERATION (diffdrive: a quarter turn on the spot, where
+    the wheels run on a circle of HALF_TRACK cells, in each turn phase)."""
+    drive = math.sqrt(MIN_JERK_PEAK * cell_size / MAX_ACCELERATION)
+    if robot != "diffdrive":
+        return drive / DRIVE_FRACTION
+    turn = math.sqrt(MIN_JERK_PEAK * (math.pi / 2) * HALF_TRACK * cell_size / MAX_ACCELERATION)
+    return max(drive / DIFF_DRIVE_SHARE, turn / TURN_SHARE)
 
 
 def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario:

@@ -23,6 +23,7 @@ from proactive.config.fields import (
     _number_or,
     _patches,
     _Section,
+    _slope,
     _spec,
     _text,
     _theta,
@@ -47,10 +48,13 @@ ALGORITHMS = ("single", "update", "multi", "batch")
 BACKENDS = ("discrete", "physics")
 
 
-ROBOTS = ("gantry", "wheeled")
+ROBOTS = ("gantry", "wheeled", "diffdrive")
+ON_WHEELS = ("wheeled", "diffdrive")
+"""The robots whose wheels touch the floor (its friction decides; no drawn slips)."""
 
 
 CONES = ("pyramidal", "elliptic")
+INTEGRATORS = ("implicitfast", "euler", "rk4")
 
 
 BONUSES = ("thesis", "info", "variance")
@@ -82,16 +86,21 @@ class Floor(_Section):
     """Blocking cells: a move into one is a Stay; never occupied."""
     slip: float = _spec(_number(ge=0, le=1), 0.2)
     """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2); the
-    wheeled robot does not use it (its slips come from the floor's friction)."""
+    robots on wheels (wheeled, diffdrive) do not use it (their slips come from the
+    floor's friction)."""
     cell_size: float = _spec(_POSITIVE, 0.5)
     """Side of one cell in metres (physics backend), > 0."""
     friction: float = _spec(_POSITIVE, 1.0)
-    """Coefficient of friction between a wheel and the floor, > 0 (physics.robot = "wheeled";
-    the gantry never touches the floor)."""
+    """Coefficient of friction between a wheel and the floor, > 0 (physics.robot =
+    "wheeled" or "diffdrive"; the gantry never touches the floor)."""
     patches: tuple = _spec(_patches, ())
     """[[floor.patches]] tables: ``cells``, ``friction`` (> 0) and an optional ``label``:
     cells with their own friction (oil, wet), drawn in replays and videos; physics only
-    (the wheeled robot slips on them; the gantry does not touch the floor)."""
+    (robots on wheels slip on them; the gantry does not touch the floor)."""
+    slope: tuple[float, float] = _spec(_slope, (0.0, 0.0))
+    """Grade of the floor (rise over run) towards East and towards North, each within
+    +-0.25: gravity pulls the robots downhill; physics only (the nominal model and the
+    replays draw the floor level)."""
 
     @property
     def n(self) -> int:
@@ -291,18 +300,25 @@ class Physics(_Section):
     are drawn with probability floor.slip) | wheeled (models/wheeled.xml: a free chassis
     on four steered wheels in contact with the floor; slips come from the floor's
     friction and a slowly varying disturbance, and floor.slip and disturbance are
-    ignored; it needs move_time of about 1.85 s or more on 0.5 m cells)."""
+    ignored; it needs move_time of about 1.85 s or more on 0.5 m cells) | diffdrive
+    (models/diffdrive.xml: the same, on two driven wheels and two casters: it turns on
+    the spot to go North or South and back after; move_time of about 3 s or more)."""
     payload: float = _spec(_NONNEG, 2.0)
-    """wheeled: the most payload (kg) a move carries; each of the ``variants`` models
-    carries an even share of 0 .. payload, >= 0."""
+    """wheeled, diffdrive: the most payload (kg) a move carries; each of the ``variants``
+    models carries an even share of 0 .. payload, >= 0."""
     wheel_friction_spread: float = _spec(_number(ge=0, lt=1), 0.2)
-    """wheeled: the variants' tyres scale every floor friction by factors spread evenly
-    over 1 +- this, in [0, 1)."""
+    """wheeled, diffdrive: the variants' tyres scale every floor friction by factors
+    spread evenly over 1 +- this, in [0, 1)."""
     variants: int = _spec(_COUNT, 8)
-    """wheeled: model variants (payload, tyre) in the fixed pool a move draws from, >= 1."""
+    """wheeled, diffdrive: model variants (payload, tyre) in the fixed pool a move draws
+    from, >= 1."""
     cone: str = _spec(_choice(*CONES), "pyramidal")
     """MuJoCo's friction cone: pyramidal (its default) | elliptic (a check that outcome
     rates are physics, not solver artefacts)."""
+    integrator: str = _spec(_choice(*INTEGRATORS), "implicitfast")
+    """MuJoCo's integrator: implicitfast (the default: of the three, the closest at 5 ms to
+    a 1.25 ms step on a wheel's oil contact) | euler | rk4 (checks that outcome rates are
+    physics, not solver artefacts; experiments/wheeled_floor.py)."""
 
 
 _SECTION_TYPES: dict[str, type] = {

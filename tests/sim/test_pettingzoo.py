@@ -151,3 +151,34 @@ def test_without_pettingzoo_the_error_says_how_to_install(monkeypatch):
     monkeypatch.setattr(pz_env, "_MISSING", ImportError("No module named 'pettingzoo'"))
     with pytest.raises(ImportError, match=r"pip install \.\[pettingzoo\]"):
         FloorParallelEnv(SMALL, FAST)
+
+
+@needs_pettingzoo
+@pytest.mark.parametrize("robot, move_time", [("wheeled", 2.0), ("diffdrive", 3.0)])
+def test_the_robots_on_wheels_play_too(robot, move_time):
+    from pettingzoo.test import parallel_api_test
+
+    from proactive.sim.wheeled import WheeledFloor
+
+    params = PhysicsParams(threads=1, robot=robot, move_time=move_time)
+    env = FloorParallelEnv(OPEN, params, goals=(0, 8), max_steps=4, seed=0)
+    assert isinstance(env.physics, WheeledFloor) and env.physics.ROBOT == robot
+    parallel_api_test(env, num_cycles=6)
+
+    env = FloorParallelEnv(OPEN, params, starts=(6, 2), max_steps=4)
+    nb = OPEN.neighbours
+
+    def episode(seed):
+        obs, _ = env.reset(seed=seed)
+        cells = [obs["robot1"].tolist()]
+        for a1, a2 in ((EAST, WEST), (NORTH, SOUTH)):
+            obs, *_ = env.step({"robot1": a1, "robot2": a2})
+            cells.append(obs["robot1"].tolist())
+        return cells, env.poses
+
+    (c1, p1), (c2, p2) = episode(3), episode(3)
+    assert c1 == c2
+    np.testing.assert_array_equal(p1, p2)
+    assert c1[1] == [nb[6, EAST], nb[2, WEST]]  # a dry floor: both moves arrive
+    assert c1[2] == [nb[c1[1][0], NORTH], nb[c1[1][1], SOUTH]]
+    assert np.isfinite(p1).all() and len(p1) > 1

@@ -13,16 +13,13 @@ import pytest  # noqa: E402
 from proactive.config import ScenarioError, scenario_from_dict  # noqa: E402
 from proactive.planner.world import make_floor  # noqa: E402
 from proactive.sim.calibration import calibrate, categorise, fold_to_slots, wilson  # noqa: E402
-from proactive.sim.grid import EAST, NORTH  # noqa: E402
+from proactive.sim.grid import EAST, NORTH, SOUTH  # noqa: E402
 from proactive.sim.wheeled import WheeledFloor  # noqa: E402
-
-OIL = 12  # the centre of a 5x5 floor
+from tests.helpers import OIL, end_cells, wheeled_scenario  # noqa: E402
 
 
 def scenario(**floor):
-    return scenario_from_dict({"floor": {"rows": 5, "cols": 5, "slip": 0.0, **floor},
-                          "physics": {"robot": "wheeled", "move_time": 2.0, "threads": 1,
-                                      "cache": ""}})
+    return wheeled_scenario("wheeled", **floor)
 
 
 @pytest.fixture(scope="module")
@@ -31,10 +28,7 @@ def oily():
     return WheeledFloor(make_floor(sc.floor), sc.physics, n_robots=1)
 
 
-def moves(wf, cell, action, count=100, seed=0):
-    end, _ = wf.sample_moves(np.full((count, 1), cell), np.full((count, 1), action),
-                             np.random.default_rng(seed))
-    return end[:, 0]
+moves = end_cells
 
 
 def test_dry_moves_arrive_and_oil_lowers_that(oily):
@@ -95,10 +89,33 @@ def test_the_wheeled_robot_needs_moves_slow_enough_for_2_m_s2():
         scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "physics": {"robot": "wheeled"}})
     scenario_from_dict({"floor": {"rows": 3, "cols": 3, "cell_size": 0.25},
                         "physics": {"robot": "wheeled", "move_time": 1.4}})
-    with pytest.raises(ScenarioError, match="physics.timestep: the wheeled robot needs at "
-                                            "most 0.005 s"):
-        scenario_from_dict({"floor": {"rows": 3, "cols": 3},
-                            "physics": {"robot": "wheeled", "move_time": 2.0, "timestep": 0.01}})
+    for integrator in ("implicitfast", "rk4"):
+        with pytest.raises(ScenarioError, match="physics.timestep: the wheeled robot needs "
+                                                "at most 0.005 s"):
+            scenario_from_dict({"floor": {"rows": 3, "cols": 3},
+                                "physics": {"robot": "wheeled", "move_time": 2.0,
+                                            "timestep": 0.01, "integrator": integrator}})
+    with pytest.raises(ScenarioError, match="physics.integrator: must be one of"):
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "physics": {"integrator": "rk45"}})
+
+
+def test_the_integrator_reaches_the_model_and_the_cache_key():
+    import mujoco
+
+    from proactive.sim.calibration import cache_key
+    from proactive.sim.composition import compose
+
+    base = {"floor": {"rows": 3, "cols": 3}}
+    floor = make_floor(scenario_from_dict(base).floor)
+    keys = set()
+    for name, flag in (("implicitfast", mujoco.mjtIntegrator.mjINT_IMPLICITFAST),
+                       ("euler", mujoco.mjtIntegrator.mjINT_EULER),
+                       ("rk4", mujoco.mjtIntegrator.mjINT_RK4)):
+        ph = scenario_from_dict({**base, "physics": {"integrator": name}}).physics
+        spec, _ = compose(floor, ph, n_robots=1)
+        assert spec.compile().opt.integrator == flag
+        keys.add(cache_key(floor, ph, 10))
+    assert len(keys) == 3
 
 
 def test_a_two_robot_run_on_the_wheeled_robot(tmp_path):
@@ -134,3 +151,29 @@ def test_a_two_robot_run_on_the_wheeled_robot(tmp_path):
     pf.pose_qpos(data.qpos, poses[1, -1])
     mujoco.mj_forward(pf.model, data)
     np.testing.assert_allclose(data.xpos[pf.base][:, :2], poses[1, -1, :, :2], atol=1e-9)
+
+
+def test_a_sloped_floor_leans_gravity_and_oil_shows_it():
+    import mujoco  # noqa: F401
+
+    from proactive.sim.calibration import cache_key
+    from proactive.sim.wheeled import physics_floor
+
+    with pytest.raises(ScenarioError, match=r"floor.slope: must be two grades \(rise over "
+                                            r"run\) within \+-0.25, got array \[0.0, 0.3\]"):
+        scenario(slope=[0.0, 0.3])
+    with pytest.raises(ScenarioError, match="floor.slope: must be an array of 2"):
+        scenario(slope=0.1)
+    level = scenario(patches=[{"cells": [OIL], "friction": 0.05}])
+    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05}], slope=[0.0, 0.05])
+    pf = physics_floor(make_floor(sc.floor), sc.physics, n_robots=1)
+    g = pf.model.opt.gravity
+    assert np.linalg.norm(g) == pytest.approx(9.81) and g[1] < 0 and g[0] == 0
+    assert g[1] / g[2] == pytest.approx(0.05)  # the grade
+    nb = pf.floor.neighbours
+    up = end_cells(pf, OIL, NORTH, 60, seed=1) == nb[OIL, NORTH]
+    down = end_cells(pf, OIL, SOUTH, 60, seed=2) == nb[OIL, SOUTH]
+    assert up.mean() < 0.3 < 0.8 < down.mean(), (up.mean(), down.mean())
+    assert (end_cells(pf, 6, NORTH, 30) == nb[6, NORTH]).all()  # dry floor holds uphill
+    floor, level_floor = make_floor(sc.floor), make_floor(level.floor)
+    assert cache_key(floor, sc.physics, 10) != cache_key(level_floor, level.physics, 10)
