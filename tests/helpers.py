@@ -40,3 +40,12 @@ def end_cells(pf, cell: int, action: int, count: int = 100, seed: int = 0):
     end, _ = pf.sample_moves(np.full((count, 1), cell), np.full((count, 1), action),
                              np.random.default_rng(seed))
     return end[:, 0]
+
+
+def oil_floor(robot: str = "wheeled"):
+    """The one-robot physics floor of :func:`wheeled_scenario` with oil (0.05) on OIL."""
+    from proactive.planner.world import make_floor
+    from proactive.sim.wheeled import physics_floor
+
+    sc = wheeled_scenario(robot, patches=[{"cells": [OIL], "friction": 0.05, "label": "oil"}])
+    return physics_floor(make_floor(sc.floor), sc.physics, n_robots=1)

@@ -17,8 +17,7 @@ from proactive.planner.world import make_floor  # noqa: E402
 from proactive.sim.calibration import cache_key, wilson  # noqa: E402
 from proactive.sim.diffdrive import DiffDriveFloor  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH, WEST  # noqa: E402
-from proactive.sim.wheeled import physics_floor  # noqa: E402
-from tests.helpers import OIL, end_cells, wheeled_scenario  # noqa: E402
+from tests.helpers import OIL, end_cells, oil_floor, wheeled_scenario  # noqa: E402
 
 
 def scenario(**floor):
@@ -27,8 +26,7 @@ def scenario(**floor):
 
 @pytest.fixture(scope="module")
 def oily():
-    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05, "label": "oil"}])
-    return physics_floor(make_floor(sc.floor), sc.physics, n_robots=1)
+    return oil_floor("diffdrive")
 
 
 moves = end_cells

@@ -15,7 +15,7 @@ from proactive.planner.world import make_floor  # noqa: E402
 from proactive.sim.calibration import calibrate, categorise, fold_to_slots, wilson  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH  # noqa: E402
 from proactive.sim.wheeled import WheeledFloor  # noqa: E402
-from tests.helpers import OIL, end_cells, wheeled_scenario  # noqa: E402
+from tests.helpers import OIL, end_cells, oil_floor, wheeled_scenario  # noqa: E402
 
 
 def scenario(**floor):
@@ -24,8 +24,7 @@ def scenario(**floor):
 
 @pytest.fixture(scope="module")
 def oily():
-    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05, "label": "oil"}])
-    return WheeledFloor(make_floor(sc.floor), sc.physics, n_robots=1)
+    return oil_floor("wheeled")
 
 
 moves = end_cells
