@@ -100,7 +100,7 @@ def test_ray_sweep_equals_the_serial_sweep(ray_local, tiny, tmp_path):
     stored = json.loads((tmp_path / "ray" / "sweep.json").read_text())
     assert stored["aggregates"] == a["aggregates"] and numbers(stored) == numbers(a)
     assert stored["timings"]["workers"] == 2 and stored["reused"] == 0
-    assert len(list((tmp_path / "ray" / "trials").glob("*.json"))) == 6
+    assert len(list((tmp_path / "ray" / "trials").glob("[0-9]*-*.json"))) == 6
     assert ray_local.is_initialized()  # an instance it did not start is left running
     again = run_sweep(sc, 3, tmp_path / "ray", executor=RayExecutor(2), progress=False)
     assert again["reused"] == 6 and numbers(again) == numbers(a)

@@ -235,7 +235,7 @@ def test_another_scenario_or_seed_in_the_folder_is_refused(tmp_path, capsys):
         run_sweep(load_scenario(f, ["loop.length=4"]), 1, out, progress=False)
     d = run_sweep(load_scenario(f, ["loop.length=4"]), 1, out, progress=False, force=True)
     assert d["reused"] == 0 and "length = 4" in (out / "scenario.toml").read_text()
-    assert len(list((out / "trials").glob("*.json"))) == 2
+    assert len(list((out / "trials").glob("[0-9]*-*.json"))) == 2
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "summary.json").write_text("{}")
     assert cli.main(["sweep", str(f), "--trials", "1", "--out", str(tmp_path / "other"),
@@ -246,7 +246,8 @@ def test_another_scenario_or_seed_in_the_folder_is_refused(tmp_path, capsys):
 def kill_after_first_trial(out: Path, *sweep_args, timeout: float = 60.0) -> int:
     """Run ``proactive sweep ... --out out`` in a subprocess, kill its whole process group
     (workers, a Ray instance) once the first trial file appears; returns how many runs
-    finished."""
+    finished.  Trial files only: a temporary one being written (".000-passive.XXXX.tmp.json",
+    which pathlib's "*.json" also matches) is not a finished run."""
     args = [sys.executable, "-m", "proactive.cli", "sweep", *map(str, sweep_args),
             "--out", str(out), "--quiet"]
     proc = subprocess.Popen(args, cwd=ROOT,
@@ -254,14 +255,14 @@ def kill_after_first_trial(out: Path, *sweep_args, timeout: float = 60.0) -> int
                             start_new_session=True)
     try:
         deadline = time.monotonic() + timeout
-        while not list((out / "trials").glob("*.json")) and time.monotonic() < deadline:
+        while not list((out / "trials").glob("[0-9]*-*.json")) and time.monotonic() < deadline:
             assert proc.poll() is None, "the sweep ended before writing a trial"
             time.sleep(0.01)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     assert not (out / "sweep.json").exists()
-    return len(list((out / "trials").glob("*.json")))
+    return len(list((out / "trials").glob("[0-9]*-*.json")))
 
 
 def test_interrupted_sweep_completes_with_the_same_numbers(tmp_path):
