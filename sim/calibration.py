@@ -221,6 +221,7 @@ def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
                and not (k in LATER and v == getattr(type(params)(), k))}
     if wheeled:  # the floor's friction decides; the gantry never touches the floor
         floor_doc.append([float(mu) for mu in floor.cell_friction])
+        floor_doc.append("flush tiles")  # since 2026-12-16: no ledge at a patch's edge
     if any(floor.slope):
         floor_doc.append(["slope", *map(float, floor.slope)])
     doc = {"floor": floor_doc, "physics": physics, "samples": samples, "robot": robot,

@@ -112,6 +112,30 @@ def home_cells(floor: Floor, n_robots: int) -> tuple[int, ...]:
     return (int(free[-1]),) if n_robots == 1 else (int(free[0]), int(free[-1]))
 
 
+TILE_DEPTH = 0.02
+"""m: the thickness of the floor tiles the wheels roll on (their tops at z = 0)."""
+
+
+def _add_tiles(world, floor: Floor) -> None:
+    """The surface the wheels touch: per row, one box per run of cells of equal friction
+    (``tile_<row>_<first column>``), tops flush at z = 0, invisible (group 3)."""
+    grid, h = floor.grid, floor.grid.cell_size
+    mu = floor.cell_friction.reshape(grid.rows, grid.cols)
+    for r in range(grid.rows):
+        c0 = 0
+        for c in range(1, grid.cols + 1):
+            if c < grid.cols and mu[r, c] == mu[r, c0]:
+                continue
+            x0, y = grid.to_xy(r * grid.cols + c0)
+            x1, _ = grid.to_xy(r * grid.cols + c - 1)
+            world.add_geom(name=f"tile_{r}_{c0}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                           pos=[(x0 + x1) / 2, y, -TILE_DEPTH / 2],
+                           size=[(c - c0) * h / 2, h / 2, TILE_DEPTH / 2],
+                           rgba=[0, 0, 0, 0], contype=0, conaffinity=WHEEL_CONTACT,
+                           priority=2, group=3, friction=[float(mu[r, c0]), 0.005, 0.0001])
+            c0 = c
+
+
 def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int = 2,
             goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None
             ) -> tuple[mujoco.MjSpec, tuple[str, ...]]:
@@ -197,12 +221,12 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
     spec.add_material(name="goal", rgba=[0.1, 0.7, 0.25, 1])
     world.add_light(name="sun", pos=[width / 2, depth / 2, 3 + max(width, depth)],
                     dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    # the wheels touch the floor (the gantry never does): the floor's and the patches'
-    # friction decide (priority over the wheels' own); a patch is a tile 1 mm proud of
-    # the plane, so a wheel on it touches the tile alone
-    touch = WHEEL_CONTACT if wheeled else 0
+    # the plane and the patches are drawn; the wheels (the gantry never touches the floor)
+    # roll on flush tiles, one per run of equal friction along a row, whose friction
+    # decides (priority over the wheels' own): no ledge at a patch's edge, whose impact
+    # the solver resolved differently at every timestep
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[half, half, 0.05],
-                   material="cells", contype=0, conaffinity=touch, priority=1,
+                   material="cells", contype=0, conaffinity=0, priority=1,
                    friction=[floor.friction, 0.005, 0.0001])
     for i, patch in enumerate(floor.patches):
         rgba = [0.08, 0.1, 0.22, 0.85] if patch.friction < 0.3 else [0.3, 0.45, 0.75, 0.6]
@@ -210,8 +234,10 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
             x, y = grid.to_xy(c)
             world.add_geom(name=f"patch_{i}_{c}", type=mujoco.mjtGeom.mjGEOM_BOX,
                            pos=[x, y, 0.0005], size=[h / 2, h / 2, 0.0005], rgba=rgba,
-                           contype=0, conaffinity=touch, priority=2, group=1,
+                           contype=0, conaffinity=0, priority=2, group=1,
                            friction=[patch.friction, 0.005, 0.0001])
+    if wheeled:
+        _add_tiles(world, floor)
     wall_h, thick = 0.5 * h * 2, 0.2 * h
     for name, pos, size in (
             ("wall_north", [width / 2, depth + thick, wall_h / 2], [width / 2 + 2 * thick, thick]),

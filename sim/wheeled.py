@@ -134,7 +134,7 @@ class WheeledFloor(Rollouts):
         tyre = ((3 * v) % V) / (V - 1) if V > 1 else 0.5
         s = spec
         for g in s.geoms:
-            if g.name == "floor" or g.name.startswith("patch_"):
+            if g.name == "floor" or g.name.startswith(("patch_", "tile_")):
                 g.friction = [g.friction[0] * (1 + p.wheel_friction_spread * (2 * tyre - 1)),
                               g.friction[1], g.friction[2]]
             elif g.name.endswith("/chassis"):

@@ -30,9 +30,8 @@ MAX_ACCELERATION = 2.0
 MIN_JERK_PEAK = 10 / math.sqrt(3)
 """Peak acceleration of a minimum-jerk path of length d in time T, in units of d / T^2."""
 WHEELED_MAX_TIMESTEP = 0.005
-"""s: the robots on wheels' outcome rates on oil are within about 0.035 of a 1.25 ms
-step's at 5 ms (the implicitfast integrator), 0.09 off at 10 ms with any integrator
-(experiments/wheeled_floor.py)."""
+"""s: the robots on wheels' outcome rates on oil are 0.037 below a 1.25 ms step's at 5 ms
+(the implicitfast integrator) and 0.056 below at 10 ms (experiments/wheeled_floor.py)."""
 DRIVE_FRACTION = 0.65
 """The drive phase's share of a move (sim.controller: DRIVE_END - DEPART)."""
 TURN_SHARE = 0.22
@@ -202,9 +201,9 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
     if ph.robot in ON_WHEELS:
         if ph.timestep > WHEELED_MAX_TIMESTEP:
             raise ScenarioError(file, "physics.timestep", f"the {ph.robot} robot needs at "
-                                f"most {WHEELED_MAX_TIMESTEP:g} s (at 10 ms its outcome "
-                                "rates on a slippery patch move by 0.1 or more, with any "
-                                f"integrator; experiments/wheeled_floor.py), "
+                                f"most {WHEELED_MAX_TIMESTEP:g} s (coarser, its outcome "
+                                "rates on a slippery patch drift further from a fine step's: "
+                                "0.056 at 10 ms; experiments/wheeled_floor.py), "
                                 f"got {ph.timestep!r}")
         need = _least_move_time(ph.robot, f.cell_size)
         if ph.move_time < need:

@@ -57,16 +57,31 @@ def test_floor_slip_is_not_used():
     np.testing.assert_array_equal(a[0], b[0])
 
 
-def test_patches_are_floor_geoms_with_their_friction(oily):
-    m = oily.models[0]
+def test_the_wheels_roll_on_flush_tiles_with_the_floors_friction(oily):
+    """One tile per run of equal friction along a row, tops at z = 0, the only floor geoms
+    a wheel touches (the plane and the drawn patches do not): no ledge at a patch's edge."""
     import mujoco
 
-    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"patch_0_{OIL}")
-    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-    assert g >= 0 and m.geom_priority[g] > m.geom_priority[floor]
-    ratio = m.geom_friction[g, 0] / m.geom_friction[floor, 0]
+    from proactive.sim.composition import WHEEL_CONTACT
+
+    m = oily.models[0]
+
+    def gid(name):
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    tiles = [i for i in range(m.ngeom)
+             if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or "").startswith("tile_")]
+    assert len(tiles) == 7  # 5 rows, the oil's row in three runs
+    assert all(m.geom_conaffinity[i] == WHEEL_CONTACT for i in tiles)
+    tops = m.geom_pos[tiles, 2] + m.geom_size[tiles, 2]
+    np.testing.assert_allclose(tops, 0.0, atol=1e-12)
+    assert m.geom_conaffinity[gid("floor")] == 0 and m.geom_conaffinity[gid(f"patch_0_{OIL}")] == 0
+    oil, dry = gid("tile_2_2"), gid("tile_2_0")
+    np.testing.assert_allclose(m.geom_pos[oil, :2], oily.grid.to_xy(OIL))
+    assert m.geom_priority[oil] > 0  # the tile's friction wins over the wheel's
+    ratio = m.geom_friction[oil, 0] / m.geom_friction[dry, 0]
     assert ratio == pytest.approx(0.05)  # the variant's tyre scales both alike
-    tyres = [mm.geom_friction[floor, 0] for mm in oily.models]
+    tyres = [mm.geom_friction[dry, 0] for mm in oily.models]
     assert min(tyres) == pytest.approx(0.8) and max(tyres) == pytest.approx(1.2)
 
 
