@@ -27,7 +27,8 @@ _API = {
     "ScenarioError": "proactive.config", "Scenario": "proactive.config",
     "Floor": "proactive.config", "Robot1": "proactive.config", "Robot2": "proactive.config",
     "Inference": "proactive.config", "Loop": "proactive.config",
-    "Physics": "proactive.config", "builtin_scenarios": "proactive.api",
+    "Physics": "proactive.config", "Patch": "proactive.config",
+    "builtin_scenarios": "proactive.api", "scenario_schema": "proactive.config",
 }
 __all__ = sorted(_API)
 

@@ -103,6 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     vd.add_argument("--no-labels", action="store_true",
                     help="no caption band (batch, trajectory, step; the robots' colours)")
     vd.add_argument("--quiet", action="store_true", help="no progress bar")
+    sc = sub.add_parser("schema", help="the JSON Schema of scenario files (every key's type, "
+                        "bounds, default and doc), for editors that check TOML against one")
+    sc.add_argument("--out", default=None, metavar="FILE.json",
+                    help="file to write (default: standard output)")
     return ap
 
 
@@ -255,8 +259,28 @@ def in_flags(err: ScenarioError) -> str:
     return f"{FLAGS.get(err.file, err.file)}: {FLAGS.get(err.key, err.key)}: {problem}"
 
 
-RUN_FOLDER_COMMANDS = ("replay", "video")
-"""Subcommands that read a run folder, not a scenario."""
+def _schema(args, sc: Scenario | None = None) -> Path | None:
+    import json
+
+    from proactive.config import scenario_schema
+
+    text = json.dumps(scenario_schema(), indent=2) + "\n"
+    if args.out is None:
+        sys.stdout.write(text)
+        return None
+    from proactive.atomic import atomic_path
+
+    try:
+        with atomic_path(args.out) as tmp:
+            tmp.write_text(text)
+    except OSError as err:
+        raise ScenarioError(args.out, "-", f"cannot write the schema: "
+                            f"{err.strerror or err}") from None
+    return Path(args.out)
+
+
+RUN_FOLDER_COMMANDS = ("replay", "video", "schema")
+"""Subcommands that read no scenario."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -265,7 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read once, when mujoco is first imported
     try:
         handlers = {"run": _run, "infer": _run, "plan": _plan, "calibrate": _calibrate,
-                    "sweep": _sweep, "replay": _replay, "video": _video}
+                    "sweep": _sweep, "replay": _replay, "video": _video, "schema": _schema}
         if args.command in RUN_FOLDER_COMMANDS:
             handlers[args.command](args, None)
         else:

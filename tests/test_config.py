@@ -25,7 +25,8 @@ from proactive.config import (
     scenario_from_dict,
     scenario_to_toml,
 )
-from proactive.config.scenario import _SPECS
+from proactive.config.fields import Expect, keys
+from proactive.config.sections import _SECTION_TYPES, Patch
 from tests.helpers import SCENARIOS
 
 SHIPPED = sorted(SCENARIOS.glob("*.toml"))
@@ -88,12 +89,55 @@ def test_dict_entry_point():
     assert raw == {"floor": {"rows": 2, "cols": 3}}  # not mutated
 
 
-def test_every_dataclass_field_has_a_parser():
-    for cls, spec in _SPECS.items():
-        names = [f.name for f in dataclasses.fields(cls)]
-        if cls is Scenario:
-            names = [n for n in names if n in ("name", "seed")]
-        assert list(spec) == names, cls
+def test_every_key_has_a_checked_type_and_a_doc():
+    assert keys(Scenario) == ("name", "seed")
+    for cls in (Scenario, Patch, *_SECTION_TYPES.values()):
+        assert keys(cls), cls
+        for name in keys(cls):
+            info = cls.__pydantic_fields__[name]
+            assert any(isinstance(m, Expect) for m in info.metadata), (cls, name)
+            assert info.description, (cls, name)
+
+
+def test_sections_given_as_tables_in_code_and_numpy_numbers():
+    import numpy as np
+
+    sc = Scenario(floor={"rows": np.int64(3), "cols": 4, "slip": np.float32(0.5)},
+                  robot1={"goal": 1})
+    assert sc == Scenario(floor=Floor(rows=3, cols=4, slip=0.5), robot1=Robot1(goal=1))
+    assert type(sc.floor.rows) is int and type(sc.floor.slip) is float
+    for build, key, words in [
+            (lambda: Floor(3, 3), "floor", ["keyword arguments only"]),
+            (lambda: Floor(rows=3, cols=3, colz=1), "floor.colz", ["did you mean floor.cols"]),
+            (lambda: Scenario(floor=3), "floor", ["must be a Floor", "integer 3"]),
+            (lambda: Scenario(floor={"rows": 2, "cols": 2}, robot1=[1]), "robot1",
+             ["Robot1"]),
+            (lambda: Patch(cells=(1,), friction=-1), "floor.patches.friction", ["> 0"]),
+            (lambda: Robot2(goal="3"), "robot2.goal", ["cell", "string '3'"])]:
+        with pytest.raises(ScenarioError) as err:
+            build()
+        assert_one_line(err.value, "<code>", key, *words)
+
+
+def test_the_json_schema_accepts_every_shipped_file_and_refuses_bad_values():
+    from jsonschema import Draft202012Validator
+
+    from proactive.config import scenario_schema
+
+    schema = scenario_schema()
+    Draft202012Validator.check_schema(schema)
+    check = Draft202012Validator(schema)
+    for path in SHIPPED:
+        assert not list(check.iter_errors(tomllib.loads(path.read_text()))), path
+    slip = schema["$defs"]["Floor"]["properties"]["slip"]
+    assert (slip["minimum"], slip["maximum"], slip["default"]) == (0, 1, 0.2)
+    assert slip["description"].startswith("Total perpendicular slip probability")
+    nested = {"floor": {"rows": 1, "cols": 2}, "robot2": {"theta": [[1, 2, 3, 4, 5]]}}
+    assert not list(check.iter_errors(nested))
+    for bad in [{"floor": {"rows": 0, "cols": 3}}, {"floor": {"rows": 3, "colz": 3}},
+                {"robot2": {}}, {"floor": {"rows": 3, "cols": 3}, "robot2": {"policy": "x"}},
+                {"floor": {"rows": 3, "cols": 3}, "source": "x.toml"}]:
+        assert list(check.iter_errors(bad)), bad
 
 
 def test_ints_are_accepted_for_floats_and_stored_as_floats(tmp_path):

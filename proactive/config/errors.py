@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import difflib
+from collections.abc import Sequence
+from typing import Any
+
 
 class ScenarioError(Exception):
     """Bad user input.  ``str(err)`` is one line: ``"<file>: <key>: <problem>"``.
@@ -29,3 +33,11 @@ def _one_line(text: str) -> str:
     """text with any line breaks (\\n, \\r, U+2028, ...) turned into spaces."""
     lines = text.splitlines()
     return text if lines == [text] else " ".join(line.strip() for line in lines)
+
+
+def unknown_key(file: str, section: str, key: Any, known: Sequence[str]) -> ScenarioError:
+    """The error of a key no section has, with the closest known key as a hint."""
+    close = difflib.get_close_matches(str(key), known, n=1)
+    dotted = f"{section}.{key}" if section else str(key)
+    hint = f" (did you mean {section + '.' if section else ''}{close[0]}?)" if close else ""
+    return ScenarioError(file, dotted, f"unknown key{hint}")

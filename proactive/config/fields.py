@@ -1,38 +1,68 @@
-"""Field specs: a parser on each dataclass field checks (and normalises) its value on
-construction.  A parser takes (raw value, floor) and returns the value to store or raises
-_Bad(problem); floor is the scenario's Floor section, or None while a section checks
-itself alone (then cells are checked for type only; the Scenario checks them against
-its floor)."""
+"""Field types: each scenario field's type and bounds as a pydantic (v2) annotation, and
+the one-line problem of a value pydantic refuses.
+
+Scalars are strict (no "3" for 3, no true for 1, no 5.0 for an integer); NumPy numbers
+count, and integers are accepted for floats and stored as floats.  Every type carries an
+:class:`Expect`, the words of its messages ("must be an integer >= 1, got float 1.5").
+Cells are checked for type here and against the floor by the Scenario (the marker
+:class:`OnFloor`), since a section alone does not know its floor.
+"""
 
 from __future__ import annotations
 
-import math
 import numbers
-from collections.abc import Callable
-from dataclasses import MISSING, dataclass, field, fields
-from typing import Any
+import typing
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Annotated, Any, Literal, Union
 
-from proactive.config.errors import CODE, ScenarioError
+import annotated_types as at
+from pydantic import (
+    AfterValidator,
+    AllowInfNan,
+    BeforeValidator,
+    ConfigDict,
+    Strict,
+    ValidationError,
+    model_validator,
+)
+from pydantic.dataclasses import dataclass as pydantic_dataclass
+from pydantic_core import ArgsKwargs
+
+from proactive.config.errors import CODE, ScenarioError, unknown_key
 
 N_ACTIONS = 5
 """Actions per cell: Stay, North, South, East, West."""
 
 
-class _Bad(Exception):
-    """One value's problem; the caller adds file and key."""
+@dataclass(frozen=True)
+class Expect:
+    """Annotation marker: what a field's value must be, for messages.  ``bounds`` alone
+    is said when only the bounds are broken ("must be >= 1, got 0")."""
+
+    what: str
+    bounds: str = ""
+
+    @property
+    def text(self) -> str:
+        return f"{self.what} {self.bounds}" if self.bounds else self.what
 
 
-Parser = Callable[[Any, Any], Any]
+@dataclass(frozen=True)
+class OnFloor:
+    """Annotation marker: the field holds cells (or a word), checked against the floor."""
 
 
 def _show(v: Any) -> str:
     """A short, one-line description of a raw value for messages."""
     kind = {bool: "boolean", int: "integer", float: "float", str: "string",
-            list: "array", dict: "table"}.get(type(v), type(v).__name__)
+            list: "array", tuple: "array", dict: "table"}.get(type(v), type(v).__name__)
     if isinstance(v, bool):
         text = "true" if v else "false"
     elif isinstance(v, dict):
         return "a table"
+    elif isinstance(v, tuple):
+        text = repr(list(v))
     else:
         text = repr(v)
     if len(text) > 60:
@@ -40,19 +70,14 @@ def _show(v: Any) -> str:
     return f"{kind} {text}"
 
 
-def _is_int(v: Any) -> bool:
-    """An integer, not a boolean (NumPy integers count)."""
-    return isinstance(v, numbers.Integral) and not isinstance(v, bool)
+def _integral(v: Any) -> Any:
+    """NumPy (any Integral but bool) integers as int; anything else as it is."""
+    return int(v) if isinstance(v, numbers.Integral) and not isinstance(v, bool) else v
 
 
-def _is_num(v: Any) -> bool:
-    """A real number, not a boolean (NumPy numbers count)."""
-    return isinstance(v, numbers.Real) and not isinstance(v, bool)
-
-
-def _is_list(v: Any) -> bool:
-    """An array: TOML gives lists, code may give tuples."""
-    return isinstance(v, (list, tuple))
+def _real(v: Any) -> Any:
+    """Real numbers (ints, NumPy floats; not bools) as float; anything else as it is."""
+    return float(v) if isinstance(v, numbers.Real) and not isinstance(v, bool) else v
 
 
 def _bounds(gt=None, ge=None, lt=None, le=None) -> str:
@@ -67,250 +92,234 @@ def _bounds(gt=None, ge=None, lt=None, le=None) -> str:
     return ""
 
 
-def _in_bounds(x, gt=None, ge=None, lt=None, le=None) -> bool:
-    return ((gt is None or x > gt) and (ge is None or x >= ge)
-            and (lt is None or x < lt) and (le is None or x <= le))
+def _limits(gt=None, ge=None, lt=None, le=None) -> list:
+    return [c for c, x in ((at.Gt, gt), (at.Ge, ge), (at.Lt, lt), (at.Le, le)) if x is not None
+            for c in [c(x)]]
 
 
-def _integer(ge: int | None = None) -> Parser:
-    rng = _bounds(ge=ge)
-
-    def parse(v, env):
-        if not _is_int(v):
-            raise _Bad(f"must be an integer{' ' * bool(rng)}{rng}, got {_show(v)}")
-        if not _in_bounds(v, ge=ge):
-            raise _Bad(f"must be {rng}, got {v}")
-        return int(v)
-    return parse
+def integer(ge: int | None = None) -> Any:
+    """An integer (>= ge)."""
+    return Annotated[int, Strict(), *_limits(ge=ge), BeforeValidator(_integral),
+                     Expect("an integer", _bounds(ge=ge))]
 
 
-def _number(gt=None, ge=None, lt=None, le=None) -> Parser:
-    rng = _bounds(gt, ge, lt, le)
-
-    def parse(v, env):
-        if not _is_num(v) or not math.isfinite(v):
-            raise _Bad(f"must be a finite number{' ' * bool(rng)}{rng}, got {_show(v)}")
-        if not _in_bounds(v, gt, ge, lt, le):
-            raise _Bad(f"must be {rng}, got {float(v)!r}")
-        return float(v)
-    return parse
+def number(gt=None, ge=None, lt=None, le=None) -> Any:
+    """A finite real number within the bounds, stored as float."""
+    return Annotated[float, Strict(), AllowInfNan(False), *_limits(gt, ge, lt, le),
+                     BeforeValidator(_real), Expect("a finite number", _bounds(gt, ge, lt, le))]
 
 
-def _boolean(v, env):
-    if not isinstance(v, bool):
-        raise _Bad(f"must be true or false, got {_show(v)}")
+Boolean = Annotated[bool, Strict(), Expect("true or false")]
+
+
+def choice(*options: str) -> Any:
+    """One of the words ``options``."""
+    return Annotated[Literal[options], Expect(f"one of {' | '.join(options)}")]
+
+
+def _no_controls(v: str) -> str:
+    if not v.isprintable():
+        raise ValueError(f"must be a string without control characters, got {_show(v)}")
     return v
 
 
-def _choice(*options: str) -> Parser:
-    def parse(v, env):
-        if not isinstance(v, str) or v not in options:
-            raise _Bad(f"must be one of {' | '.join(options)}, got {_show(v)}")
-        return v
-    return parse
+Text = Annotated[str, Strict(), AfterValidator(_no_controls),
+                 Expect("a string without control characters")]
 
 
-def _name(v, env):
-    if not isinstance(v, str) or not v.strip():
-        raise _Bad(f"must be a non-empty string, got {_show(v)}")
+def _folder_name(v: str) -> str:
+    if not v.strip():
+        raise ValueError(f"must be a non-empty string, got {_show(v)}")
     if v in (".", "..") or any(c in v for c in "/\\") or not v.isprintable():
-        raise _Bad(f"must be usable as a folder name (no '/', '\\' or control characters), "
-                   f"got {_show(v)}")
+        raise ValueError("must be usable as a folder name (no '/', '\\' or control "
+                         f"characters), got {_show(v)}")
     return v
 
 
-def _text(v, env):
-    if not isinstance(v, str) or not v.isprintable():
-        raise _Bad(f"must be a string without control characters, got {_show(v)}")
-    return v
+Name = Annotated[str, Strict(), AfterValidator(_folder_name), Expect("a non-empty string")]
+
+_Int = Annotated[int, Strict(), BeforeValidator(_integral)]
+Cell = Annotated[_Int, OnFloor(), Expect("a cell (an integer)")]
 
 
-def _on_floor(c, floor) -> int:
-    c = int(c)
-    if floor is not None and not 0 <= c < floor.n:
-        raise _Bad(f"cell {c} is off the floor (cells are 0..{floor.n - 1})")
-    return c
-
-
-def _cell(v, env):
-    if not _is_int(v):
-        raise _Bad(f"must be a cell (an integer), got {_show(v)}")
-    return _on_floor(v, env)
-
-
-def _cells(nonempty: bool = False) -> Parser:
-    def parse(v, env):
-        if not _is_list(v) or not all(_is_int(c) for c in v):
-            raise _Bad(f"must be an array of cells (integers), got {_show(v)}")
+def _distinct(nonempty: bool) -> Callable[[tuple], tuple]:
+    def check(v: tuple) -> tuple:
         if nonempty and not v:
-            raise _Bad("must not be empty")
+            raise ValueError("must not be empty")
         seen: set[int] = set()
         for c in v:
-            _on_floor(c, env)
             if c in seen:
-                raise _Bad(f"cell {c} is listed twice")
+                raise ValueError(f"cell {c} is listed twice")
             seen.add(c)
-        return tuple(int(c) for c in v)
-    return parse
+        return v
+    return check
 
 
-@dataclass(frozen=True)
-class Patch:
-    """Cells of the floor with their own friction (oil, wet): ``[[floor.patches]]``."""
-
-    cells: tuple[int, ...]
-    """The patch's cells (not shelves)."""
-    friction: float
-    """Coefficient of friction between a wheel and the patch, > 0."""
-    label: str = "patch"
-    """What it is, for plots and replays ("oil", "wet", ...)."""
+def _array(v: Any) -> Any:
+    """An array: TOML gives lists, code may give tuples (a string is not an array)."""
+    return tuple(v) if isinstance(v, (list, tuple)) else v
 
 
-_PATCH_KEYS = ("cells", "friction", "label")
+def cells(nonempty: bool = False) -> Any:
+    """An array of distinct cells."""
+    return Annotated[tuple[_Int, ...], BeforeValidator(_array), AfterValidator(_distinct(
+        nonempty)), OnFloor(), Expect("an array of cells (integers)")]
 
 
-def _patches(v, env):
-    """[[floor.patches]]: an array of tables {cells, friction, label?} (or Patch objects);
-    no cell in two patches."""
-    if not _is_list(v):
-        raise _Bad(f"must be an array of tables ([[floor.patches]]), got {_show(v)}")
-    out, seen = [], {}
-    for i, p in enumerate(v, start=1):
-        if isinstance(p, Patch):
-            p = {"cells": p.cells, "friction": p.friction, "label": p.label}
-        if not isinstance(p, dict):
-            raise _Bad(f"patch {i} must be a table with cells and friction, got {_show(p)}")
-        unknown = [k for k in p if k not in _PATCH_KEYS]
-        if unknown:
-            raise _Bad(f"patch {i}: unknown key {unknown[0]!r} (keys: {', '.join(_PATCH_KEYS)})")
-        for key in ("cells", "friction"):
-            if key not in p:
-                raise _Bad(f"patch {i}: missing {key}")
-        parsed = {}
-        for key, parse in (("cells", _cells(nonempty=True)), ("friction", _number(gt=0)),
-                           ("label", _text)):
-            try:
-                parsed[key] = parse(p.get(key, "patch"), env)
-            except _Bad as err:
-                raise _Bad(f"patch {i}: {key} {err}") from None
-        cells, friction, label = parsed["cells"], parsed["friction"], parsed["label"]
-        for c in cells:
-            if c in seen:
-                raise _Bad(f"cell {c} is in patch {seen[c]} and patch {i}")
-            seen[c] = i
-        out.append(Patch(cells, float(friction), label))
-    return tuple(out)
+def cell_or(word: str) -> Any:
+    """A cell or the literal ``word``."""
+    return Annotated[Union[Literal[word], _Int], OnFloor(),  # noqa: UP007
+                     Expect(f'a cell (an integer) or "{word}"')]
 
 
-def _word_or(word: str, accepts: Callable[[Any], bool], parse: Parser, what: str) -> Parser:
-    """The literal ``word``, or a value that ``accepts`` lets through to ``parse``."""
-    def parsed(v, env):
-        if v == word:
-            return word
-        if not accepts(v):
-            raise _Bad(f'must be {what} or "{word}", got {_show(v)}')
-        return parse(v, env)
-    return parsed
+def cells_or(word: str) -> Any:
+    """A non-empty array of distinct cells or the literal ``word``."""
+    return Annotated[Union[Literal[word], cells(nonempty=True)], OnFloor(),  # noqa: UP007
+                     Expect(f'an array of cells or "{word}"')]
 
 
-def _cell_or(word: str) -> Parser:
-    return _word_or(word, _is_int, _on_floor, "a cell (an integer)")
+def number_or(word: str, gt: float) -> Any:
+    """A finite number > gt or the literal ``word``."""
+    return Annotated[Union[Literal[word], number(gt=gt)],  # noqa: UP007
+                     Expect(f'a number > {gt} or "{word}"')]
 
 
-def _cells_or(word: str) -> Parser:
-    return _word_or(word, _is_list, _cells(nonempty=True), "an array of cells")
+_Finite = number()
 
 
-def _number_or(word: str, gt: float) -> Parser:
-    return _word_or(word, _is_num, _number(gt=gt), f"a number > {gt}")
-
-
-def _finite_list(v: Any) -> bool:
-    return _is_list(v) and all(_is_num(x) and math.isfinite(x) for x in v)
-
-
-def _floats(length: int) -> Parser:
-    def parse(v, env):
-        if not _finite_list(v) or len(v) != length:
-            raise _Bad(f"must be an array of {length} finite numbers, got {_show(v)}")
-        return tuple(float(x) for x in v)
-    return parse
+def floats(length: int) -> Any:
+    """An array of ``length`` finite numbers."""
+    return Annotated[tuple[_Finite, ...], BeforeValidator(_array), at.Len(length, length),
+                     Expect(f"an array of {length} finite numbers")]
 
 
 MAX_GRADE = 0.25
 """The steepest floor grade (rise over run, about 14 degrees) a scenario may set."""
 
 
-def _slope(v, env):
-    """Two grades (rise over run) towards East and North, each within +-MAX_GRADE."""
-    out = _floats(2)(v, env)
-    if any(abs(x) > MAX_GRADE for x in out):
-        raise _Bad(f"must be two grades (rise over run) within +-{MAX_GRADE:g}, "
-                   f"got {_show(v)}")
-    return out
+def _within_grade(v: tuple[float, ...]) -> tuple[float, ...]:
+    if any(abs(x) > MAX_GRADE for x in v):
+        raise ValueError(f"must be two grades (rise over run) within +-{MAX_GRADE:g}, "
+                         f"got {_show(v)}")
+    return v
 
 
-def _theta(v, env):
-    """A flat array of numbers, or an array of arrays of 5 numbers (one per kernel)."""
-    if _finite_list(v):
-        return tuple(float(x) for x in v)
-    if _is_list(v) and all(_finite_list(r) and len(r) == N_ACTIONS for r in v):
-        return tuple(float(x) for r in v for x in r)
-    raise _Bad(f"must be an array of finite numbers or an array of arrays of {N_ACTIONS} "
-               f"numbers, got {_show(v)}")
+Slope = Annotated[floats(2), AfterValidator(_within_grade)]
+"""Two grades (rise over run) towards East and North, each within +-MAX_GRADE."""
 
 
-def _widths(v, env):
-    """A number > 0, or an array of numbers > 0 (one per kernel; length checked later)."""
-    if _is_num(v):
-        return _POSITIVE(v, env)
-    if not _finite_list(v) or not v or any(x <= 0 for x in v):
-        raise _Bad(f"must be a number > 0 or a non-empty array of numbers > 0, got {_show(v)}")
-    return tuple(float(x) for x in v)
+def _rows_of_weights(v: Any) -> Any:
+    """An array of arrays of N_ACTIONS numbers flattened kernel-major; else as it is."""
+    if isinstance(v, (list, tuple)) and v and all(
+            isinstance(r, (list, tuple)) and len(r) == N_ACTIONS for r in v):
+        return tuple(x for r in v for x in r)
+    return _array(v)
 
 
-_UNIT_OPEN = _number(gt=0, lt=1)
+Theta = Annotated[tuple[_Finite, ...], BeforeValidator(
+    _rows_of_weights, json_schema_input_type=list[float] | list[list[float]]), Expect(
+    f"an array of finite numbers or an array of arrays of {N_ACTIONS} numbers")]
+"""A flat array of numbers, or an array of arrays of 5 numbers (one per kernel)."""
+
+Widths = Annotated[Union[number(gt=0), Annotated[  # noqa: UP007
+    tuple[number(gt=0), ...], BeforeValidator(_array), at.MinLen(1)]],
+    Expect("a finite number > 0 or a non-empty array of numbers > 0")]
+"""A number > 0, or an array of numbers > 0 (one per kernel; length checked later)."""
+
+def maybe(kind: Any) -> Any:
+    """``kind`` or None (for defaults the Scenario fills in), with its markers."""
+    markers = [m for m in typing.get_args(kind)[1:] if isinstance(m, (Expect, OnFloor))]
+    return Annotated[kind | None, *markers]  # noqa: UP007
 
 
-_POSITIVE = _number(gt=0)
+UNIT_OPEN = number(gt=0, lt=1)
+POSITIVE = number(gt=0)
+NONNEG = number(ge=0)
+COUNT = integer(ge=1)
+
+_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
 
 
-_NONNEG = _number(ge=0)
+def problem(field_info: Any, errors: Sequence[dict], raw: Any) -> str:
+    """The one-line problem of a field's value from pydantic's ``errors`` (all of them at
+    this field): our own check's text where one of ours refused it, only the bounds where
+    the value had the right type, else what the value must be and what it is."""
+    kind = field_info.annotation
+    classes = [a.__name__ for a in (kind, *typing.get_args(kind))
+               if isinstance(a, type) and a is not type(None)]
+    expect = next((m for m in field_info.metadata if isinstance(m, Expect)),
+                  Expect(f"a {classes[0] if classes else 'value'}"))
+    for err in errors:
+        if err["type"] == "value_error":
+            return str(err["ctx"]["error"])
+    if len(errors) == 1 and len(errors[0]["loc"]) == 1 and errors[0]["type"] in _BOUND_ERRORS:
+        v = errors[0]["input"]
+        return f"must be {expect.bounds}, got {float(v)!r}" if isinstance(v, float) else \
+            f"must be {expect.bounds}, got {v}"
+    return f"must be {expect.text}, got {_show(raw)}"
 
 
-_COUNT = _integer(ge=1)
-
-
-def _spec(parse: Parser, default: Any = MISSING):
-    """A dataclass field whose value ``parse`` checks (and normalises) on construction."""
-    return field(default=default, metadata={"parse": parse})
-
-
-class _Section:
-    """Checks its fields on construction, each by the parser on its field.  Cells are
-    checked against the floor later, by the Scenario that holds the section."""
-
-    SECTION = ""
-    """The scenario table this section is ("floor", "robot2", ...)."""
-
-    def __post_init__(self) -> None:
-        _check_fields(self, None)
-
-
-def _check_fields(obj, floor, file: str = CODE) -> None:
-    """Run each field's parser on its value and store what it returns; a field that is
-    None by default may stay None.  A problem raises ScenarioError(file, section.key)."""
-    for f in fields(obj):
-        parse = f.metadata.get("parse")
-        v = getattr(obj, f.name)
-        if parse is None or (v is None and f.default is None):
-            continue
-        try:
-            value = parse(v, floor)
-        except _Bad as err:
-            raise ScenarioError(file, _dotted(obj.SECTION, f.name), str(err)) from None
-        object.__setattr__(obj, f.name, value)
+def first_problem(cls: type, err: ValidationError, raw: dict) -> tuple[str, str]:
+    """(field name, problem) of the first field pydantic refused in constructing ``cls``
+    from keyword arguments ``raw``; unknown and missing keys as "unknown" / "missing"."""
+    errors = err.errors(include_url=False)
+    positional = [e for e in errors if e["type"] == "unexpected_positional_argument"]
+    errors = positional or errors
+    name = str(errors[0]["loc"][0])
+    if errors[0]["type"] == "unexpected_keyword_argument":
+        return name, "unknown"
+    if errors[0]["type"] == "missing":
+        return name, "missing"
+    if errors[0]["type"] == "unexpected_positional_argument":
+        return name, "positional"
+    mine = [e for e in errors if e["loc"] and e["loc"][0] == name]
+    return name, problem(cls.__pydantic_fields__[name], mine, raw.get(name))
 
 
 def _dotted(section: str, key: str) -> str:
     return f"{section}.{key}" if section else key
+
+
+CONFIG = ConfigDict(extra="forbid", use_attribute_docstrings=True)
+"""The sections' pydantic config: unknown keys refused, field docs from the doc strings."""
+
+
+def checked_dataclass(cls: type) -> type:
+    """A frozen, keyword-only pydantic dataclass whose fields pydantic checks on
+    construction (a section of a scenario, a patch, the scenario itself)."""
+    return pydantic_dataclass(frozen=True, kw_only=True, config=CONFIG)(cls)
+
+
+def keys(cls: type) -> tuple[str, ...]:
+    """The scenario keys of a section class, in field (file and validation) order."""
+    return tuple(n for n in cls.__pydantic_fields__ if n not in getattr(cls, "NOT_KEYS", ()))
+
+
+@checked_dataclass
+class _Section:
+    """Base of the scenario's tables: a value pydantic refuses raises ScenarioError
+    (``<code>: section.key: problem``) instead of pydantic's multi-line ValidationError.
+    Cells are checked against the floor later, by the Scenario that holds the section."""
+
+    SECTION = ""
+    """The scenario table this section is ("floor", "robot2", ...)."""
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _one_line(cls, data: Any, handler: Callable) -> Any:
+        try:
+            return handler(data)
+        except ValidationError as err:
+            if not err.errors()[0]["loc"]:
+                raise  # not a table: the section holding this one says so, at its key
+            raw = data.kwargs if isinstance(data, ArgsKwargs) else data
+            name, text = first_problem(cls, err, raw if isinstance(raw, dict) else {})
+            if text == "unknown":
+                raise unknown_key(CODE, cls.SECTION, name, keys(cls)) from None
+            if text == "positional":
+                raise ScenarioError(CODE, cls.SECTION or "-", "takes keyword arguments only "
+                                    f"({', '.join(keys(cls)[:2])}, ...)") from None
+            if text == "missing":
+                raise ScenarioError(CODE, _dotted(cls.SECTION, name), "missing (required)") \
+                    from None
+            raise ScenarioError(CODE, _dotted(cls.SECTION, name), text) from None

@@ -9,10 +9,12 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from proactive.config.errors import ScenarioError
-from proactive.config.fields import _dotted
-from proactive.config.scenario import _SPECS, Scenario, _table, _unknown, scenario_from_dict
-from proactive.config.sections import _SECTION_TYPES, N_ACTIONS, SECTIONS
+import tomli_w
+
+from proactive.config.errors import ScenarioError, unknown_key
+from proactive.config.fields import _dotted, keys
+from proactive.config.scenario import Scenario, _table, scenario_from_dict
+from proactive.config.sections import _SECTION_TYPES, N_ACTIONS, SECTIONS, Patch
 
 
 def _toml_error_key(text: str, err: tomllib.TOMLDecodeError) -> str:
@@ -68,18 +70,18 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any] | Seque
         if len(parts) == 1:
             if key in SECTIONS:
                 raise ScenarioError("overrides", key, f"is a section; set one of its keys, "
-                                    f"e.g. {key}.{next(iter(_SPECS[_SECTION_TYPES[key]]))}=...")
-            if key not in _SPECS[Scenario]:
+                                    f"e.g. {key}.{keys(_SECTION_TYPES[key])[0]}=...")
+            if key not in keys(Scenario):
                 raise ScenarioError("overrides", key, "unknown top-level key (top-level keys: "
-                                    f"{', '.join(_SPECS[Scenario])})")
+                                    f"{', '.join(keys(Scenario))})")
             out[key] = value
             continue
         section, name = parts[0], ".".join(parts[1:])
         if section not in _SECTION_TYPES:
             raise ScenarioError("overrides", key, f"unknown section {section!r} "
                                 f"(sections: {', '.join(SECTIONS)})")
-        if len(parts) > 2 or name not in _SPECS[_SECTION_TYPES[section]]:
-            raise _unknown("overrides", section, name, list(_SPECS[_SECTION_TYPES[section]]))
+        if len(parts) > 2 or name not in keys(_SECTION_TYPES[section]):
+            raise unknown_key("overrides", section, name, keys(_SECTION_TYPES[section]))
         table = out.setdefault(section, {})
         _table(file, section, table)  # the file's [section] may not be a table
         table[name] = value
@@ -108,56 +110,33 @@ def load_scenario(path: str | os.PathLike, overrides: Mapping[str, Any] | Sequen
     return scenario_from_dict(raw, file)
 
 
-def _toml_char(c: str) -> str:
-    """One character of a TOML basic string, escaped where TOML requires it."""
-    if c in '"\\':
-        return "\\" + c
-    if c.isprintable():
-        return c
-    return f"\\u{ord(c):04X}" if ord(c) < 0x10000 else f"\\U{ord(c):08X}"
-
-
-def _toml_value(v: Any) -> str:
-    """One value (bool, int, float, str, or a sequence of them) as TOML."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)  # shortest round-tripping form: 1e-05, 0.1, -0.9
-    if isinstance(v, str):
-        return '"' + "".join(_toml_char(c) for c in v) + '"'
-    if isinstance(v, (tuple, list)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+def _plain(v: Any) -> Any:
+    """A field's value as tomli-w writes it: tuples as lists, patches as tables."""
+    if isinstance(v, Patch):
+        return {k: _plain(getattr(v, k)) for k in keys(Patch)}
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    return v
 
 
 def scenario_to_toml(s: Scenario) -> str:
-    """The fully resolved scenario (every key, defaults filled) as TOML text.
+    """The fully resolved scenario (every key, defaults filled) as TOML text (tomli-w).
 
     Reading it back (load_scenario / scenario_from_dict) gives an equal Scenario.
-    None values (no [robot1], no robot2.theta) are left out; ``source`` is not written.
+    None values (no [robot1], no robot2.theta) are left out; ``source`` is not written;
+    robot2.theta is written as one array of 5 weights per kernel.
     """
-    out = [f"name = {_toml_value(s.name)}", f"seed = {_toml_value(s.seed)}"]
+    doc: dict[str, Any] = {"name": s.name, "seed": s.seed}
     for section in SECTIONS:
         obj = getattr(s, section)
         if obj is None:
             continue
-        out += ["", f"[{section}]"]
-        tables = []
-        for key in _SPECS[type(obj)]:
+        table = doc[section] = {}
+        for key in keys(type(obj)):
             v = getattr(obj, key)
             if v is None:
                 continue
-            if section == "floor" and key == "patches":  # arrays of tables come last
-                tables += [["", "[[floor.patches]]", f"cells = {_toml_value(p.cells)}",
-                            f"friction = {_toml_value(p.friction)}",
-                            f"label = {_toml_value(p.label)}"] for p in v]
-            elif section == "robot2" and key == "theta":  # one row of 5 weights per kernel
-                rows = [v[i:i + N_ACTIONS] for i in range(0, len(v), N_ACTIONS)]
-                out.append("theta = [\n" + "".join(f"  {_toml_value(r)},\n" for r in rows) + "]")
-            else:
-                out.append(f"{key} = {_toml_value(v)}")
-        for table in tables:
-            out += table
-    return "\n".join(out) + "\n"
+            if section == "robot2" and key == "theta":
+                v = tuple(v[i:i + N_ACTIONS] for i in range(0, len(v), N_ACTIONS))
+            table[key] = _plain(v)
+    return tomli_w.dumps(doc)

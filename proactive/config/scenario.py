@@ -3,15 +3,23 @@ order; built from a dict (a parsed TOML file) with one-line errors and "did you 
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import field, replace
 from pathlib import Path
 from typing import Any
 
-from proactive.config.errors import CODE, ScenarioError
-from proactive.config.fields import Parser, _check_fields, _dotted, _integer, _name, _show, _spec
+from proactive.config.errors import CODE, ScenarioError, unknown_key
+from proactive.config.fields import (
+    Name,
+    OnFloor,
+    _dotted,
+    _Section,
+    _show,
+    checked_dataclass,
+    integer,
+    keys,
+)
 from proactive.config.sections import (
     _SECTION_TYPES,
     N_ACTIONS,
@@ -20,6 +28,7 @@ from proactive.config.sections import (
     Floor,
     Inference,
     Loop,
+    Patch,
     Physics,
     Robot1,
     Robot2,
@@ -43,15 +52,16 @@ HALF_TRACK = 0.18
 """diffdrive: half the distance between its wheels, in cells (models/diffdrive.xml)."""
 
 
-@dataclass(frozen=True, kw_only=True)
-class Scenario:
+@checked_dataclass
+class Scenario(_Section):
     """One fully resolved scenario; constructing one validates it (ScenarioError)."""
 
-    SECTION = ""
+    NOT_KEYS = (*SECTIONS, "source")
+    """Fields that are not top-level keys: the sections (tables) and ``source``."""
 
-    name: str = _spec(_name, "scenario")
+    name: Name = "scenario"
     """Run-folder prefix; when loaded and absent, the file's stem."""
-    seed: int = _spec(_integer(ge=0), 0)
+    seed: integer(ge=0) = 0
     """Root seed of every random stream, >= 0."""
     floor: Floor
     """The floor."""
@@ -70,11 +80,6 @@ class Scenario:
 
     def __post_init__(self) -> None:
         file = self.source or CODE
-        for section, cls in _SECTION_TYPES.items():
-            obj = getattr(self, section)
-            if not isinstance(obj, cls) and not (obj is None and section == "robot1"):
-                raise ScenarioError(file, section, f"must be a {cls.__name__}, got "
-                                    f"{type(obj).__name__}")
         f = self.floor
         filled = set()
         if self.robot2.goal is None:
@@ -83,11 +88,10 @@ class Scenario:
         if self.robot1 is not None and self.robot1.start is None:
             object.__setattr__(self, "robot1", replace(self.robot1, start=f.n - 1))
             filled.add("robot1.start")
-        _check_fields(self, f, file)
-        for section in SECTIONS:
-            obj = getattr(self, section)
+        for name in SECTIONS:
+            obj = getattr(self, name)
             if obj is not None:
-                _check_fields(obj, f, file)
+                _on_floor(obj, f, file)
         _cross_checks(self, file, filled)
 
 
@@ -96,17 +100,23 @@ def resolve_kernels(kernels: str | Sequence[int], n: int) -> tuple[int, ...]:
     return tuple(range(n)) if kernels == "all" else tuple(kernels)
 
 
-_SPECS: dict[type, dict[str, Parser]] = {
-    cls: {f.name: f.metadata["parse"] for f in fields(cls) if "parse" in f.metadata}
-    for cls in (Scenario, *_SECTION_TYPES.values())
-}
-"""Per dataclass: its keys, in field (and validation) order, and their parsers."""
+def _on_floor(obj: _Section, floor: Floor, file: str) -> None:
+    """Every cell of a section's cell fields (those marked OnFloor) is on the floor."""
+    def check(key: str, c: int, where: str = "") -> None:
+        if not 0 <= c < floor.n:
+            raise ScenarioError(file, key, f"{where}cell {c} is off the floor "
+                                f"(cells are 0..{floor.n - 1})")
 
-
-def _unknown(file: str, section: str, key: Any, known: Sequence[str]) -> ScenarioError:
-    close = difflib.get_close_matches(str(key), known, n=1)
-    hint = f" (did you mean {_dotted(section, close[0])}?)" if close else ""
-    return ScenarioError(file, _dotted(section, str(key)), f"unknown key{hint}")
+    for name, info in type(obj).__pydantic_fields__.items():
+        if not any(isinstance(m, OnFloor) for m in info.metadata):
+            continue
+        key, v = _dotted(obj.SECTION, name), getattr(obj, name)
+        for i, item in enumerate(v if isinstance(v, tuple) else (v,), start=1):
+            if isinstance(item, Patch):
+                for c in item.cells:
+                    check(key, c, f"patch {i}: cells: ")
+            elif isinstance(item, int):
+                check(key, item)
 
 
 def _table(file: str, key: str, v: Any) -> Mapping[str, Any]:
@@ -119,13 +129,13 @@ def _table(file: str, key: str, v: Any) -> Mapping[str, Any]:
 def _section(cls: type, section: str, raw: Mapping[str, Any], file: str):
     """The section ``cls`` of a scenario table: unknown and missing keys, then the fields'
     own checks (as ScenarioError naming ``file``)."""
-    known = list(_SPECS[cls])
+    known = keys(cls)
     for key in raw:
         if key not in known:
-            raise _unknown(file, section, key, known)
-    for f in fields(cls):
-        if f.default is MISSING and f.name not in raw:
-            raise ScenarioError(file, _dotted(section, f.name), "missing (required)")
+            raise unknown_key(file, section, key, known)
+    for name, info in cls.__pydantic_fields__.items():
+        if info.is_required() and name not in raw:
+            raise ScenarioError(file, _dotted(section, name), "missing (required)")
     try:
         return cls(**raw)
     except ScenarioError as err:
@@ -238,12 +248,12 @@ def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario
     is_path = not (file.startswith("<") and file.endswith(">"))
     raw = _table(file, "-", raw)
     for key in raw:
-        if key not in _SPECS[Scenario] and key not in _SECTION_TYPES:
-            raise _unknown(file, "", key, [*_SPECS[Scenario], *SECTIONS])
+        if key not in keys(Scenario) and key not in _SECTION_TYPES:
+            raise unknown_key(file, "", key, [*keys(Scenario), *SECTIONS])
     if "floor" not in raw:
         raise ScenarioError(file, "floor", "missing required section [floor] (rows and cols)")
     values: dict[str, Any] = {"name": Path(file).stem if is_path else "scenario"}
-    values |= {k: v for k, v in raw.items() if k in _SPECS[Scenario]}
+    values |= {k: v for k, v in raw.items() if k in keys(Scenario)}
     for section, cls in _SECTION_TYPES.items():
         if section in raw or section != "robot1":  # [robot1] is the one optional section
             table = _table(file, section, raw.get(section, {}))

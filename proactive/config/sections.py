@@ -1,33 +1,38 @@
 """The scenario's sections (floor, robot2, robot1, inference, loop, physics): each field's
-type, default, check and doc in one place."""
+type, bounds, default and doc in one place, as a pydantic dataclass field."""
 
-from __future__ import annotations
+from typing import Annotated, Any
 
-from dataclasses import dataclass
+from pydantic import AfterValidator, BeforeValidator
 
+from proactive.config.errors import ScenarioError
 from proactive.config.fields import (
-    _COUNT,
-    _NONNEG,
-    _POSITIVE,
-    _UNIT_OPEN,
+    COUNT,
     N_ACTIONS,
-    _boolean,
-    _cell,
-    _cell_or,
-    _cells,
-    _cells_or,
-    _choice,
-    _floats,
-    _integer,
-    _number,
-    _number_or,
-    _patches,
+    NONNEG,
+    POSITIVE,
+    UNIT_OPEN,
+    Boolean,
+    Cell,
+    Expect,
+    OnFloor,
+    Slope,
+    Text,
+    Theta,
+    Widths,
     _Section,
-    _slope,
-    _spec,
-    _text,
-    _theta,
-    _widths,
+    _show,
+    cell_or,
+    cells,
+    cells_or,
+    checked_dataclass,
+    choice,
+    floats,
+    integer,
+    keys,
+    maybe,
+    number,
+    number_or,
 )
 
 POLICIES = ("goal", "repulsive", "attracted", "stuck", "theta")
@@ -70,34 +75,89 @@ SECTIONS = ("floor", "robot2", "robot1", "inference", "loop", "physics")
 """The scenario's tables, in file (and validation) order; only ``floor`` is required."""
 
 
-@dataclass(frozen=True)
+@checked_dataclass
+class Patch(_Section):
+    """Cells of the floor with their own friction (oil, wet): ``[[floor.patches]]``."""
+
+    SECTION = "floor.patches"
+
+    cells: cells(nonempty=True)
+    """The patch's cells (not shelves)."""
+    friction: POSITIVE
+    """Coefficient of friction between a wheel and the patch, > 0."""
+    label: Text = "patch"
+    """What it is, for plots and replays ("oil", "wet", ...)."""
+
+
+def _patch_tables(v: Any) -> Any:
+    """[[floor.patches]]: an array of tables {cells, friction, label?} (or Patch objects)
+    as Patch objects, each problem naming its patch."""
+    if not isinstance(v, (list, tuple)):
+        raise ValueError(f"must be an array of tables ([[floor.patches]]), got {_show(v)}")
+    out = []
+    for i, p in enumerate(v, start=1):
+        if isinstance(p, Patch):
+            out.append(p)
+            continue
+        if not isinstance(p, dict):
+            raise ValueError(f"patch {i} must be a table with cells and friction, "
+                             f"got {_show(p)}")
+        try:
+            out.append(Patch(**p))
+        except ScenarioError as err:
+            key = err.key.rpartition(".")[2]
+            if err.problem.startswith("missing"):
+                raise ValueError(f"patch {i}: missing {key}") from None
+            if err.problem.startswith("unknown key"):
+                raise ValueError(f"patch {i}: unknown key {key!r} (keys: "
+                                 f"{', '.join(keys(Patch))})") from None
+            raise ValueError(f"patch {i}: {key} {err.problem}") from None
+    return tuple(out)
+
+
+def _one_patch_per_cell(v: tuple[Patch, ...]) -> tuple[Patch, ...]:
+    seen: dict[int, int] = {}
+    for i, p in enumerate(v, start=1):
+        for c in p.cells:
+            if c in seen:
+                raise ValueError(f"cell {c} is in patch {seen[c]} and patch {i}")
+            seen[c] = i
+    return v
+
+
+Patches = Annotated[tuple[Patch, ...], BeforeValidator(_patch_tables),
+                    AfterValidator(_one_patch_per_cell), OnFloor(),
+                    Expect("an array of tables ([[floor.patches]])")]
+
+
+@checked_dataclass
 class Floor(_Section):
     """The factory floor: a rows x cols grid of cells, cell 0 north-west, row-major."""
 
     SECTION = "floor"
 
-    rows: int = _spec(_COUNT)
+    rows: COUNT
     """Number of rows, north to south (>= 1; rows * cols >= 2). Required."""
-    cols: int = _spec(_COUNT)
+    cols: COUNT
     """Number of columns, west to east (>= 1). Required."""
-    obstacles: tuple[int, ...] = _spec(_cells(), ())
+    obstacles: cells() = ()
     """Hazard cells; they are sinks: a robot that enters one stays there forever."""
-    shelves: tuple[int, ...] = _spec(_cells(), ())
+    shelves: cells() = ()
     """Blocking cells: a move into one is a Stay; never occupied."""
-    slip: float = _spec(_number(ge=0, le=1), 0.2)
+    slip: number(ge=0, le=1) = 0.2
     """Total perpendicular slip probability of a move, in [0, 1] (Table 2.1: 0.2); the
     robots on wheels (wheeled, diffdrive) do not use it (their slips come from the
     floor's friction)."""
-    cell_size: float = _spec(_POSITIVE, 0.5)
+    cell_size: POSITIVE = 0.5
     """Side of one cell in metres (physics backend), > 0."""
-    friction: float = _spec(_POSITIVE, 1.0)
+    friction: POSITIVE = 1.0
     """Coefficient of friction between a wheel and the floor, > 0 (physics.robot =
     "wheeled" or "diffdrive"; the gantry never touches the floor)."""
-    patches: tuple = _spec(_patches, ())
+    patches: Patches = ()
     """[[floor.patches]] tables: ``cells``, ``friction`` (> 0) and an optional ``label``:
     cells with their own friction (oil, wet), drawn in replays and videos; physics only
     (robots on wheels slip on them; the gantry does not touch the floor)."""
-    slope: tuple[float, float] = _spec(_slope, (0.0, 0.0))
+    slope: Slope = (0.0, 0.0)
     """Grade of the floor (rise over run) towards East and towards North, each within
     +-0.25: gravity pulls the robots downhill; physics only (the nominal model and the
     replays draw the floor level)."""
@@ -108,194 +168,194 @@ class Floor(_Section):
         return self.rows * self.cols
 
 
-@dataclass(frozen=True)
+@checked_dataclass
 class Robot2(_Section):
     """The uncontrollable robot: its hidden policy is the ground truth for evaluation."""
 
     SECTION = "robot2"
 
-    policy: str = _spec(_choice(*POLICIES), "goal")
+    policy: choice(*POLICIES) = "goal"
     """Hidden policy: goal | repulsive | attracted | stuck | theta (DESIGN.md §4)."""
-    goal: int | None = _spec(_cell, None)
+    goal: maybe(Cell) = None
     """robot2's goal cell; None (absent) is cols - 1, the north-east corner."""
-    temperature: float = _spec(_NONNEG, 0.0)
+    temperature: NONNEG = 0.0
     """Softmax temperature of the hidden policy, >= 0; 0 takes the argmax."""
-    gamma: float = _spec(_UNIT_OPEN, 0.9)
+    gamma: UNIT_OPEN = 0.9
     """Discount of robot2's own value iteration, in (0, 1)."""
-    start: int | str = _spec(_cell_or("uniform"), "uniform")
+    start: cell_or("uniform") = "uniform"
     """Start cell of every trajectory, or "uniform" over all cells but shelves (hazards
     included, as in the thesis's Fig. 2.2)."""
-    stuck_cells: tuple[int, ...] = _spec(_cells(), ())
+    stuck_cells: cells() = ()
     """Cells where robot2 Stays with probability 1 (policy "stuck", which needs them)."""
-    kernels: str | tuple[int, ...] = _spec(_cells_or("all"), "all")
+    kernels: cells_or("all") = "all"
     """Centres of the fixed kernels of the theta/repulsive/attracted policies: "all" or cells."""
-    sigma: float = _spec(_POSITIVE, 2.0)
+    sigma: POSITIVE = 2.0
     """Width of those kernels, > 0 (Table 3.1: 2.0)."""
-    mobile_sigma: float = _spec(_POSITIVE, 1.0)
+    mobile_sigma: POSITIVE = 1.0
     """Width of the mobile kernel centred on robot1, > 0 (Table 3.1: 1.0)."""
-    mobile_theta: tuple[float, ...] = _spec(_floats(N_ACTIONS), (0.0, -0.9, -0.9, -0.9, -0.9))
+    mobile_theta: floats(N_ACTIONS) = (0.0, -0.9, -0.9, -0.9, -0.9)
     """Mobile-kernel weights for Stay, North, South, East, West (Table 3.1); 5 numbers."""
-    theta: tuple[float, ...] | None = _spec(_theta, None)
+    theta: maybe(Theta) = None
     """Policy "theta": K*5 weights, kernel-major (index l*5 + a), K = number of kernels."""
 
 
-@dataclass(frozen=True)
+@checked_dataclass
 class Robot1(_Section):
     """The controllable robot (two-robot scenarios only)."""
 
     SECTION = "robot1"
 
-    start: int | str | None = _spec(_cell_or("uniform"), None)
+    start: maybe(cell_or("uniform")) = None
     """Start cell, or "uniform" (with robot2's start, uniform over distinct cell pairs);
     None (absent) is n - 1, the south-east corner."""
-    goal: int = _spec(_cell, 0)
+    goal: Cell = 0
     """Goal cell: reward 1 for Stay on it."""
-    planner: str = _spec(_choice(*PLANNERS), "em")
+    planner: choice(*PLANNERS) = "em"
     """Planner: em (Toussaint & Storkey) | vi (value iteration)."""
-    gamma: float = _spec(_UNIT_OPEN, 0.9)
+    gamma: UNIT_OPEN = 0.9
     """Discount, in (0, 1) (Table 3.2: 0.9)."""
-    em_iterations: int = _spec(_COUNT, 100)
+    em_iterations: COUNT = 100
     """EM iterations Z, >= 1 (Table 3.2: 100)."""
-    horizon: int = _spec(_COUNT, 15)
+    horizon: COUNT = 15
     """EM planning horizon H, >= 1 (Table 3.2: 15)."""
-    em_tolerance: float = _spec(_NONNEG, 1e-3)
+    em_tolerance: NONNEG = 1e-3
     """EM stops early once an iteration raises the reward likelihood by less than this
     fraction of it, >= 0 (0: always Z iterations, as the thesis; its scenarios set 0)."""
 
 
-@dataclass(frozen=True)
+@checked_dataclass
 class Inference(_Section):
     """How robot1 infers robot2's policy (Ch. 2 and 4)."""
 
     SECTION = "inference"
 
-    kernels: str | tuple[int, ...] = _spec(_cells_or("all"), "all")
+    kernels: cells_or("all") = "all"
     """Centres of the fixed Gaussian kernels: "all" (every cell) or a list of cells."""
-    sigma: float | tuple[float, ...] = _spec(_widths, 1.1)
+    sigma: Widths = 1.1
     """Kernel width sigma_l, > 0 (Table 2.2: 1.1): one number for every kernel, or one per
     kernel listed in ``kernels`` (kernels of several sizes, App. A.2)."""
-    mobile_kernel: bool = _spec(_boolean, False)
+    mobile_kernel: Boolean = False
     """Add the mobile kernel centred on robot1's cell (§3.2.1); needs [robot1]."""
-    mobile_sigma: float = _spec(_POSITIVE, 2.0)
+    mobile_sigma: POSITIVE = 2.0
     """Width of the mobile kernel, > 0."""
-    temperature: float = _spec(_POSITIVE, 0.1)
+    temperature: POSITIVE = 0.1
     """Temperature kappa of the inferred policy (Eq. 2.4), > 0."""
-    likelihood: str = _spec(_choice(*LIKELIHOODS), "exact")
+    likelihood: choice(*LIKELIHOODS) = "exact"
     """exact (hidden action summed out) | outcome (the thesis's Eq. 2.10)."""
-    estimator: str = _spec(_choice(*ESTIMATORS), "laplace")
+    estimator: choice(*ESTIMATORS) = "laplace"
     """laplace (MAP + curvature) | pgpe (the thesis's Sect. 2.3.1)."""
-    samples: int = _spec(_COUNT, 5000)
+    samples: COUNT = 5000
     """PGPE samples m per iteration, >= 1."""
-    step: float | str = _spec(_number_or("auto", gt=0), 1e-5)
+    step: number_or("auto", gt=0) = 1e-5
     """PGPE step lambda, > 0, or "auto" (Eq. 4.4)."""
-    step_scale: float = _spec(_POSITIVE, 10.0)
+    step_scale: POSITIVE = 10.0
     """Gamma of Eq. 4.4 (used when step = "auto"), > 0."""
-    momentum: float = _spec(_number(ge=0, lt=1), 0.0)
+    momentum: number(ge=0, lt=1) = 0.0
     """PGPE momentum eta, in [0, 1)."""
-    mu0: float = _spec(_number(), 0.0)
+    mu0: number() = 0.0
     """Prior / initial parameter mean."""
-    nu0: float = _spec(_POSITIVE, 1.0)
+    nu0: POSITIVE = 1.0
     """Prior / initial parameter standard deviation, > 0."""
-    mobile_nu0: float = _spec(_NONNEG, 0.0)
+    mobile_nu0: NONNEG = 0.0
     """Prior width of the mobile kernel's weights (robot2's reaction to robot1), >= 0;
     0 uses nu0.  Passive data says nothing about them until robot1 comes close to robot2,
     so this width is how strongly robot1 believes, before it has looked, that robot2 may
     react: a design choice of the active loop (see EXPERIMENTS.md)."""
-    prior_width: str = _spec(_choice(*PRIOR_WIDTHS), "fixed")
+    prior_width: choice(*PRIOR_WIDTHS) = "fixed"
     """fixed (the prior is N(mu0, nu0^2), the thesis's) | evidence (laplace: the width of
     the fixed kernels' weights is re-estimated from the data at every fit by empirical
     Bayes, starting from nu0; the mobile kernel's keeps mobile_nu0)."""
-    nu_min: float = _spec(_NONNEG, 0.2)
+    nu_min: NONNEG = 0.2
     """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
-    history: int = _spec(_COUNT, 60)
+    history: COUNT = 60
     """Moving-average buffer Lambda of HIST(L), >= 1."""
-    tolerance: float = _spec(_NONNEG, 0.001)
+    tolerance: NONNEG = 0.001
     """Termination when the change of HIST(L) is below zeta, >= 0."""
-    min_iterations: int = _spec(_COUNT, 120)
+    min_iterations: COUNT = 120
     """Iterations before termination may trigger, >= 1."""
-    max_iterations: int = _spec(_COUNT, 5000)
+    max_iterations: COUNT = 5000
     """Hard cap on iterations, >= min_iterations."""
-    known_threshold: float = _spec(_NONNEG, 0.4)
+    known_threshold: NONNEG = 0.4
     """vartheta of Eq. 4.2: a parameter is unknown when nu_w > vartheta, >= 0."""
-    prior_start: bool = _spec(_boolean, True)
+    prior_start: Boolean = True
     """laplace + exact: also start Newton from the prior mean (theta = mu0), besides the
     outcome fit and the last posterior, and keep the best posterior of all starts (false:
     faster, but on ch2 and ch4-multi it ends in worse modes; see EXPERIMENTS.md)."""
 
 
-@dataclass(frozen=True)
+@checked_dataclass
 class Loop(_Section):
     """The closed loop around inference (Alg. 1, 3, 4, or one batch of data)."""
 
     SECTION = "loop"
 
-    algorithm: str = _spec(_choice(*ALGORITHMS), "batch")
+    algorithm: choice(*ALGORITHMS) = "batch"
     """single (Alg. 1) | update (Alg. 3) | multi (Alg. 4, needs [robot1]) | batch (one data set)."""
-    batches: int = _spec(_COUNT, 1)
+    batches: COUNT = 1
     """Number of batches B, >= 1."""
-    trajectories: int = _spec(_COUNT, 5000)
+    trajectories: COUNT = 5000
     """Trajectories per batch, >= 1."""
-    length: int = _spec(_COUNT, 10)
+    length: COUNT = 10
     """Steps per trajectory tau, >= 1."""
-    active: bool = _spec(_boolean, True)
+    active: Boolean = True
     """Exploration (multi: loop.exploration) or uncertainty-driven starts (single, update);
     false is the passive arm."""
-    exploration: str = _spec(_choice(*EXPLORATIONS), "voi")
+    exploration: choice(*EXPLORATIONS) = "voi"
     """How the active multi-robot arm explores: bonus (plan with a reward bonus, of kind
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a few trajectories probe robot2 only while what they could
     reveal may change robot1's plan and is worth more than it costs; planner/exploration.py)."""
-    hypotheses: int = _spec(_COUNT, 8)
+    hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
-    probes: int = _spec(_integer(ge=0), 1)
+    probes: integer(ge=0) = 1
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes."""
-    voi_tolerance: float = _spec(_NONNEG, 0.1)
+    voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""
-    bonus: str = _spec(_choice(*BONUSES), "variance")
+    bonus: choice(*BONUSES) = "variance"
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |
     variance (expected reduction of the policy's posterior variance summed over states)."""
-    bonus_weight: float = _spec(_NONNEG, 1.0)
+    bonus_weight: NONNEG = 1.0
     """epsilon of Eq. 4.5, >= 0."""
-    backend: str = _spec(_choice(*BACKENDS), "discrete")
+    backend: choice(*BACKENDS) = "discrete"
     """discrete (sampled T) | physics (MuJoCo)."""
-    trials: int = _spec(_COUNT, 1)
+    trials: COUNT = 1
     """Independent trials (sweeps), >= 1."""
 
 
-@dataclass(frozen=True)
+@checked_dataclass
 class Physics(_Section):
     """The MuJoCo backend (loop.backend = "physics" and ``calibrate``); see sim/physics.py."""
 
     SECTION = "physics"
 
-    move_time: float = _spec(_POSITIVE, 1.0)
+    move_time: POSITIVE = 1.0
     """Seconds one grid move takes (departure, drive, settling), > 0."""
-    timestep: float = _spec(_POSITIVE, 0.005)
+    timestep: POSITIVE = 0.005
     """Physics step in seconds, > 0 and at most move_time / 20."""
-    frame_rate: float = _spec(_POSITIVE, 20.0)
+    frame_rate: POSITIVE = 20.0
     """Rate (Hz) at which robot poses are recorded for replays, > 0 and at most 1 / timestep."""
-    max_force: float = _spec(_POSITIVE, 100.0)
+    max_force: POSITIVE = 100.0
     """Force limit (N) of each drive axis of a robot, > 0."""
-    disturbance: float = _spec(_NONNEG, 1.0)
+    disturbance: NONNEG = 1.0
     """Scale of the slip shove, >= 0: 1 is the shove sized to carry a robot into the
     perpendicular neighbour cell (it happens with probability floor.slip); 0 turns slips off."""
-    noise: float = _spec(_NONNEG, 0.05)
+    noise: NONNEG = 0.05
     """Standard deviation of the small random force on every robot, as a fraction of
     max_force, >= 0."""
-    calibration_samples: int = _spec(_COUNT, 800)
+    calibration_samples: COUNT = 800
     """Physics moves per (cell class, action) when calibrating T, >= 1 (800 gives +-0.03 on
     interior rates at 95%)."""
-    threads: int = _spec(_integer(ge=0), 0)
+    threads: integer(ge=0) = 0
     """Simulation threads (one MjData each), >= 0; 0 uses one per CPU core."""
-    cache: str = _spec(_text, "~/.cache/proactive/calibration")
+    cache: Text = "~/.cache/proactive/calibration"
     """Folder of cached calibrations (keyed by a hash of floor and physics); "" disables."""
-    robot_xml: str = _spec(_text, "")
+    robot_xml: Text = ""
     """The robot MJCF (a path; relative paths start at the working directory); "" is the
     bundled model of ``robot``."""
-    robot: str = _spec(_choice(*ROBOTS), "gantry")
+    robot: choice(*ROBOTS) = "gantry"
     """gantry (models/robot.xml: a holonomic base on slide joints above the floor; slips
     are drawn with probability floor.slip) | wheeled (models/wheeled.xml: a free chassis
     on four steered wheels in contact with the floor; slips come from the floor's
@@ -303,19 +363,19 @@ class Physics(_Section):
     ignored; it needs move_time of about 1.85 s or more on 0.5 m cells) | diffdrive
     (models/diffdrive.xml: the same, on two driven wheels and two casters: it turns on
     the spot to go North or South and back after; move_time of about 3 s or more)."""
-    payload: float = _spec(_NONNEG, 2.0)
+    payload: NONNEG = 2.0
     """wheeled, diffdrive: the most payload (kg) a move carries; each of the ``variants``
     models carries an even share of 0 .. payload, >= 0."""
-    wheel_friction_spread: float = _spec(_number(ge=0, lt=1), 0.2)
+    wheel_friction_spread: number(ge=0, lt=1) = 0.2
     """wheeled, diffdrive: the variants' tyres scale every floor friction by factors
     spread evenly over 1 +- this, in [0, 1)."""
-    variants: int = _spec(_COUNT, 8)
+    variants: COUNT = 8
     """wheeled, diffdrive: model variants (payload, tyre) in the fixed pool a move draws
     from, >= 1."""
-    cone: str = _spec(_choice(*CONES), "pyramidal")
+    cone: choice(*CONES) = "pyramidal"
     """MuJoCo's friction cone: pyramidal (its default) | elliptic (a check that outcome
     rates are physics, not solver artefacts)."""
-    integrator: str = _spec(_choice(*INTEGRATORS), "implicitfast")
+    integrator: choice(*INTEGRATORS) = "implicitfast"
     """MuJoCo's integrator: implicitfast (the default: of the three, the closest at 5 ms to
     a 1.25 ms step on a wheel's oil contact) | euler | rk4 (checks that outcome rates are
     physics, not solver artefacts; experiments/wheeled_floor.py)."""

@@ -225,3 +225,14 @@ def test_two_robot_run_and_plan(tmp_path):
         assert p["V"].shape == (82,) and p["pi1"].shape == (82, 5)
         assert np.allclose(p["pi1"].sum(axis=1), 1)
     assert (tmp_path / "plan" / "plan.png").is_file()  # the plan drawn, robot2 at its start
+
+
+def test_schema_prints_or_writes_the_scenario_schema(tmp_path):
+    from proactive.config import scenario_schema
+
+    r = proactive("schema")
+    assert r.returncode == 0 and json.loads(r.stdout) == scenario_schema()
+    assert proactive("schema", "--out", tmp_path / "s.json").returncode == 0
+    assert json.loads((tmp_path / "s.json").read_text()) == scenario_schema()
+    r = proactive("schema", "--out", tmp_path / "no" / "s.json")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "cannot write" in r.stderr
