@@ -86,21 +86,27 @@ def serve_replay(run_dir: str | os.PathLike, *, ready=None) -> None:
         vis = meshcat.Visualizer(window=window)
         build_scene(vis, run)
         url = window.web_url
-        print(f"replay of {run.folder} at {url} (Ctrl-C to stop)", flush=True)
         if ready is not None:
+            print(f"replay of {run.folder} at {url} (Ctrl-C to stop)", flush=True)
             ready(url)
             return
+
         def interrupt(signum, frame):
             raise KeyboardInterrupt
 
-        previous = signal.signal(signal.SIGTERM, interrupt)  # kill PID stops it cleanly too
+        # Ctrl-C and kill PID stop it cleanly, also where SIGINT came in ignored (a
+        # background job of a shell ignores it, and Python then never raises
+        # KeyboardInterrupt); set before the URL is printed, so no signal is missed
+        previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
+            print(f"replay of {run.folder} at {url} (Ctrl-C to stop)", flush=True)
             while True:
                 time.sleep(3600)
         except KeyboardInterrupt:
             pass
         finally:
-            signal.signal(signal.SIGTERM, previous)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
     finally:
         _stop(proc)
 
