@@ -72,6 +72,9 @@ regret)
   .venv/bin/python experiments/gaps.py > "$OUT/../gaps.md"
   .venv/bin/python experiments/oracle_goals.py > "$OUT/../oracle_goals.md"
   .venv/bin/python experiments/voi_posterior.py > "$OUT/../voi_posterior.md"
+  for s in corridor-parked corridor-bay aisle-bay corridor-bay-slip; do
+    sweep regret-look-$s scenarios/$s.toml --trials 50 --arms voi --set 'loop.probe="look"'
+  done
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

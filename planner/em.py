@@ -241,6 +241,20 @@ def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.n
             return V
 
 
+def switched_value(P_first: csr_matrix, r_first: np.ndarray, V_after: np.ndarray,
+                   trigger: np.ndarray, gamma: float, *, tol: float = 1e-10) -> np.ndarray:
+    """Exact value (S,) of a policy that follows ``first`` until it has taken a step from a
+    ``trigger`` state (S,) bool, and from then on a policy whose value is ``V_after``
+    (sim.rollout.SwitchingPolicy).  With P_first, r_first ``first``'s transitions and
+    reward, V(s) = r_first(s) + gamma sum_s' P_first(s, s') (V_after(s') if trigger(s)
+    else V(s')), i.e. (I - gamma D_n P_first) V = r_first + gamma D_t P_first V_after with
+    D_t = diag(trigger), D_n = I - D_t."""
+    t = np.asarray(trigger, dtype=float)
+    P_keep = diags(1.0 - t) @ P_first
+    rhs = r_first + gamma * t * (P_first @ V_after)
+    return _evaluate(P_keep.tocsr(), rhs, gamma, tol)
+
+
 def policy_value(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, pi: np.ndarray,
                  *, tol: float = 1e-10) -> np.ndarray:
     """Exact value (S,) of the stochastic policy pi (S, A) under reward R (S, A).

@@ -25,8 +25,9 @@ import numpy as np
 from scipy.sparse import identity
 from scipy.sparse.linalg import splu
 
-from proactive.planner.em import DIRECT_MAX_STATES, PolicyEvaluator
+from proactive.planner.em import DIRECT_MAX_STATES, PolicyEvaluator, switched_value
 from proactive.planner.vi import sparse_value_iteration
+from proactive.sim.rollout import SwitchingPolicy
 
 
 @dataclass(frozen=True)
@@ -49,9 +50,16 @@ class TaskOracle:
     value: float
     occupancy: np.ndarray
 
-    def value_of(self, pi1: np.ndarray) -> float:
-        """start . V^pi1: the exact discounted task value of robot1's policy pi1 (S, 5)."""
-        return float(self.start @ self.evaluator.value(self.R, self.gamma, pi1))
+    def value_of(self, pi1: np.ndarray | SwitchingPolicy) -> float:
+        """start . V^pi1: the exact discounted task value of robot1's policy pi1 (S, 5), or
+        of a SwitchingPolicy of two (S, 5) policies."""
+        if not isinstance(pi1, SwitchingPolicy):
+            return float(self.start @ self.evaluator.value(self.R, self.gamma, pi1))
+        V_after = self.evaluator.value(self.R, self.gamma, pi1.after)
+        P = self.evaluator.transitions(pi1.first)
+        V = switched_value(P, (pi1.first * self.R).sum(axis=1), V_after, pi1.trigger,
+                           self.gamma)
+        return float(self.start @ V)
 
     def regret(self, pi1: np.ndarray) -> tuple[float, float]:
         """(value, regret) of pi1; regret = oracle value - value."""

@@ -48,8 +48,9 @@ from scipy.sparse import identity
 from scipy.sparse.linalg import splu
 
 from proactive.inference.policy import greedy_policy, softmax_policy
+from proactive.planner.em import switched_value
 from proactive.sim.joint import JointKernel
-from proactive.sim.rollout import sample_categorical
+from proactive.sim.rollout import SwitchingPolicy, sample_categorical
 
 
 def draw_thetas(mu: np.ndarray, cov: np.ndarray, count: int, rng: np.random.Generator
@@ -111,6 +112,15 @@ def interaction_block(world) -> np.ndarray:
     return np.arange((K - 1) * 5, K * 5)
 
 
+def look_states(world) -> np.ndarray:
+    """(S,) bool: the joint states where robot1 stands next to robot2 (one move apart),
+    where robot2's reaction to robot1 shows -- a probe's look (the collision sink: no)."""
+    grid = world.floor.grid
+    r, c = grid.to_rc(np.arange(grid.n))
+    apart = np.abs(r[:, None] - r[None, :]) + np.abs(c[:, None] - c[None, :])
+    return np.append((apart == 1).reshape(-1), False)
+
+
 def thompson_policy(world, res, kappa: float, rng: np.random.Generator) -> np.ndarray:
     """robot2's policy (n*n, 5) at one posterior draw of theta."""
     theta = draw_thetas(res.mu, res.covariance, 1, rng)[0]
@@ -142,21 +152,38 @@ def _improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
     return pi, v0, float(start @ V)
 
 
-def _simulate(world, dest: np.ndarray, pi1: np.ndarray, q2: np.ndarray, trajectories: int,
-              length: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _switched(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy, V_after: np.ndarray,
+              R: np.ndarray, gamma: float) -> np.ndarray:
+    """Exact value (S,) of a switching plan ((S, 5) members) when robot2 moves by q2, with
+    V_after the value of its ``after`` plan under q2."""
+    return switched_value(jk.matrix(q2, plan.first), (plan.first * R).sum(axis=1), V_after,
+                          plan.trigger, gamma)
+
+
+def _simulate(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
+              trajectories: int, length: int, rng: np.random.Generator
+              ) -> tuple[np.ndarray, np.ndarray]:
     """One batch on a hypothesis: robot2's observed (joint state, outcome slot) pairs as
-    (steps,) arrays, steps after a collision dropped."""
+    (steps,) arrays, steps after a collision dropped; pi1 (S, 5) or a SwitchingPolicy of
+    two (S, 5) plans."""
     n = world.floor.n
     C = n * n
     slots1 = world.joint.floor1.outcome_slots
     s = sample_categorical(np.broadcast_to(world.starts, (trajectories, C)), rng)
+    switch = isinstance(pi1, SwitchingPolicy)
+    done = np.zeros(trajectories, dtype=bool)
     states, slots = [], []
     for _ in range(length):
         alive = s < C
         if not alive.any():
             break
         sa = s[alive]
-        a1 = sample_categorical(pi1[sa], rng)
+        if switch:
+            rows = np.where(done[alive, None], pi1.after[sa], pi1.first[sa])
+            done[alive] |= pi1.trigger[sa]
+        else:
+            rows = pi1[sa]
+        a1 = sample_categorical(rows, rng)
         c1 = sample_categorical(slots1[sa // n, a1], rng)
         c2 = sample_categorical(q2[sa], rng)
         states.append(sa)
@@ -204,12 +231,15 @@ def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
 
 def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
              rng: np.random.Generator, *, hypotheses: int, batches_left: int,
-             trajectories: int, length: int, tolerance: float, probes: int) -> VOIChoice:
+             trajectories: int, length: int, tolerance: float, probes: int,
+             give_up: bool = False) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
     passive arm would execute; res: the last fit (mu, covariance); probes: how many of
-    the batch's ``trajectories`` follow a probe plan when it explores (0: all of them).
+    the batch's ``trajectories`` follow a probe plan when it explores (0: all of them);
+    give_up: a probe follows its plan only until its look (a step next to robot2, see
+    look_states), then the exploit plan (a SwitchingPolicy), and is valued so.
     """
     t0 = time.perf_counter()
     exploit = [(pi_exploit, trajectories)]
@@ -237,8 +267,18 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
 
     # candidates: the exploit plan and every hypothesis's plan that gains over pi_map
     cands = [pi_exploit] + [p for p, g in zip(best_plans, gains, strict=True) if g > tol]
-    U = np.array([[float(start @ _value(jk, q2, p, R, gamma)) for p in cands]
-                  for q2 in q2s])  # (K, J)
+    if give_up:
+        trigger = look_states(world)
+        cands = [pi_exploit] + [SwitchingPolicy(p, pi_exploit, trigger) for p in cands[1:]]
+        U = []
+        for q2 in q2s:
+            V0 = _value(jk, q2, pi_exploit, R, gamma)
+            U.append([float(start @ V0)] + [float(start @ _switched(jk, q2, p, V0, R, gamma))
+                                            for p in cands[1:]])
+        U = np.array(U)  # (K, J)
+    else:
+        U = np.array([[float(start @ _value(jk, q2, p, R, gamma)) for p in cands]
+                      for q2 in q2s])  # (K, J)
     m = trajectories if probes <= 0 else min(probes, trajectories)
     base = U.mean(axis=0).max()
     dest = world.joint.destinations

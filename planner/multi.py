@@ -34,7 +34,7 @@ from proactive.planner.loops import (
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.world import MultiWorld, multi_world
 from proactive.sim.joint import JointRollout
-from proactive.sim.rollout import sample_starts
+from proactive.sim.rollout import SwitchingPolicy, sample_starts
 
 
 def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
@@ -114,16 +114,27 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     choice = voi_plan(world, post, pi0, pi2_hat, sc.robot1, kappa, rng,
                       hypotheses=loop.hypotheses, batches_left=loop.batches - b,
                       trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
-                      probes=loop.probes)
+                      probes=loop.probes, give_up=loop.probe == "look")
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi}
 
 
-def batch_policy(plans: list[tuple[np.ndarray, int]]) -> np.ndarray:
-    """The policy to roll out: the one plan (S, 5), or one per trajectory (D, S, 5)."""
+def batch_policy(plans: list[tuple[np.ndarray | SwitchingPolicy, int]]
+                 ) -> np.ndarray | SwitchingPolicy:
+    """The policy to roll out: the one plan (S, 5), one per trajectory (D, S, 5), or, when a
+    plan switches (a probe that gives up after its look), a SwitchingPolicy of them."""
     if len(plans) == 1:
         return plans[0][0]
-    return np.concatenate([np.broadcast_to(pi, (count,) + pi.shape) for pi, count in plans])
+
+    def stack(part) -> np.ndarray:
+        return np.concatenate([np.broadcast_to(part(pi), (count,) + part(pi).shape)
+                               for pi, count in plans])
+
+    switch = [pi for pi, _ in plans if isinstance(pi, SwitchingPolicy)]
+    if not switch:
+        return stack(lambda pi: pi)
+    return SwitchingPolicy(stack(lambda pi: getattr(pi, "first", pi)),
+                           stack(lambda pi: getattr(pi, "after", pi)), switch[0].trigger)
 
 
 def _widths(res: FitResult) -> list[float] | None:

@@ -24,7 +24,7 @@ from scipy.sparse import csr_matrix, diags
 
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.motion import Floor
-from proactive.sim.rollout import policy_rows, sample_categorical
+from proactive.sim.rollout import SwitchingPolicy, policy_stepper, sample_categorical
 
 
 def robot2_given_robot1(pi: np.ndarray, n: int, c1: int) -> np.ndarray:
@@ -243,12 +243,12 @@ class JointRollout:
     """(D, frames, 2, 3) x, y, yaw at the physics backend's frame rate; None elsewhere."""
 
 
-def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.ndarray,
-                  length: int, rng: np.random.Generator) -> JointRollout:
+def joint_rollout(jf: JointFloor, pi1: np.ndarray | SwitchingPolicy, pi2: np.ndarray,
+                  starts: np.ndarray, length: int, rng: np.random.Generator) -> JointRollout:
     """Roll out both robots at once.
 
-    pi1: (S, 5) robot1's policy over joint states (row ``collision`` unused), or one
-    policy per trajectory (D, S, 5);
+    pi1: (S, 5) robot1's policy over joint states (row ``collision`` unused), one
+    policy per trajectory (D, S, 5), or a SwitchingPolicy of them;
     pi2: (n*n, 5) robot2's true policy; starts: (D, 2) cells (robot1, robot2).
     Returns a JointRollout (no poses).
     """
@@ -259,10 +259,11 @@ def joint_rollout(jf: JointFloor, pi1: np.ndarray, pi2: np.ndarray, starts: np.n
     actions = np.zeros((D, length, 2), dtype=np.int64)
     states[:, 0] = starts
     hit_at = np.full(D, -1)
+    rows1 = policy_stepper(pi1)
     for t in range(length):
         c1, c2 = states[:, t, 0], states[:, t, 1]
         s = jf.index(c1, c2)
-        a1 = sample_categorical(policy_rows(pi1, s), rng)
+        a1 = sample_categorical(rows1(s), rng)
         a2 = sample_categorical(pi2[s], rng)
         n1 = succ1[c1, a1, sample_categorical(prob1[c1, a1], rng)]
         n2 = succ2[c2, a2, sample_categorical(prob2[c2, a2], rng)]

@@ -9,7 +9,7 @@ import numpy as np
 
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.joint import JointRollout
-from proactive.sim.rollout import SingleRollout, policy_rows, sample_categorical
+from proactive.sim.rollout import SingleRollout, policy_stepper, sample_categorical
 
 
 @dataclass(frozen=True)
@@ -112,8 +112,9 @@ class Rollouts:
                       rng: np.random.Generator, *, poses: bool = True) -> JointRollout:
         """Roll out both robots on the physics floor, like ``sim.joint.joint_rollout``.
 
-        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused), or one
-        per trajectory (D, S, 5); pi2: (n*n, 5) robot2's policy; starts: (D, 2) cells
+        pi1: (S, 5) robot1's policy over joint states s1 * n + s2 (row n*n unused), one
+        per trajectory (D, S, 5), or a sim.rollout.SwitchingPolicy of them; pi2: (n*n, 5)
+        robot2's policy; starts: (D, 2) cells
         (robot1, robot2).
         A collision is a move in which the robots touched (or ended in the same cell, or
         swapped); the poses are at ``frame_rate`` (None when poses=False).
@@ -133,10 +134,11 @@ class Rollouts:
         if poses:
             out_poses[:, 0] = self._still_pose(starts)
         sink = self.floor.sink
+        rows1 = policy_stepper(pi1)
         for t in range(length):
             c = states[:, t]
             s = c[:, 0] * n + c[:, 1]
-            a = np.stack([sample_categorical(policy_rows(pi1, s), rng),
+            a = np.stack([sample_categorical(rows1(s), rng),
                           sample_categorical(pi2[s], rng)], 1)
             alive = hit_at < 0
             idx = np.flatnonzero(alive)

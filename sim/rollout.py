@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,39 @@ def policy_rows(pi: np.ndarray, s: np.ndarray) -> np.ndarray:
     all trajectories, or of one policy per trajectory pi (D, S, 5)."""
     pi = np.asarray(pi)
     return pi[s] if pi.ndim == 2 else pi[np.arange(len(s)), s]
+
+
+@dataclass(frozen=True)
+class SwitchingPolicy:
+    """A policy with one bit of memory: follow ``first`` until a step has been taken from
+    a state where ``trigger`` holds, then ``after`` for the rest of the trajectory (a
+    probe that looks once and goes back to the task).
+
+    first, after: (S, 5), or one per trajectory (D, S, 5); trigger: (S,) bool.
+    """
+
+    first: np.ndarray
+    after: np.ndarray
+    trigger: np.ndarray
+
+
+def policy_stepper(pi: np.ndarray | SwitchingPolicy) -> Callable[[np.ndarray], np.ndarray]:
+    """rows(s): the action distributions (D, 5) at the current states s (D,) of all D
+    trajectories, called once per step of a rollout; a SwitchingPolicy's rows follow
+    each trajectory's own switch."""
+    if not isinstance(pi, SwitchingPolicy):
+        pi = np.asarray(pi)
+        return lambda s: policy_rows(pi, s)
+    done = None  # (D,) which trajectories have switched
+
+    def rows(s: np.ndarray) -> np.ndarray:
+        nonlocal done
+        if done is None:
+            done = np.zeros(len(s), dtype=bool)
+        out = np.where(done[:, None], policy_rows(pi.after, s), policy_rows(pi.first, s))
+        done = done | pi.trigger[s]
+        return out
+    return rows
 
 
 @dataclass

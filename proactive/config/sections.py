@@ -310,6 +310,11 @@ class Loop(_Section):
     probes: integer(ge=0) = 1
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes."""
+    probe: choice("plan", "look") = "plan"
+    """voi: how a probe trajectory probes: plan (it follows the probe plan, optimal for
+    one hypothesis, for its whole length) | look (it follows the probe plan until it has
+    taken a step next to robot2, then the exploit plan: a failed look costs the way
+    there and back, not the trajectory)."""
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""

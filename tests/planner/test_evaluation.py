@@ -29,21 +29,26 @@ def _random_policy(rng, S):
     return p / p.sum(axis=1, keepdims=True)
 
 
-def test_value_matches_the_mean_discounted_return_of_rollouts(world_and_oracle):
-    sc, w, oracle = world_and_oracle
-    rng = np.random.default_rng(3)
-    pi1 = _random_policy(rng, w.joint.S)
-    exact = oracle.value_of(pi1)
-    D, T, g = 40_000, 160, sc.robot1.gamma  # g^T ~ 5e-8
+def _rollout_returns(sc, w, pi1, rng, D: int = 40_000, T: int = 160):
+    """(mean, standard error) of robot1's discounted return over D rollouts of T steps
+    (gamma^T ~ 5e-8), the rollout and its joint states (D, T)."""
+    g = sc.robot1.gamma
     starts = np.stack(w.joint.split(rng.choice(len(w.starts), D, p=w.starts)), axis=1)
     roll = joint_rollout(w.joint, pi1, w.pi2, starts, T, rng)
     s = w.joint.index(roll.states[:, :-1, 0], roll.states[:, :-1, 1])
     alive = (roll.collision_step[:, None] < 0) | (
         np.arange(T)[None] <= roll.collision_step[:, None])
-    r = w.R[s, roll.actions1] * alive
-    returns = (r * g ** np.arange(T)).sum(axis=1)
-    se = returns.std() / np.sqrt(D)
-    assert exact == pytest.approx(returns.mean(), abs=4 * se)
+    returns = ((w.R[s, roll.actions1] * alive) * g ** np.arange(T)).sum(axis=1)
+    return returns.mean(), returns.std() / np.sqrt(D), roll, s
+
+
+def test_value_matches_the_mean_discounted_return_of_rollouts(world_and_oracle):
+    sc, w, oracle = world_and_oracle
+    rng = np.random.default_rng(3)
+    pi1 = _random_policy(rng, w.joint.S)
+    exact = oracle.value_of(pi1)
+    mean, se, _, _ = _rollout_returns(sc, w, pi1, rng)
+    assert exact == pytest.approx(mean, abs=4 * se)
     assert se < 0.05 * max(exact, 0.1)  # the check has power
 
 
@@ -107,3 +112,35 @@ def test_every_batch_records_its_task_value_and_regret():
         assert b["regret"] == pytest.approx(b["oracle_value"] - b["value"])
         assert b["regret"] >= -1e-9 and 0 <= b["decision_error"] <= 1
     assert len({b["oracle_value"] for b in out.batches}) == 1
+
+
+def test_a_switching_plan_is_valued_exactly_and_rolls_out_as_it_is_valued(world_and_oracle):
+    from proactive.planner.exploration import look_states
+    from proactive.sim.rollout import SwitchingPolicy
+
+    sc, w, oracle = world_and_oracle
+    rng = np.random.default_rng(5)
+    first = np.eye(5)[rng.integers(0, 5, w.joint.S)]  # a random deterministic plan
+    after = oracle.pi  # the oracle's
+    trigger = look_states(w)
+    never = SwitchingPolicy(first, after, np.zeros_like(trigger))
+    always = SwitchingPolicy(first, after, np.ones_like(trigger))
+    assert oracle.value_of(never) == pytest.approx(oracle.value_of(first), abs=1e-10)
+    V_after = oracle.evaluator.value(oracle.R, oracle.gamma, after)
+    P = oracle.evaluator.transitions(first)
+    one_step = (first * oracle.R).sum(axis=1) + oracle.gamma * (P @ V_after)
+    assert oracle.value_of(always) == pytest.approx(float(oracle.start @ one_step), abs=1e-10)
+    plan = SwitchingPolicy(first, after, trigger)
+    exact = oracle.value_of(plan)
+    assert exact > oracle.value_of(first) + 0.2  # the switch matters here
+    mean, se, roll, s = _rollout_returns(sc, w, plan, rng)
+    assert exact == pytest.approx(mean, abs=4 * se)
+    # every trajectory acts by first up to and including its first step from a trigger
+    # state, by after from the next step on
+    looked = trigger[s]
+    switched = (np.cumsum(looked, axis=1) - looked) > 0
+    want = np.where(switched, after[s].argmax(axis=-1), first[s].argmax(axis=-1))
+    T = s.shape[1]
+    moving = np.arange(T)[None] < np.where(roll.collision_step < 0, T, roll.collision_step)[:, None]
+    assert (roll.actions1[moving] == want[moving]).all()
+    assert switched[:, -1].mean() > 0.2 and (~switched[:, -1]).mean() > 0.01

@@ -118,10 +118,36 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
 
 @pytest.mark.parametrize("key, value", [
     ("loop.exploration", "curious"), ("loop.hypotheses", 0), ("loop.probes", -1),
-    ("loop.voi_tolerance", -0.1), ("inference.prior_width", "wide"),
+    ("loop.voi_tolerance", -0.1), ("loop.probe", "peek"), ("inference.prior_width", "wide"),
     ("inference.mobile_nu0", -1.0),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
         proactive.load_scenario("corridor-bay", overrides={key: value})
     assert err.value.key == key
+
+
+def test_a_look_probe_switches_to_the_exploit_plan_after_its_look():
+    from proactive.planner.exploration import look_states
+    from proactive.sim.rollout import SwitchingPolicy
+
+    sc = proactive.load_scenario("corridor-bay", overrides={"loop.probe": "look"})
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    look = look_states(w)
+    n = w.floor.n
+    s1, s2 = np.divmod(np.flatnonzero(look), n)
+    r1, c1 = np.divmod(s1, w.floor.grid.cols)
+    r2, c2 = np.divmod(s2, w.floor.grid.cols)
+    assert (np.abs(r1 - r2) + np.abs(c1 - c2) == 1).all() and not look[-1]
+    rows, cols = w.floor.grid.rows, w.floor.grid.cols
+    assert look.sum() == 2 * (rows * (cols - 1) + (rows - 1) * cols)  # ordered neighbours
+    plain, pi0 = _voi(sc, w, res, hypotheses=8, batches_left=29, trajectories=5, length=12,
+                      tolerance=0.1)
+    looked, _ = _voi(sc, w, res, hypotheses=8, batches_left=29, trajectories=5, length=12,
+                     tolerance=0.1, give_up=True)
+    assert plain.explored and looked.explored and looked.evpi == plain.evpi
+    probe = looked.plans[-1][0]
+    assert isinstance(probe, SwitchingPolicy) and np.array_equal(probe.after, pi0)
+    assert np.array_equal(probe.trigger, look)
+    assert looked.plans[0][0] is plain.plans[0][0] or np.array_equal(looked.plans[0][0], pi0)

@@ -355,3 +355,30 @@ def test_rollout_joint_continues_after_every_trajectory_collided():
     assert out.collision_step[0] == 0
     assert (out.states[0, 1:] == out.states[0, 1]).all()
     assert np.isfinite(out.poses).all()
+
+
+def test_a_switching_policy_rolls_out_on_physics_as_on_the_discrete_floor():
+    """robot1 drives East until it has taken a step next to robot2, then stays."""
+    import numpy as np
+
+    from proactive.sim.grid import EAST, STAY, Grid
+    from proactive.sim.motion import Floor
+    from proactive.sim.physics import PhysicsFloor
+    from proactive.sim.rollout import SwitchingPolicy
+
+    f = Floor(Grid(2, 5), (), (), 0.0)
+    n = f.n
+    east, stay = np.zeros((n * n + 1, 5)), np.zeros((n * n + 1, 5))
+    east[:, EAST], stay[:, STAY] = 1, 1
+    pi2 = np.zeros((n * n, 5))
+    pi2[:, STAY] = 1
+    s1, s2 = np.divmod(np.arange(n * n), n)
+    trigger = np.append(np.abs(s1 - s2) == 5, False)  # robot2 right below robot1
+    plan = SwitchingPolicy(east, stay, trigger)
+    starts = np.array([[0, 7], [1, 9]])  # robot2 below cell 2, below cell 4
+    want = [[EAST, EAST, EAST, STAY, STAY], [EAST, EAST, EAST, EAST, STAY]]
+    for pf in (PhysicsFloor(f, None, seed=0), None):
+        out = (pf.rollout_joint(plan, pi2, starts, 5, np.random.default_rng(0)) if pf else
+               joint_rollout(JointFloor(f, f), plan, pi2, starts, 5, np.random.default_rng(0)))
+        np.testing.assert_array_equal(out.actions1, want)
+        np.testing.assert_array_equal(out.states[:, -1, 0], [3, 4])
