@@ -75,6 +75,15 @@ regret)
   for s in corridor-parked corridor-bay aisle-bay corridor-bay-slip; do
     sweep regret-look-$s scenarios/$s.toml --trials 50 --arms voi --set 'loop.probe="look"'
   done
+  probes() {  # scenario, then the loop.probes values (auto quoted), e.g. probes ch 0 '"auto"'
+    local sc=$1; shift
+    for p in "$@"; do sweep "regret-probes-${p//\"/}-$sc" "scenarios/${sc%-seed1}.toml" --trials 50 \
+      --arms voi --set "loop.probes=$p" $([ "${sc%-seed1}" != "$sc" ] && echo --set seed=1); done
+  }
+  for s in corridor-parked corridor-bay aisle-bay; do probes $s 0 2 '"auto"'; done
+  probes corridor-bay-slip 0 3 '"auto"'
+  probes corridor-bay-slip-seed1 0 '"auto"'
+  probes fire-doors 0
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

@@ -34,6 +34,10 @@ plan pi_k* (policy iteration from the exploit plan).  Then
   plan, and every candidate is a task plan (optimal for some plausible robot2), so
   exploration rides along the task instead of abandoning it.
 
+With ``probes = "auto"`` the lookahead also weighs how many of the batch's trajectories
+probe (1, 2, 4, ..., all; _sized_lookahead), and with ``give_up`` a probe follows its plan
+only until its look (a step next to robot2), then the exploit plan (a SwitchingPolicy).
+
 Candidate plans are value-iteration plans (the exploit plan is the scenario's planner's);
 the posterior hypotheses, the simulations and the picks use their own random stream.
 """
@@ -162,17 +166,17 @@ def _switched(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy, V_after: n
 
 def _simulate(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
               trajectories: int, length: int, rng: np.random.Generator
-              ) -> tuple[np.ndarray, np.ndarray]:
-    """One batch on a hypothesis: robot2's observed (joint state, outcome slot) pairs as
-    (steps,) arrays, steps after a collision dropped; pi1 (S, 5) or a SwitchingPolicy of
-    two (S, 5) plans."""
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One batch on a hypothesis: robot2's observed (joint state, outcome slot) pairs and
+    the trajectory each belongs to, as (steps,) arrays, steps after a collision dropped;
+    pi1 (S, 5) or a SwitchingPolicy of two (S, 5) plans."""
     n = world.floor.n
     C = n * n
     slots1 = world.joint.floor1.outcome_slots
     s = sample_categorical(np.broadcast_to(world.starts, (trajectories, C)), rng)
     switch = isinstance(pi1, SwitchingPolicy)
     done = np.zeros(trajectories, dtype=bool)
-    states, slots = [], []
+    states, slots, trajs = [], [], []
     for _ in range(length):
         alive = s < C
         if not alive.any():
@@ -188,11 +192,13 @@ def _simulate(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy, q2: np
         c2 = sample_categorical(q2[sa], rng)
         states.append(sa)
         slots.append(c2)
+        trajs.append(np.flatnonzero(alive))
         s = s.copy()
         s[alive] = dest[sa, c1, c2]
     if not states:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    return np.concatenate(states), np.concatenate(slots)
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    return np.concatenate(states), np.concatenate(slots), np.concatenate(trajs)
 
 
 @dataclass
@@ -229,15 +235,75 @@ def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
     return best, max(0.0, v_best - float(start @ V))
 
 
+def probe_sizes(trajectories: int) -> list[int]:
+    """The numbers of probe trajectories ``probes = "auto"`` weighs: 1, 2, 4, ... and the
+    whole batch."""
+    sizes = [m for m in (2 ** i for i in range(trajectories.bit_length())) if m < trajectories]
+    return sizes + [trajectories]
+
+
+def _per_trajectory_loglik(logq: np.ndarray, sim: tuple, trajectories: int) -> np.ndarray:
+    """(K, D): each simulated trajectory's log-likelihood of robot2's moves under every
+    hypothesis."""
+    s, c2, traj = sim
+    K = logq.shape[0]
+    out = np.zeros((K, trajectories))
+    for k in range(K):
+        out[k] = np.bincount(traj, weights=logq[k, s, c2], minlength=trajectories)
+    return out
+
+
+def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands: list,
+                     U: np.ndarray, base: float, trajectories: int, length: int,
+                     batches_left: int, evpi: float, rng: np.random.Generator,
+                     t0: float) -> VOIChoice:
+    """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
+    probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
+    common random numbers -- per hypothesis one simulated exploit batch and one simulated
+    probe batch per candidate, option (j, m) observing the probe batch's first m
+    trajectories and the exploit batch's last D - m."""
+    D = trajectories
+    sizes = probe_sizes(D)
+    exploit_ll = [_per_trajectory_loglik(logq, _simulate(world, dest, cands[0], q2, D,
+                                                         length, rng), D) for q2 in q2s]
+    options, scores, evsis = [(0, 0)], [], []
+
+    def score(lls: list[np.ndarray], j: int, m: int) -> None:
+        picked = []
+        for k, ll in enumerate(lls):
+            w = np.exp(ll - ll.max())
+            picked.append(U[k, int(np.argmax((w / w.sum()) @ U))])
+        evsi = float(np.mean(picked)) - base
+        value = (m * U[:, j] + (D - m) * U[:, 0]).mean() / D
+        scores.append(float(value) + batches_left * evsi)
+        evsis.append(evsi)
+
+    score([e.sum(axis=1) for e in exploit_ll], 0, 0)
+    for j in range(1, len(cands)):
+        probe_ll = [_per_trajectory_loglik(logq, _simulate(world, dest, cands[j], q2, D,
+                                                           length, rng), D) for q2 in q2s]
+        for m in sizes:
+            options.append((j, m))
+            score([p[:, :m].sum(axis=1) + e[:, m:].sum(axis=1)
+                   for p, e in zip(probe_ll, exploit_ll, strict=True)], j, m)
+    best = int(np.argmax(scores))
+    j, m = options[best]
+    plans = [(cands[0], D)] if j == 0 else [(cands[0], D - m), (cands[j], m)]
+    plans = [(pi, c) for pi, c in plans if c > 0]
+    return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0,
+                     {"U": U, "options": options, "evsi": np.array(evsis), "probes": m})
+
+
 def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
              rng: np.random.Generator, *, hypotheses: int, batches_left: int,
-             trajectories: int, length: int, tolerance: float, probes: int,
+             trajectories: int, length: int, tolerance: float, probes: int | str,
              give_up: bool = False) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
     passive arm would execute; res: the last fit (mu, covariance); probes: how many of
-    the batch's ``trajectories`` follow a probe plan when it explores (0: all of them);
+    the batch's ``trajectories`` follow a probe plan when it explores (0: all of them;
+    "auto": the value of information chooses, see _sized_lookahead);
     give_up: a probe follows its plan only until its look (a step next to robot2, see
     look_states), then the exploit plan (a SwitchingPolicy), and is valued so.
     """
@@ -279,10 +345,13 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     else:
         U = np.array([[float(start @ _value(jk, q2, p, R, gamma)) for p in cands]
                       for q2 in q2s])  # (K, J)
-    m = trajectories if probes <= 0 else min(probes, trajectories)
     base = U.mean(axis=0).max()
     dest = world.joint.destinations
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
+    if probes == "auto":
+        return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
+                                batches_left, evpi, rng, t0)
+    m = trajectories if probes <= 0 else min(probes, trajectories)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
         picked, chose = [], []

@@ -178,6 +178,12 @@ def cells_or(word: str) -> Any:
                      Expect(f'an array of cells or "{word}"')]
 
 
+def integer_or(word: str, ge: int) -> Any:
+    """An integer >= ge or the literal ``word``."""
+    return Annotated[Union[Literal[word], integer(ge=ge)],  # noqa: UP007
+                     Expect(f'an integer >= {ge} or "{word}"')]
+
+
 def number_or(word: str, gt: float) -> Any:
     """A finite number > gt or the literal ``word``."""
     return Annotated[Union[Literal[word], number(gt=gt)],  # noqa: UP007

@@ -29,6 +29,7 @@ from proactive.config.fields import (
     choice,
     floats,
     integer,
+    integer_or,
     keys,
     maybe,
     number,
@@ -307,9 +308,10 @@ class Loop(_Section):
     reveal may change robot1's plan and is worth more than it costs; planner/exploration.py)."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
-    probes: integer(ge=0) = 1
+    probes: integer_or("auto", ge=0) = 1
     """voi: trajectories of a batch that follow the probe plan when the batch explores
-    (the rest follow the exploit plan), >= 0; 0: the whole batch probes."""
+    (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value
+    of information chooses, batch by batch, among 1, 2, 4, ... and the whole batch."""
     probe: choice("plan", "look") = "plan"
     """voi: how a probe trajectory probes: plan (it follows the probe plan, optimal for
     one hypothesis, for its whole length) | look (it follows the probe plan until it has

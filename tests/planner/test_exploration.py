@@ -151,3 +151,32 @@ def test_a_look_probe_switches_to_the_exploit_plan_after_its_look():
     assert isinstance(probe, SwitchingPolicy) and np.array_equal(probe.after, pi0)
     assert np.array_equal(probe.trigger, look)
     assert looked.plans[0][0] is plain.plans[0][0] or np.array_equal(looked.plans[0][0], pi0)
+
+
+def test_auto_probes_let_the_value_of_information_choose_how_many_trajectories_probe():
+    from proactive.planner.exploration import probe_sizes
+
+    assert probe_sizes(1) == [1] and probe_sizes(5) == [1, 2, 4, 5]
+    assert probe_sizes(10) == [1, 2, 4, 8, 10] and probe_sizes(8) == [1, 2, 4, 8]
+    sc = proactive.load_scenario("corridor-bay", overrides={"loop.probes": "auto"})
+    assert sc.loop.probes == "auto"
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
+          "tolerance": 0.1}
+    auto, pi0 = _voi(sc, w, res, probes="auto", **kw)
+    assert auto.explored
+    m = auto.details["probes"]
+    assert m in probe_sizes(5) and sum(c for _, c in auto.plans) == 5
+    assert auto.plans[-1][1] == m and (m == 5 or np.array_equal(auto.plans[0][0], pi0))
+    # one score per option: exploit, then every candidate at every size
+    options = auto.details["options"]
+    assert options[0] == (0, 0) and len(auto.scores) == len(options)
+    assert [m for _, m in options[1:5]] == [1, 2, 4, 5] and (len(options) - 1) % 4 == 0
+    assert auto.details["options"][int(np.argmax(auto.scores))] == (auto.chosen, m)
+    # with nothing left to gain the gate stays shut, whatever the sizes
+    closed, _ = _voi(sc, w, res, probes="auto", **(kw | {"batches_left": 0}))
+    assert not closed.explored and len(closed.plans) == 1
+    with pytest.raises(proactive.ScenarioError,
+                       match='loop.probes: must be an integer >= 0 or "auto"'):
+        proactive.load_scenario("corridor-bay", overrides={"loop.probes": "many"})
