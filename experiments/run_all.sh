@@ -84,6 +84,7 @@ regret)
   probes corridor-bay-slip 0 3 '"auto"'
   probes corridor-bay-slip-seed1 0 '"auto"'
   probes fire-doors 0
+  sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi --set 'loop.probes="auto"'
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

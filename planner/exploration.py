@@ -235,6 +235,11 @@ def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
     return best, max(0.0, v_best - float(start @ V))
 
 
+SIZED_REPEATS = 4
+"""probes = "auto": simulated batches per hypothesis and plan in the lookahead (a
+misleading look is a rare event; one batch per hypothesis seldom shows it)."""
+
+
 def probe_sizes(trajectories: int) -> list[int]:
     """The numbers of probe trajectories ``probes = "auto"`` weighs: 1, 2, 4, ... and the
     whole batch."""
@@ -264,28 +269,32 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
     trajectories and the exploit batch's last D - m."""
     D = trajectories
     sizes = probe_sizes(D)
-    exploit_ll = [_per_trajectory_loglik(logq, _simulate(world, dest, cands[0], q2, D,
-                                                         length, rng), D) for q2 in q2s]
+    reps = range(SIZED_REPEATS)
+    exploit_ll = [[_per_trajectory_loglik(logq, _simulate(world, dest, cands[0], q2, D, length,
+                                                          rng), D) for _ in reps] for q2 in q2s]
     options, scores, evsis = [(0, 0)], [], []
 
-    def score(lls: list[np.ndarray], j: int, m: int) -> None:
+    def score(lls: list[list[np.ndarray]], j: int, m: int) -> None:
         picked = []
-        for k, ll in enumerate(lls):
-            w = np.exp(ll - ll.max())
-            picked.append(U[k, int(np.argmax((w / w.sum()) @ U))])
+        for k, per_k in enumerate(lls):
+            for ll in per_k:
+                w = np.exp(ll - ll.max())
+                picked.append(U[k, int(np.argmax((w / w.sum()) @ U))])
         evsi = float(np.mean(picked)) - base
         value = (m * U[:, j] + (D - m) * U[:, 0]).mean() / D
         scores.append(float(value) + batches_left * evsi)
         evsis.append(evsi)
 
-    score([e.sum(axis=1) for e in exploit_ll], 0, 0)
+    score([[e.sum(axis=1) for e in per_k] for per_k in exploit_ll], 0, 0)
     for j in range(1, len(cands)):
-        probe_ll = [_per_trajectory_loglik(logq, _simulate(world, dest, cands[j], q2, D,
-                                                           length, rng), D) for q2 in q2s]
+        probe_ll = [[_per_trajectory_loglik(logq, _simulate(world, dest, cands[j], q2, D,
+                                                            length, rng), D) for _ in reps]
+                    for q2 in q2s]
         for m in sizes:
             options.append((j, m))
-            score([p[:, :m].sum(axis=1) + e[:, m:].sum(axis=1)
-                   for p, e in zip(probe_ll, exploit_ll, strict=True)], j, m)
+            score([[p[:, :m].sum(axis=1) + e[:, m:].sum(axis=1)
+                    for p, e in zip(pk, ek, strict=True)]
+                   for pk, ek in zip(probe_ll, exploit_ll, strict=True)], j, m)
     best = int(np.argmax(scores))
     j, m = options[best]
     plans = [(cands[0], D)] if j == 0 else [(cands[0], D - m), (cands[j], m)]
