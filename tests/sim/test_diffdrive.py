@@ -1,5 +1,7 @@
 """The differential-drive robot (sim/diffdrive.py): it turns on the spot to go North or
-South, so on oil those moves fail more often than East and West, which never turn."""
+South, so on oil those moves fail more often than East and West, which never turn.  Its
+thread determinism and a two-robot run are tested with the wheeled robot's
+(tests/sim/test_wheeled.py)."""
 
 from __future__ import annotations
 
@@ -64,14 +66,6 @@ def test_on_oil_north_and_south_fail_more_often_than_east_and_west(oily):
     assert ahead.mean() < 0.95  # and oil lowers even those
 
 
-def test_same_seed_same_cells_with_one_or_two_threads(oily):
-    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05}])
-    two = DiffDriveFloor(make_floor(sc.floor), replace(sc.physics, threads=2), n_robots=1)
-    a = moves(oily, OIL, NORTH, 40, seed=3)
-    np.testing.assert_array_equal(a, moves(two, OIL, NORTH, 40, seed=3))
-    assert len(set(a.tolist())) > 1
-
-
 def test_its_moves_are_slow_enough_for_its_turns():
     with pytest.raises(ScenarioError, match="physics.move_time: the diffdrive robot needs at "
                                             "least 2.9 s per move on cells of 0.5 m"):
@@ -86,27 +80,3 @@ def test_its_calibrations_are_its_own():
     floor = make_floor(sc.floor)
     wheeled = replace(sc.physics, robot="wheeled")
     assert cache_key(floor, sc.physics, 10) != cache_key(floor, wheeled, 10)
-
-
-def test_a_two_robot_run_on_the_differential_drive(tmp_path):
-    import proactive
-    from proactive.viz.replay import load_run
-
-    sc = proactive.load_scenario({
-        "floor": {"rows": 3, "cols": 3, "slip": 0.0},
-        "robot2": {"policy": "goal", "goal": 2, "start": 6, "temperature": 0.5},
-        "robot1": {"start": 8, "goal": 0, "planner": "vi"},
-        "inference": {"kernels": [0, 2, 6, 8], "mobile_kernel": True},
-        "loop": {"algorithm": "multi", "batches": 1, "trajectories": 2, "length": 2,
-                 "backend": "physics"},
-        "physics": {"robot": "diffdrive", "move_time": 3.0, "calibration_samples": 3,
-                    "cache": "", "threads": 1}})
-    run = proactive.run(sc, tmp_path / "run")
-    poses = run.trajectories["poses"]
-    assert poses.shape[0] == 2 and np.isfinite(poses).all()
-    pf = load_run(tmp_path / "run").physics
-    assert isinstance(pf, DiffDriveFloor)
-    data = mujoco.MjData(pf.model)
-    pf.pose_qpos(data.qpos, poses[1, -1])
-    mujoco.mj_forward(pf.model, data)
-    np.testing.assert_allclose(data.xpos[pf.base][:, :2], poses[1, -1, :, :2], atol=1e-9)

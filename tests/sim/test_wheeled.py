@@ -40,12 +40,17 @@ def test_dry_moves_arrive_and_oil_lowers_that(oily):
     assert hi_oil < lo_dry, (oil.mean(), [d.mean() for d in dry])
 
 
-def test_same_seed_same_cells_with_one_or_two_threads(oily):
-    sc = scenario(patches=[{"cells": [OIL], "friction": 0.05}])
-    two = WheeledFloor(make_floor(sc.floor), replace(sc.physics, threads=2), n_robots=1)
-    a = moves(oily, OIL, NORTH, 40, seed=3)
+@pytest.mark.parametrize("robot", ["wheeled", "diffdrive"])
+def test_same_seed_same_cells_with_one_or_two_threads(robot):
+    from proactive.sim.wheeled import physics_floor
+
+    one = oil_floor(robot)
+    sc = wheeled_scenario(robot, patches=[{"cells": [OIL], "friction": 0.05}])
+    two = physics_floor(make_floor(sc.floor), replace(sc.physics, threads=2), n_robots=1)
+    assert type(two) is type(one) and two.params.threads == 2
+    a = moves(one, OIL, NORTH, 40, seed=3)
     np.testing.assert_array_equal(a, moves(two, OIL, NORTH, 40, seed=3))
-    np.testing.assert_array_equal(a, moves(oily, OIL, NORTH, 40, seed=3))
+    np.testing.assert_array_equal(a, moves(one, OIL, NORTH, 40, seed=3))
     assert len(set(a.tolist())) > 1  # the oil does scatter them
 
 
@@ -132,8 +137,9 @@ def test_the_integrator_reaches_the_model_and_the_cache_key():
     assert len(keys) == 3
 
 
-def test_a_two_robot_run_on_the_wheeled_robot(tmp_path):
-    """A loop runs on the wheeled backend: poses recorded, replay written, a video pose
+@pytest.mark.parametrize("robot, move_time", [("wheeled", 2.0), ("diffdrive", 3.0)])
+def test_a_two_robot_run_on_a_robot_on_wheels(tmp_path, robot, move_time):
+    """A loop runs on the robots on wheels: poses recorded, replay written, a video pose
     puts each chassis where its recorded pose says."""
     import json
 
@@ -149,7 +155,7 @@ def test_a_two_robot_run_on_the_wheeled_robot(tmp_path):
         "inference": {"kernels": [0, 2, 6, 8], "mobile_kernel": True},
         "loop": {"algorithm": "multi", "batches": 1, "trajectories": 2, "length": 2,
                  "backend": "physics"},
-        "physics": {"robot": "wheeled", "move_time": 2.0, "calibration_samples": 3,
+        "physics": {"robot": robot, "move_time": move_time, "calibration_samples": 3,
                     "cache": "", "threads": 1}})
     run = proactive.run(sc, tmp_path / "run")
     s = json.loads((tmp_path / "run" / "summary.json").read_text())
@@ -160,7 +166,9 @@ def test_a_two_robot_run_on_the_wheeled_robot(tmp_path):
     from proactive.viz.replay import load_run
 
     pf = load_run(tmp_path / "run").physics
-    assert isinstance(pf, WheeledFloor)
+    from proactive.sim.diffdrive import DiffDriveFloor
+
+    assert isinstance(pf, WheeledFloor) and isinstance(pf, DiffDriveFloor) == (robot == "diffdrive")
     data = mujoco.MjData(pf.model)
     pf.pose_qpos(data.qpos, poses[1, -1])
     mujoco.mj_forward(pf.model, data)
