@@ -16,8 +16,8 @@ from proactive.planner.multi import run_multi
 from proactive.runs.sweep import trial_seeds
 
 DEFAULT = ["warehouse", "narrow-crossing", "chaser", "blocked-corridor", "corridor-bay",
-           "corridor-bay-slip", "aisle-bay", "fire-doors", "corridor-parked", "ch4-multi",
-           "ch4-stuck"]
+           "corridor-bay-slip", "aisle-bay", "fire-doors", "corridor-parked",
+           "corridor-parked-slip", "ch4-multi", "ch4-stuck"]
 
 
 def main() -> None:

@@ -65,7 +65,7 @@ regret)
   # task regret of every exploration design (issue 11): the factory traps, the case where
   # exploring is a loss, and the thesis's ch4-multi and ch4-stuck; then ch4-multi's ceiling
   A=passive,bonus-thesis,bonus-info,bonus-variance,thompson,voi
-  for s in corridor-bay corridor-bay-slip aisle-bay fire-doors corridor-parked ch4-multi ch4-stuck; do
+  for s in corridor-bay corridor-bay-slip aisle-bay fire-doors corridor-parked corridor-parked-slip ch4-multi ch4-stuck; do
     sweep regret-$s scenarios/$s.toml --trials 50 --arms $A
   done
   .venv/bin/python experiments/ceiling.py --trials 50 --workers "$W" > "$OUT/../ceiling.md"
@@ -84,6 +84,10 @@ regret)
   probes corridor-bay-slip 0 3 '"auto"'
   probes corridor-bay-slip-seed1 0 '"auto"'
   probes fire-doors 0
+  probes corridor-parked-slip 0 1 '"auto"'
+  for s in corridor-parked corridor-parked-slip corridor-bay-slip corridor-bay aisle-bay; do
+    sweep regret-auto-look-$s scenarios/$s.toml --trials 50 --arms voi --set 'loop.probes="auto"' --set 'loop.probe="look"'
+  done
   sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi --set 'loop.probes="auto"'
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
