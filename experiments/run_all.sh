@@ -88,6 +88,9 @@ regret)
   for s in corridor-parked corridor-parked-slip corridor-bay-slip corridor-bay aisle-bay; do
     sweep regret-auto-look-$s scenarios/$s.toml --trials 50 --arms voi --set 'loop.probes="auto"' --set 'loop.probe="look"'
   done
+  for r in 0.5 0.2; do for s in corridor-parked-slip corridor-bay-slip; do
+    sweep regret-react$r-$s scenarios/$s.toml --trials 50 --arms voi --set 'loop.probes="auto"' --set 'loop.probe="look"' --set inference.mobile_react=$r
+  done; done
   sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi --set 'loop.probes="auto"'
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;

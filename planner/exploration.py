@@ -37,6 +37,10 @@ plan pi_k* (policy iteration from the exploit plan).  Then
 With ``probes = "auto"`` the lookahead also weighs how many of the batch's trajectories
 probe (1, 2, 4, ..., all; _sized_lookahead), and with ``give_up`` a probe follows its plan
 only until its look (a step next to robot2), then the exploit plan (a SwitchingPolicy).
+With ``react`` < 1 (``inference.mobile_react``) the prior also allows a robot2 that
+ignores robot1 (interaction weights exactly 0): that hypothesis joins the drawn ones with
+its posterior probability (no_reaction_weight), and every mean over hypotheses above is
+weighted.
 
 Candidate plans are value-iteration plans (the exploit plan is the scenario's planner's);
 the posterior hypotheses, the simulations and the picks use their own random stream.
@@ -49,6 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse import identity
+from scipy.special import expit
 from scipy.sparse.linalg import splu
 
 from proactive.inference.policy import greedy_policy, softmax_policy
@@ -101,8 +106,44 @@ def draw_interactions(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, count:
         d = rng.standard_normal(nb)
         z += [d, -d]
     m = mu[block] + np.array(z[:count]) @ L.T
+    return _conditional(mu, cov, block, m)
+
+
+def _conditional(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, m: np.ndarray
+                 ) -> np.ndarray:
+    """theta (..., W) with the weights ``block`` at m (..., |b|) and the others at their
+    conditional mean given them, mu + cov[:, b] cov_bb^-1 (m - mu_b)."""
+    Cbb = 0.5 * (cov[np.ix_(block, block)] + cov[np.ix_(block, block)].T)
     gain = np.linalg.lstsq(Cbb, cov[block, :], rcond=None)[0]  # cov_bb^-1 cov_b. (|b|, W)
     return mu + (m - mu[block]) @ gain
+
+
+def no_reaction(mu: np.ndarray, cov: np.ndarray, block: np.ndarray) -> np.ndarray:
+    """theta (W,) of a robot2 that ignores robot1: the interaction weights 0, the others at
+    their conditional mean given that."""
+    return _conditional(np.asarray(mu, dtype=float), np.asarray(cov, dtype=float), block,
+                        np.zeros(len(block)))
+
+
+def no_reaction_weight(mu_b: np.ndarray, cov_bb: np.ndarray, mu0: float, nu0: float,
+                       react: float) -> float:
+    """Posterior probability that robot2 ignores robot1 (interaction weights exactly 0),
+    when the prior gives that 1 - react and N(mu0, nu0^2 I) to the weights otherwise, and
+    the posterior under the Gaussian is N(mu_b, cov_bb): the Bayes factor of the nested
+    model is the Savage-Dickey ratio of the posterior's to the prior's density at 0."""
+    if react >= 1.0:
+        return 0.0
+    nb = len(mu_b)
+    C = 0.5 * (cov_bb + cov_bb.T)
+    sign, logdet = np.linalg.slogdet(C)
+    if sign <= 0:  # a direction the data pins exactly: the density at 0 is 0 or infinite
+        lam, vec = np.linalg.eigh(C)
+        C = (vec * np.clip(lam, 1e-12, None)) @ vec.T
+        logdet = float(np.sum(np.log(np.clip(lam, 1e-12, None))))
+    post = -0.5 * float(mu_b @ np.linalg.solve(C, mu_b)) - 0.5 * (logdet + nb * np.log(2 * np.pi))
+    prior = -0.5 * nb * mu0 ** 2 / nu0 ** 2 - 0.5 * nb * np.log(2 * np.pi * nu0 ** 2)
+    log_odds = np.log1p(-react) - np.log(react) + post - prior
+    return float(expit(log_odds))
 
 
 def interaction_block(world) -> np.ndarray:
@@ -261,7 +302,7 @@ def _per_trajectory_loglik(logq: np.ndarray, sim: tuple, trajectories: int) -> n
 def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands: list,
                      U: np.ndarray, base: float, trajectories: int, length: int,
                      batches_left: int, evpi: float, rng: np.random.Generator,
-                     t0: float) -> VOIChoice:
+                     t0: float, weights: np.ndarray | None = None) -> VOIChoice:
     """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
     probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
     common random numbers -- per hypothesis one simulated exploit batch and one simulated
@@ -278,10 +319,14 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
         picked = []
         for k, per_k in enumerate(lls):
             for ll in per_k:
-                w = np.exp(ll - ll.max())
+                w = np.exp(ll - ll.max()) if weights is None else np.exp(ll - ll.max()) * weights
                 picked.append(U[k, int(np.argmax((w / w.sum()) @ U))])
-        evsi = float(np.mean(picked)) - base
-        value = (m * U[:, j] + (D - m) * U[:, 0]).mean() / D
+        if weights is None:
+            evsi = float(np.mean(picked)) - base
+            value = (m * U[:, j] + (D - m) * U[:, 0]).mean() / D
+        else:
+            evsi = float(weights @ np.reshape(picked, (len(lls), -1)).mean(axis=1)) - base
+            value = weights @ (m * U[:, j] + (D - m) * U[:, 0]) / D
         scores.append(float(value) + batches_left * evsi)
         evsis.append(evsi)
 
@@ -306,7 +351,8 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
 def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
              rng: np.random.Generator, *, hypotheses: int, batches_left: int,
              trajectories: int, length: int, tolerance: float, probes: int | str,
-             give_up: bool = False) -> VOIChoice:
+             give_up: bool = False, react: float = 1.0,
+             prior: tuple[float, float] = (0.0, 1.0)) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -314,7 +360,11 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     the batch's ``trajectories`` follow a probe plan when it explores (0: all of them;
     "auto": the value of information chooses, see _sized_lookahead);
     give_up: a probe follows its plan only until its look (a step next to robot2, see
-    look_states), then the exploit plan (a SwitchingPolicy), and is valued so.
+    look_states), then the exploit plan (a SwitchingPolicy), and is valued so;
+    react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
+    interaction weights' prior mean and width otherwise), and that hypothesis joins the
+    K drawn ones with its posterior weight (no_reaction_weight), the drawn ones sharing
+    the rest.
     """
     t0 = time.perf_counter()
     exploit = [(pi_exploit, trajectories)]
@@ -324,6 +374,12 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     R, gamma = world.R, r1.gamma
     start = np.append(world.starts, 0.0)
     thetas = draw_interactions(res.mu, res.covariance, block, hypotheses, rng)
+    weights = None
+    if react < 1.0:
+        cov = np.asarray(res.covariance, dtype=float)
+        ws = no_reaction_weight(res.mu[block], cov[np.ix_(block, block)], *prior, react)
+        thetas = np.vstack([thetas, no_reaction(res.mu, cov, block)])
+        weights = np.append(np.full(hypotheses, (1.0 - ws) / hypotheses), ws)
     jk = world.joint.kernel
     q2s = [world.joint.robot2_slots(softmax_policy(world.F, th, kappa)) for th in thetas]
     # the optimal plan against the point estimate: the gate measures information, not
@@ -336,7 +392,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         pi_k, g = _screen(jk, q2, R, gamma, start, pi_map, _value(jk, q2, pi_map, R, gamma))
         gains.append(g)
         best_plans.append(pi_k)
-    evpi = float(np.mean(gains))
+    evpi = float(np.mean(gains)) if weights is None else float(weights @ gains)
     if batches_left * evpi <= tol:  # all a probe could ever gain, over the batches left
         return VOIChoice(exploit, False, evpi, 0, [], time.perf_counter() - t0)
 
@@ -354,12 +410,12 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     else:
         U = np.array([[float(start @ _value(jk, q2, p, R, gamma)) for p in cands]
                       for q2 in q2s])  # (K, J)
-    base = U.mean(axis=0).max()
+    base = U.mean(axis=0).max() if weights is None else (weights @ U).max()
     dest = world.joint.destinations
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":
         return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
-                                batches_left, evpi, rng, t0)
+                                batches_left, evpi, rng, t0, weights)
     m = trajectories if probes <= 0 else min(probes, trajectories)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
@@ -371,13 +427,17 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
             s = np.concatenate([x[0] for x in steps])
             c2 = np.concatenate([x[1] for x in steps])
             ll = logq[:, s, c2].sum(axis=1)  # (K,) log-likelihood under every hypothesis
-            w = np.exp(ll - ll.max())
+            w = np.exp(ll - ll.max()) if weights is None else np.exp(ll - ll.max()) * weights
             w /= w.sum()
             chose.append(int(np.argmax(w @ U)))
             picked.append(U[k, chose[-1]])
-        evsi = float(np.mean(picked)) - base
-        value = (m * U[:, j] + (trajectories - m) * U[:, 0]).mean() / trajectories if j \
-            else U[:, 0].mean()
+        if weights is None:
+            evsi = float(np.mean(picked)) - base
+            value = (m * U[:, j] + (trajectories - m) * U[:, 0]).mean() / trajectories if j \
+                else U[:, 0].mean()
+        else:
+            evsi = float(weights @ picked) - base
+            value = weights @ (m * U[:, j] + (trajectories - m) * U[:, 0]) / trajectories
         scores.append(float(value) + batches_left * evsi)
         picks.append(chose)
         evsis.append(evsi)

@@ -114,7 +114,9 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     choice = voi_plan(world, post, pi0, pi2_hat, sc.robot1, kappa, rng,
                       hypotheses=loop.hypotheses, batches_left=loop.batches - b,
                       trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
-                      probes=loop.probes, give_up=loop.probe == "look")
+                      probes=loop.probes, give_up=loop.probe == "look",
+                      react=sc.inference.mobile_react,
+                      prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0))
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi}
 

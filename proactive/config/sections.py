@@ -262,6 +262,12 @@ class Inference(_Section):
     0 uses nu0.  Passive data says nothing about them until robot1 comes close to robot2,
     so this width is how strongly robot1 believes, before it has looked, that robot2 may
     react: a design choice of the active loop (see EXPERIMENTS.md)."""
+    mobile_react: number(gt=0, le=1) = 1.0
+    """Prior probability that robot2 reacts to robot1 at all, in (0, 1]: the mobile
+    weights are N(mu0, mobile_nu0^2) with this probability and exactly 0 (robot2 ignores
+    robot1) otherwise; after each fit the two are weighed by their evidence (Savage-Dickey)
+    and voi counts the no-reaction hypothesis with that weight (the other designs and the
+    point estimate keep the Gaussian).  1: the Gaussian alone."""
     prior_width: choice(*PRIOR_WIDTHS) = "fixed"
     """fixed (the prior is N(mu0, nu0^2), the thesis's) | evidence (laplace: the width of
     the fixed kernels' weights is re-estimated from the data at every fit by empirical

@@ -180,3 +180,63 @@ def test_auto_probes_let_the_value_of_information_choose_how_many_trajectories_p
     with pytest.raises(proactive.ScenarioError,
                        match='loop.probes: must be an integer >= 0 or "auto"'):
         proactive.load_scenario("corridor-bay", overrides={"loop.probes": "many"})
+
+
+def test_the_no_reaction_weight_is_the_exact_posterior_of_the_nested_model():
+    from scipy.stats import multivariate_normal as mvn
+
+    from proactive.planner.exploration import no_reaction_weight
+
+    # linear-Gaussian: y = m + noise, prior m ~ N(0, nu0^2 I) with probability react, m = 0
+    # otherwise; the evidences are Gaussian in y, so the posterior of m = 0 is exact
+    rng = np.random.default_rng(3)
+    nb, nu0, s = 5, 2.0, 0.7
+    for react in (0.2, 0.5, 0.9):
+        for y in (rng.normal(0, 0.3, nb), rng.normal(0, 3.0, nb)):
+            slab = mvn(np.zeros(nb), (nu0**2 + s**2) * np.eye(nb)).pdf(y)
+            spike = mvn(np.zeros(nb), s**2 * np.eye(nb)).pdf(y)
+            exact = (1 - react) * spike / ((1 - react) * spike + react * slab)
+            shrink = nu0**2 / (nu0**2 + s**2)
+            got = no_reaction_weight(shrink * y, shrink * s**2 * np.eye(nb), 0.0, nu0, react)
+            assert got == pytest.approx(exact, rel=1e-9)
+    # no data: the prior's odds; a posterior far from 0: no weight; react = 1: none
+    assert no_reaction_weight(np.zeros(nb), nu0**2 * np.eye(nb), 0.0, nu0, 0.3) \
+        == pytest.approx(0.7)
+    assert no_reaction_weight(np.full(nb, 5.0), 0.01 * np.eye(nb), 0.0, nu0, 0.3) < 1e-12
+    assert no_reaction_weight(np.zeros(nb), 0.01 * np.eye(nb), 0.0, nu0, 1.0) == 0.0
+
+
+def test_the_no_reaction_hypothesis_zeroes_the_interaction_weights_only():
+    from proactive.planner.exploration import no_reaction
+
+    rng = np.random.default_rng(4)
+    W = 12
+    A = rng.standard_normal((W, W))
+    cov, mu = A @ A.T / W + 0.05 * np.eye(W), rng.standard_normal(W)
+    block = np.arange(W - 5, W)
+    th = no_reaction(mu, cov, block)
+    assert np.allclose(th[block], 0.0)
+    rest = np.arange(W - 5)
+    cond = mu[rest] - cov[np.ix_(rest, block)] @ np.linalg.solve(cov[np.ix_(block, block)],
+                                                                 mu[block])
+    assert np.allclose(th[rest], cond)
+
+
+def test_a_prior_that_doubts_robot2_reacts_makes_voi_probe_less():
+    sc = proactive.load_scenario("corridor-bay")
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
+          "tolerance": 0.1, "prior": (0.0, sc.inference.mobile_nu0)}
+    sure, _ = _voi(sc, w, res, **kw)
+    half, _ = _voi(sc, w, res, react=0.5, **kw)
+    doubt, pi0 = _voi(sc, w, res, react=1e-3, **kw)
+    assert sure.explored
+    # the no-reaction hypothesis gains nothing over the exploit plan, so it scales EVPI
+    assert half.evpi == pytest.approx(0.5 * sure.evpi, rel=1e-9)
+    assert doubt.evpi == pytest.approx(1e-3 * sure.evpi, rel=1e-9)
+    assert not doubt.explored and doubt.plans[0][0] is pi0
+    assert half.details["U"].shape[0] == 9  # the eight drawn hypotheses and no reaction
+    for bad in (0.0, 1.5):
+        with pytest.raises(proactive.ScenarioError, match="inference.mobile_react"):
+            proactive.load_scenario("corridor-bay", overrides={"inference.mobile_react": bad})
