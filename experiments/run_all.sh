@@ -91,6 +91,11 @@ regret)
   for r in 0.5 0.2; do for s in corridor-parked-slip corridor-bay-slip; do
     sweep regret-react$r-$s scenarios/$s.toml --trials 50 --arms voi --set 'loop.probes="auto"' --set 'loop.probe="look"' --set inference.mobile_react=$r
   done; done
+  sweep regret-warmup-corridor-bay scenarios/corridor-bay.toml --trials 50 --arms voi --set loop.warmup=1
+  sweep regret-warmup-corridor-parked scenarios/corridor-parked.toml --trials 50 --arms voi --set loop.warmup=1
+  for s in corridor-bay-slip corridor-parked-slip; do
+    sweep regret-warmup-auto-look-$s scenarios/$s.toml --trials 50 --arms voi --set loop.warmup=1 --set 'loop.probes="auto"' --set 'loop.probe="look"'
+  done
   sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi --set 'loop.probes="auto"'
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;

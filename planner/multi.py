@@ -97,14 +97,15 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
     reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
     posterior draw.  "voi": the exploit plan, or a probe plan worth its information for
-    loop.probes of the trajectories (planner.exploration).  ``res`` is the last fit (None
+    loop.probes of the trajectories (planner.exploration).  In the first loop.warmup
+    batches every design plans as passive does.  ``res`` is the last fit (None
     before any data: the prior).
     """
     loop, kappa = sc.loop, sc.inference.temperature
-    design = loop.exploration if loop.active else "passive"
+    design = loop.exploration if loop.active and b > loop.warmup else "passive"
     D = loop.trajectories
     if design in ("passive", "bonus"):
-        pi1, _, info = plan(world, pi2_hat, sc.robot1, bonus)
+        pi1, _, info = plan(world, pi2_hat, sc.robot1, bonus if design == "bonus" else None)
         return [(pi1, D)], {"planning": info, "explored": design == "bonus"}
     post = res if res is not None else prior_result(world, sc.inference)
     if design == "thompson":

@@ -312,6 +312,10 @@ class Loop(_Section):
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a few trajectories probe robot2 only while what they could
     reveal may change robot1's plan and is worth more than it costs; planner/exploration.py)."""
+    warmup: integer(ge=0) = 0
+    """Batches at the start in which the active multi-robot arm only watches (plans as the
+    passive arm does) before it explores by loop.exploration, >= 0: robot1 that has
+    already seen robot2 about its work."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
     probes: integer_or("auto", ge=0) = 1

@@ -240,3 +240,22 @@ def test_a_prior_that_doubts_robot2_reacts_makes_voi_probe_less():
     for bad in (0.0, 1.5):
         with pytest.raises(proactive.ScenarioError, match="inference.mobile_react"):
             proactive.load_scenario("corridor-bay", overrides={"inference.mobile_react": bad})
+
+
+@pytest.mark.parametrize("exploration", ["voi", "bonus", "thompson"])
+def test_an_arm_that_warms_up_watches_first_then_explores(exploration):
+    over = {"loop.batches": 4, "loop.exploration": exploration}
+    pas = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.active": False}))
+    warm = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.warmup": 2}))
+    keys = ("value", "regret", "goal_reached", "l1")
+    assert [[b[k] for k in keys] for b in warm.batches[:2]] == \
+        [[b[k] for k in keys] for b in pas.batches[:2]]
+    assert not any(b["explored"] or b["evpi"] is not None for b in warm.batches[:2])
+    if exploration == "voi":  # it weighs exploring from batch 3 on
+        assert all(b["evpi"] is not None for b in warm.batches[2:])
+    else:
+        assert all(b["explored"] for b in warm.batches[2:])
+    with pytest.raises(proactive.ScenarioError, match="loop.warmup"):
+        proactive.load_scenario("corridor-bay", overrides={"loop.warmup": -1})
