@@ -53,8 +53,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse import identity
-from scipy.special import expit
 from scipy.sparse.linalg import splu
+from scipy.special import expit
 
 from proactive.inference.policy import greedy_policy, softmax_policy
 from proactive.planner.em import switched_value

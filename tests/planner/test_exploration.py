@@ -32,12 +32,15 @@ def test_posterior_draws_have_the_posteriors_mean_and_covariance():
     assert np.allclose(draw_thetas(mu, cov, 5, rng)[:, 0], mu[0], atol=1e-5)
 
 
+def _posterior(rng: np.random.Generator, W: int = 12):
+    """A random posterior (mu (W,), cov (W, W)) and its last five weights as the block."""
+    A = rng.standard_normal((W, W))
+    return rng.standard_normal(W), A @ A.T / W + 0.05 * np.eye(W), np.arange(W - 5, W)
+
+
 def test_interaction_hypotheses_move_the_mobile_weights_and_the_rest_by_regression():
     rng = np.random.default_rng(2)
-    W = 12
-    A = rng.standard_normal((W, W))
-    cov, mu = A @ A.T / W + 0.05 * np.eye(W), rng.standard_normal(W)
-    block = np.arange(W - 5, W)
+    mu, cov, block = _posterior(rng)
     th = draw_interactions(mu, cov, block, 10, rng)
     L = np.linalg.cholesky(cov[np.ix_(block, block)])
     z = np.linalg.solve(L, (th[:, block] - mu[block]).T).T  # whitened interaction weights
@@ -209,14 +212,10 @@ def test_the_no_reaction_weight_is_the_exact_posterior_of_the_nested_model():
 def test_the_no_reaction_hypothesis_zeroes_the_interaction_weights_only():
     from proactive.planner.exploration import no_reaction
 
-    rng = np.random.default_rng(4)
-    W = 12
-    A = rng.standard_normal((W, W))
-    cov, mu = A @ A.T / W + 0.05 * np.eye(W), rng.standard_normal(W)
-    block = np.arange(W - 5, W)
+    mu, cov, block = _posterior(np.random.default_rng(4))
     th = no_reaction(mu, cov, block)
     assert np.allclose(th[block], 0.0)
-    rest = np.arange(W - 5)
+    rest = np.arange(block[0])
     cond = mu[rest] - cov[np.ix_(rest, block)] @ np.linalg.solve(cov[np.ix_(block, block)],
                                                                  mu[block])
     assert np.allclose(th[rest], cond)
