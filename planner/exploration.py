@@ -125,12 +125,13 @@ def no_reaction(mu: np.ndarray, cov: np.ndarray, block: np.ndarray) -> np.ndarra
                         np.zeros(len(block)))
 
 
-def no_reaction_weight(mu_b: np.ndarray, cov_bb: np.ndarray, mu0: float, nu0: float,
-                       react: float) -> float:
+def no_reaction_weight(mu_b: np.ndarray, cov_bb: np.ndarray, mu0: float,
+                       nu0: float | np.ndarray, react: float) -> float:
     """Posterior probability that robot2 ignores robot1 (interaction weights exactly 0),
-    when the prior gives that 1 - react and N(mu0, nu0^2 I) to the weights otherwise, and
-    the posterior under the Gaussian is N(mu_b, cov_bb): the Bayes factor of the nested
-    model is the Savage-Dickey ratio of the posterior's to the prior's density at 0."""
+    when the prior gives that 1 - react and N(mu0, diag(nu0^2)) to the weights otherwise
+    (nu0 one width or one per weight), and the posterior under the Gaussian is N(mu_b,
+    cov_bb): the Bayes factor of the nested model is the Savage-Dickey ratio of the
+    posterior's to the prior's density at 0."""
     if react >= 1.0:
         return 0.0
     nb = len(mu_b)
@@ -141,7 +142,8 @@ def no_reaction_weight(mu_b: np.ndarray, cov_bb: np.ndarray, mu0: float, nu0: fl
         C = (vec * np.clip(lam, 1e-12, None)) @ vec.T
         logdet = float(np.sum(np.log(np.clip(lam, 1e-12, None))))
     post = -0.5 * float(mu_b @ np.linalg.solve(C, mu_b)) - 0.5 * (logdet + nb * np.log(2 * np.pi))
-    prior = -0.5 * nb * mu0 ** 2 / nu0 ** 2 - 0.5 * nb * np.log(2 * np.pi * nu0 ** 2)
+    nu2 = np.broadcast_to(np.asarray(nu0, dtype=float) ** 2, (nb,))
+    prior = -0.5 * float(np.sum(mu0 ** 2 / nu2 + np.log(2 * np.pi * nu2)))
     log_odds = np.log1p(-react) - np.log(react) + post - prior
     return float(expit(log_odds))
 
@@ -362,7 +364,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     give_up: a probe follows its plan only until its look (a step next to robot2, see
     look_states), then the exploit plan (a SwitchingPolicy), and is valued so;
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
-    interaction weights' prior mean and width otherwise), and that hypothesis joins the
+    interaction weights' prior mean and width otherwise; the fit's own widths,
+    res.info["nu0"], where it has them), and that hypothesis joins the
     K drawn ones with its posterior weight (no_reaction_weight), the drawn ones sharing
     the rest.
     """
@@ -377,7 +380,10 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     weights = None
     if react < 1.0:
         cov = np.asarray(res.covariance, dtype=float)
-        ws = no_reaction_weight(res.mu[block], cov[np.ix_(block, block)], *prior, react)
+        nu0 = res.info.get("nu0")
+        nu0 = prior[1] if nu0 is None else np.broadcast_to(nu0, res.mu.shape)[block]
+        ws = no_reaction_weight(res.mu[block], cov[np.ix_(block, block)], prior[0], nu0,
+                                react)
         thetas = np.vstack([thetas, no_reaction(res.mu, cov, block)])
         weights = np.append(np.full(hypotheses, (1.0 - ws) / hypotheses), ws)
     jk = world.joint.kernel

@@ -258,3 +258,13 @@ def test_an_arm_that_warms_up_watches_first_then_explores(exploration):
         assert all(b["explored"] for b in warm.batches[2:])
     with pytest.raises(proactive.ScenarioError, match="loop.warmup"):
         proactive.load_scenario("corridor-bay", overrides={"loop.warmup": -1})
+
+
+def test_the_no_reaction_weight_takes_one_prior_width_per_weight():
+    from proactive.planner.exploration import no_reaction_weight
+
+    mu_b, C = np.array([0.3, -0.2, 0.1]), np.diag([0.5, 0.4, 0.3])
+    one = no_reaction_weight(mu_b, C, 0.0, 2.0, 0.4)
+    assert no_reaction_weight(mu_b, C, 0.0, np.full(3, 2.0), 0.4) == pytest.approx(one)
+    # a wider prior on one weight makes the Gaussian's evidence smaller: more weight on 0
+    assert no_reaction_weight(mu_b, C, 0.0, np.array([2.0, 2.0, 8.0]), 0.4) > one
