@@ -97,6 +97,7 @@ regret)
     sweep regret-warmup-auto-look-$s scenarios/$s.toml --trials 50 --arms voi --set loop.warmup=1 --set 'loop.probes="auto"' --set 'loop.probe="look"'
   done
   sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi --set 'loop.probes="auto"'
+  sweep regret-auto-look-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi --set 'loop.probes="auto"' --set 'loop.probe="look"'
   sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi --set loop.hypotheses=16 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
