@@ -34,9 +34,13 @@ plan pi_k* (policy iteration from the exploit plan).  Then
   plan, and every candidate is a task plan (optimal for some plausible robot2), so
   exploration rides along the task instead of abandoning it.
 
-With ``probes = "auto"`` the lookahead also weighs how many of the batch's trajectories
-probe (1, 2, 4, ..., all; _sized_lookahead), and with ``give_up`` a probe follows its plan
-only until its look (a step next to robot2), then the exploit plan (a SwitchingPolicy).
+With ``probes = "auto"`` (the default) the lookahead also weighs how many of the batch's
+trajectories probe (1, 2, 4, ..., all, up to a cap that keeps ``loop.exploit_share`` of
+them on the exploit plan; _sized_lookahead), and with ``give_up`` a probe follows its plan
+only until its look (a step next to robot2), then the exploit plan (a SwitchingPolicy);
+a ``"glance"`` (the default) takes the exploit plan's step at the look already, so robot1
+sees robot2's reaction without betting on it (a probe that steps towards robot2 collides
+where robot2 stays).
 With ``react`` < 1 (``inference.mobile_react``) the prior also allows a robot2 that
 ignores robot1 (interaction weights exactly 0): that hypothesis joins the drawn ones with
 its posterior probability (no_reaction_weight), and every mean over hypotheses above is
@@ -304,14 +308,15 @@ def _per_trajectory_loglik(logq: np.ndarray, sim: tuple, trajectories: int) -> n
 def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands: list,
                      U: np.ndarray, base: float, trajectories: int, length: int,
                      batches_left: int, evpi: float, rng: np.random.Generator,
-                     t0: float, weights: np.ndarray | None = None) -> VOIChoice:
+                     t0: float, weights: np.ndarray | None = None,
+                     most: int | None = None) -> VOIChoice:
     """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
     probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
     common random numbers -- per hypothesis one simulated exploit batch and one simulated
     probe batch per candidate, option (j, m) observing the probe batch's first m
-    trajectories and the exploit batch's last D - m."""
+    trajectories and the exploit batch's last D - m; sizes above ``most`` are left out."""
     D = trajectories
-    sizes = probe_sizes(D)
+    sizes = [m for m in probe_sizes(D) if most is None or m <= most]
     reps = range(SIZED_REPEATS)
     exploit_ll = [[_per_trajectory_loglik(logq, _simulate(world, dest, cands[0], q2, D, length,
                                                           rng), D) for _ in reps] for q2 in q2s]
@@ -353,8 +358,9 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
 def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
              rng: np.random.Generator, *, hypotheses: int, batches_left: int,
              trajectories: int, length: int, tolerance: float, probes: int | str,
-             give_up: bool = False, react: float = 1.0,
-             prior: tuple[float, float] = (0.0, 1.0)) -> VOIChoice:
+             give_up: bool | str = False, react: float = 1.0,
+             prior: tuple[float, float] = (0.0, 1.0), most: int | None = None
+             ) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -362,7 +368,9 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     the batch's ``trajectories`` follow a probe plan when it explores (0: all of them;
     "auto": the value of information chooses, see _sized_lookahead);
     give_up: a probe follows its plan only until its look (a step next to robot2, see
-    look_states), then the exploit plan (a SwitchingPolicy), and is valued so;
+    look_states), then the exploit plan (a SwitchingPolicy), and is valued so; "glance":
+    the look's own step is the exploit plan's too;
+    most: at most this many of the batch's trajectories probe (None: all may);
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -372,7 +380,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     t0 = time.perf_counter()
     exploit = [(pi_exploit, trajectories)]
     block = interaction_block(world)
-    if len(block) == 0 or batches_left <= 0:  # nothing to provoke, or nothing to gain
+    most = trajectories if most is None else min(most, trajectories)
+    if len(block) == 0 or batches_left <= 0 or most <= 0:  # nothing to provoke or to gain
         return VOIChoice(exploit, False, 0.0, 0, [], time.perf_counter() - t0)
     R, gamma = world.R, r1.gamma
     start = np.append(world.starts, 0.0)
@@ -406,6 +415,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     cands = [pi_exploit] + [p for p, g in zip(best_plans, gains, strict=True) if g > tol]
     if give_up:
         trigger = look_states(world)
+        if give_up == "glance":  # the look state's own step is the exploit plan's
+            cands = cands[:1] + [np.where(trigger[:, None], pi_exploit, p) for p in cands[1:]]
         cands = [pi_exploit] + [SwitchingPolicy(p, pi_exploit, trigger) for p in cands[1:]]
         U = []
         for q2 in q2s:
@@ -421,8 +432,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":
         return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
-                                batches_left, evpi, rng, t0, weights)
-    m = trajectories if probes <= 0 else min(probes, trajectories)
+                                batches_left, evpi, rng, t0, weights, most)
+    m = min(trajectories if probes <= 0 else probes, most)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
         picked, chose = [], []

@@ -4,6 +4,7 @@ two-robot ``batch`` data set of Ch. 3 (robot1 on its plan against the true pi2).
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -115,9 +116,11 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     choice = voi_plan(world, post, pi0, pi2_hat, sc.robot1, kappa, rng,
                       hypotheses=loop.hypotheses, batches_left=loop.batches - b,
                       trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
-                      probes=loop.probes, give_up=loop.probe == "look",
+                      probes=loop.probes,
+                      give_up={"plan": False, "look": True}.get(loop.probe, loop.probe),
                       react=sc.inference.mobile_react,
-                      prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0))
+                      prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
+                      most=D - math.ceil(loop.exploit_share * D - 1e-9))
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi}
 

@@ -318,15 +318,22 @@ class Loop(_Section):
     already seen robot2 about its work."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
-    probes: integer_or("auto", ge=0) = 1
+    probes: integer_or("auto", ge=0) = "auto"
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value
-    of information chooses, batch by batch, among 1, 2, 4, ... and the whole batch."""
-    probe: choice("plan", "look") = "plan"
+    of information chooses, batch by batch, among 1, 2, 4, ... and the whole batch (up to
+    loop.exploit_share's cap)."""
+    probe: choice("plan", "look", "glance") = "glance"
     """voi: how a probe trajectory probes: plan (it follows the probe plan, optimal for
     one hypothesis, for its whole length) | look (it follows the probe plan until it has
     taken a step next to robot2, then the exploit plan: a failed look costs the way
-    there and back, not the trajectory)."""
+    there and back, not the trajectory) | glance (a look whose step next to robot2 is
+    already the exploit plan's: robot2's reaction shows all the same, and robot1 never
+    bets on it by stepping towards robot2)."""
+    exploit_share: number(ge=0, le=1) = 0.6
+    """voi: the least share of an exploring batch's trajectories that follow the exploit
+    plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
+    trajectories - ceil(share x trajectories), so that 0.6 keeps 3 of 5 on the task."""
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""

@@ -122,7 +122,8 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
 @pytest.mark.parametrize("key, value", [
     ("loop.exploration", "curious"), ("loop.hypotheses", 0), ("loop.probes", -1),
     ("loop.voi_tolerance", -0.1), ("loop.probe", "peek"), ("inference.prior_width", "wide"),
-    ("inference.mobile_nu0", -1.0),
+    ("inference.mobile_nu0", -1.0), ("loop.exploit_share", 1.5), ("loop.exploit_share", -0.1),
+    ("loop.probe", "wait"),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
@@ -155,6 +156,26 @@ def test_a_look_probe_switches_to_the_exploit_plan_after_its_look():
     assert np.array_equal(probe.trigger, look)
     assert looked.plans[0][0] is plain.plans[0][0] or np.array_equal(looked.plans[0][0], pi0)
 
+
+
+def test_a_glance_probe_takes_the_exploit_step_at_its_look():
+    # a glance is a look whose step next to robot2 is already the exploit plan's: robot2's
+    # reaction there shows all the same, and robot1 never steps into it
+    from proactive.planner.exploration import look_states
+
+    sc = proactive.load_scenario("corridor-bay", overrides={"loop.probe": "glance"})
+    assert sc.loop.probe == "glance"
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
+          "tolerance": 0.1}
+    looked, pi0 = _voi(sc, w, res, give_up=True, **kw)
+    glanced, _ = _voi(sc, w, res, give_up="glance", **kw)
+    assert glanced.explored and glanced.evpi == looked.evpi
+    look = look_states(w)
+    probe = glanced.plans[-1][0]
+    assert np.array_equal(probe.first[look], pi0[look]) and np.array_equal(probe.after, pi0)
+    assert not np.array_equal(probe.first[~look], pi0[~look])  # it still goes to look
 
 def test_auto_probes_let_the_value_of_information_choose_how_many_trajectories_probe():
     from proactive.planner.exploration import probe_sizes
@@ -268,3 +289,28 @@ def test_the_no_reaction_weight_takes_one_prior_width_per_weight():
     assert no_reaction_weight(mu_b, C, 0.0, np.full(3, 2.0), 0.4) == pytest.approx(one)
     # a wider prior on one weight makes the Gaussian's evidence smaller: more weight on 0
     assert no_reaction_weight(mu_b, C, 0.0, np.array([2.0, 2.0, 8.0]), 0.4) > one
+
+
+
+def test_exploit_share_caps_the_probes_and_keeps_the_rest_of_the_batch_on_the_task():
+    sc = proactive.load_scenario("corridor-bay", overrides={"loop.exploit_share": 0.6})
+    assert sc.loop.exploit_share == 0.6
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
+          "tolerance": 0.1, "give_up": "glance"}
+    free, _ = _voi(sc, w, res, probes="auto", **kw)
+    assert free.details["probes"] > 2  # at the prior, auto would send more than two
+    capped, pi0 = _voi(sc, w, res, probes="auto", most=2, **kw)
+    assert capped.explored and capped.details["probes"] <= 2
+    assert all(j == 0 or m <= 2 for j, m in capped.details["options"])
+    assert capped.plans[0][0] is pi0 and capped.plans[0][1] >= 3
+    fixed, _ = _voi(sc, w, res, probes=0, most=2, **kw)  # "the whole batch", capped
+    assert fixed.plans[-1][1] == 2 and fixed.plans[0][1] == 3
+    none, _ = _voi(sc, w, res, probes="auto", most=0, **kw)
+    assert not none.explored and len(none.plans) == 1 and np.array_equal(none.plans[0][0], pi0)
+    # the loop turns the share into the cap
+    out = run_multi(proactive.load_scenario("corridor-bay", overrides={
+        "loop.batches": 2, "loop.probes": "auto", "loop.probe": "glance",
+        "loop.exploit_share": 1.0}))
+    assert not any(b["explored"] for b in out.batches)
