@@ -131,6 +131,18 @@ def test_the_new_keys_are_validated(key, value):
     assert err.value.key == key
 
 
+BATCH = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
+         "tolerance": 0.1}
+"""voi_plan's batch options as the corridor-bay loop sets them."""
+
+
+def _corridor_at_prior(**overrides):
+    """corridor-bay with ``overrides``: its scenario, world and prior posterior."""
+    sc = proactive.load_scenario("corridor-bay", overrides=overrides)
+    w = multi_world(sc)
+    return sc, w, prior_result(w, sc.inference)
+
+
 def test_a_look_probe_switches_to_the_exploit_plan_after_its_look():
     from proactive.planner.exploration import look_states
     from proactive.sim.rollout import SwitchingPolicy
@@ -157,38 +169,30 @@ def test_a_look_probe_switches_to_the_exploit_plan_after_its_look():
     assert looked.plans[0][0] is plain.plans[0][0] or np.array_equal(looked.plans[0][0], pi0)
 
 
-
 def test_a_glance_probe_takes_the_exploit_step_at_its_look():
     # a glance is a look whose step next to robot2 is already the exploit plan's: robot2's
     # reaction there shows all the same, and robot1 never steps into it
     from proactive.planner.exploration import look_states
 
-    sc = proactive.load_scenario("corridor-bay", overrides={"loop.probe": "glance"})
+    sc, w, res = _corridor_at_prior(**{"loop.probe": "glance"})
     assert sc.loop.probe == "glance"
-    w = multi_world(sc)
-    res = prior_result(w, sc.inference)
-    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
-          "tolerance": 0.1}
-    looked, pi0 = _voi(sc, w, res, give_up=True, **kw)
-    glanced, _ = _voi(sc, w, res, give_up="glance", **kw)
+    looked, pi0 = _voi(sc, w, res, give_up=True, **BATCH)
+    glanced, _ = _voi(sc, w, res, give_up="glance", **BATCH)
     assert glanced.explored and glanced.evpi == looked.evpi
     look = look_states(w)
     probe = glanced.plans[-1][0]
     assert np.array_equal(probe.first[look], pi0[look]) and np.array_equal(probe.after, pi0)
     assert not np.array_equal(probe.first[~look], pi0[~look])  # it still goes to look
 
+
 def test_auto_probes_let_the_value_of_information_choose_how_many_trajectories_probe():
     from proactive.planner.exploration import probe_sizes
 
     assert probe_sizes(1) == [1] and probe_sizes(5) == [1, 2, 4, 5]
     assert probe_sizes(10) == [1, 2, 4, 8, 10] and probe_sizes(8) == [1, 2, 4, 8]
-    sc = proactive.load_scenario("corridor-bay", overrides={"loop.probes": "auto"})
+    sc, w, res = _corridor_at_prior(**{"loop.probes": "auto"})
     assert sc.loop.probes == "auto"
-    w = multi_world(sc)
-    res = prior_result(w, sc.inference)
-    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
-          "tolerance": 0.1}
-    auto, pi0 = _voi(sc, w, res, probes="auto", **kw)
+    auto, pi0 = _voi(sc, w, res, probes="auto", **BATCH)
     assert auto.explored
     m = auto.details["probes"]
     assert m in probe_sizes(5) and sum(c for _, c in auto.plans) == 5
@@ -199,7 +203,7 @@ def test_auto_probes_let_the_value_of_information_choose_how_many_trajectories_p
     assert [m for _, m in options[1:5]] == [1, 2, 4, 5] and (len(options) - 1) % 4 == 0
     assert auto.details["options"][int(np.argmax(auto.scores))] == (auto.chosen, m)
     # with nothing left to gain the gate stays shut, whatever the sizes
-    closed, _ = _voi(sc, w, res, probes="auto", **(kw | {"batches_left": 0}))
+    closed, _ = _voi(sc, w, res, probes="auto", **(BATCH | {"batches_left": 0}))
     assert not closed.explored and len(closed.plans) == 1
     with pytest.raises(proactive.ScenarioError,
                        match='loop.probes: must be an integer >= 0 or "auto"'):
@@ -243,11 +247,8 @@ def test_the_no_reaction_hypothesis_zeroes_the_interaction_weights_only():
 
 
 def test_a_prior_that_doubts_robot2_reacts_makes_voi_probe_less():
-    sc = proactive.load_scenario("corridor-bay")
-    w = multi_world(sc)
-    res = prior_result(w, sc.inference)
-    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
-          "tolerance": 0.1, "prior": (0.0, sc.inference.mobile_nu0)}
+    sc, w, res = _corridor_at_prior()
+    kw = BATCH | {"prior": (0.0, sc.inference.mobile_nu0)}
     sure, _ = _voi(sc, w, res, **kw)
     half, _ = _voi(sc, w, res, react=0.5, **kw)
     doubt, pi0 = _voi(sc, w, res, react=1e-3, **kw)
@@ -293,12 +294,9 @@ def test_the_no_reaction_weight_takes_one_prior_width_per_weight():
 
 
 def test_exploit_share_caps_the_probes_and_keeps_the_rest_of_the_batch_on_the_task():
-    sc = proactive.load_scenario("corridor-bay", overrides={"loop.exploit_share": 0.6})
+    sc, w, res = _corridor_at_prior(**{"loop.exploit_share": 0.6})
     assert sc.loop.exploit_share == 0.6
-    w = multi_world(sc)
-    res = prior_result(w, sc.inference)
-    kw = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
-          "tolerance": 0.1, "give_up": "glance"}
+    kw = BATCH | {"give_up": "glance"}
     free, _ = _voi(sc, w, res, probes="auto", **kw)
     assert free.details["probes"] > 2  # at the prior, auto would send more than two
     capped, pi0 = _voi(sc, w, res, probes="auto", most=2, **kw)
