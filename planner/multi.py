@@ -117,7 +117,7 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       hypotheses=loop.hypotheses, batches_left=loop.batches - b,
                       trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
                       probes=loop.probes,
-                      give_up={"plan": False, "look": True}.get(loop.probe, loop.probe),
+                      give_up="glance" if loop.probe == "glance" else loop.probe == "look",
                       react=sc.inference.mobile_react,
                       prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
                       most=D - math.ceil(loop.exploit_share * D - 1e-9))
