@@ -56,7 +56,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse import identity
 from scipy.sparse.linalg import splu
 from scipy.special import expit
 
@@ -181,17 +180,15 @@ def thompson_policy(world, res, kappa: float, rng: np.random.Generator) -> np.nd
 def _value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray, gamma: float
            ) -> np.ndarray:
     """Exact value (S,) of robot1's pi1 (S, 5) when robot2 moves by q2 (n*n, 5)."""
-    P = jk.matrix(q2, pi1)
-    M = identity(jk.S, format="csc") - gamma * P.tocsc()
-    return splu(M, permc_spec="NATURAL").solve((pi1 * R).sum(axis=1))
+    return splu(jk.system(q2, pi1, gamma), permc_spec="NATURAL").solve((pi1 * R).sum(axis=1))
 
 
 def _improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
-             start: np.ndarray, pi: np.ndarray, max_iterations: int = 30
-             ) -> tuple[np.ndarray, float, float]:
+             start: np.ndarray, pi: np.ndarray, max_iterations: int = 30,
+             V: np.ndarray | None = None) -> tuple[np.ndarray, float, float]:
     """Policy iteration from pi when robot2 moves by q2: (pi*, value of pi at start,
-    value of pi* at start)."""
-    V = _value(jk, q2, pi, R, gamma)
+    value of pi* at start); V (S,): pi's exact value under q2 when known."""
+    V = _value(jk, q2, pi, R, gamma) if V is None else V
     v0 = float(start @ V)
     for _ in range(max_iterations):
         Q = R + gamma * jk.expect(q2, V)
@@ -359,8 +356,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
              rng: np.random.Generator, *, hypotheses: int, batches_left: int,
              trajectories: int, length: int, tolerance: float, probes: int | str,
              give_up: bool | str = False, react: float = 1.0,
-             prior: tuple[float, float] = (0.0, 1.0), most: int | None = None
-             ) -> VOIChoice:
+             prior: tuple[float, float] = (0.0, 1.0), most: int | None = None,
+             exploit_value: np.ndarray | None = None) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -371,6 +368,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     look_states), then the exploit plan (a SwitchingPolicy), and is valued so; "glance":
     the look's own step is the exploit plan's too;
     most: at most this many of the batch's trajectories probe (None: all may);
+    exploit_value (S,): pi_exploit's exact value against pi2_hat when the planner has it
+    (EM's; a stochastic plan's evaluation is the gate's dearest);
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -400,7 +399,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     # the optimal plan against the point estimate: the gate measures information, not
     # the exploit planner's own gap to optimality
     pi_map, _, v_map0 = _improve(jk, world.joint.robot2_slots(pi2_hat), R, gamma, start,
-                                 pi_exploit)
+                                 pi_exploit, V=exploit_value)
     tol = tolerance * max(v_map0, 1e-12)
     gains, best_plans = [], []
     for q2 in q2s:

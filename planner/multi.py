@@ -112,7 +112,7 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     if design == "thompson":
         pi1, _, info = plan(world, thompson_policy(world, post, kappa, rng), sc.robot1)
         return [(pi1, D)], {"planning": info, "explored": True}
-    pi0, _, info = plan(world, pi2_hat, sc.robot1)
+    pi0, V0, info = plan(world, pi2_hat, sc.robot1)
     choice = voi_plan(world, post, pi0, pi2_hat, sc.robot1, kappa, rng,
                       hypotheses=loop.hypotheses, batches_left=loop.batches - b,
                       trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
@@ -120,7 +120,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       give_up="glance" if loop.probe == "glance" else loop.probe == "look",
                       react=sc.inference.mobile_react,
                       prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
-                      most=D - math.ceil(loop.exploit_share * D - 1e-9))
+                      most=D - math.ceil(loop.exploit_share * D - 1e-9),
+                      exploit_value=V0 if sc.robot1.planner == "em" else None)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi}
 

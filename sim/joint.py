@@ -20,7 +20,7 @@ from functools import cached_property
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from scipy.sparse import csr_matrix, diags
+from scipy.sparse import csc_matrix, csr_matrix, diags
 
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.motion import Floor
@@ -300,6 +300,15 @@ class JointKernel:
         self.indptr = np.searchsorted(r, np.arange(self.S + 1)).astype(np.int64)
         self.indices = c.astype(np.int32)
         self._sink = np.zeros(1)
+        # I - gamma P's pattern in CSC order: P's entries and the whole diagonal
+        S = self.S
+        d = np.arange(S, dtype=np.int64) * (S + 1)
+        both = np.union1d(uniq, d)
+        col_major = np.sort((both % S) * S + both // S)
+        self._sys_p = np.searchsorted(col_major, (uniq % S) * S + uniq // S)
+        self._sys_d = np.searchsorted(col_major, d)
+        self._sys_colptr = np.searchsorted(col_major // S, np.arange(S + 1)).astype(np.int32)
+        self._sys_rows = (col_major % S).astype(np.int32)
 
     def weights(self, pi1: np.ndarray) -> np.ndarray:
         """(n*n, 5): robot1's slot probabilities W[s, c1] under pi1 (S, 5)."""
@@ -312,6 +321,23 @@ class JointKernel:
         w = (self.weights(pi1)[:, :, None] * q2[:, None, :]).reshape(-1)
         data = np.bincount(self._inv, weights=np.append(w, 1.0), minlength=len(self.indices))
         return csr_matrix((data, self.indices, self.indptr), shape=(self.S, self.S))
+
+    def system(self, q2: np.ndarray, pi1: np.ndarray, gamma: float) -> csc_matrix:
+        """I - gamma P_pi1 (S, S) as CSC without explicit zeros: the same arrays, bit for
+        bit, as ``identity(S, format="csc") - gamma * matrix(q2, pi1).tocsc()``, at a third
+        of the cost."""
+        w = np.empty(len(self._inv))
+        w[-1] = 1.0  # the collision sink
+        np.einsum("sa,sb->sab", self.weights(pi1), q2, out=w[:-1].reshape(-1, N_ACTIONS,
+                                                                          N_ACTIONS))
+        p = np.bincount(self._inv, weights=w, minlength=len(self.indices))
+        data = np.zeros(len(self._sys_rows))
+        data[self._sys_p] = -gamma * p  # 0 - gamma p, exactly
+        data[self._sys_d] += 1.0  # 1 - gamma p, exactly
+        M = csc_matrix((data, self._sys_rows.copy(), self._sys_colptr.copy()),
+                       shape=(self.S, self.S))
+        M.eliminate_zeros()  # the outcomes of robot1 actions pi1 never takes
+        return M
 
     def expect(self, q2: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""

@@ -312,3 +312,18 @@ def test_exploit_share_caps_the_probes_and_keeps_the_rest_of_the_batch_on_the_ta
         "loop.batches": 2, "loop.probes": "auto", "loop.probe": "glance",
         "loop.exploit_share": 1.0}))
     assert not any(b["explored"] for b in out.batches)
+
+
+def test_the_em_plans_own_value_stands_in_for_the_gates_first_evaluation():
+    # the EM planner's exact value of its (stochastic) plan saves voi its dearest solve;
+    # the choice is the same, bit for bit
+    sc = proactive.load_scenario("ch4-multi")
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    pi2_hat = softmax_policy(w.F, res.mu, sc.inference.temperature)
+    pi0, V0, _ = plan(w, pi2_hat, sc.robot1)
+    assert sc.robot1.planner == "em" and (pi0 > 0).sum() > len(pi0)  # a stochastic plan
+    opts = dict(BATCH, trajectories=10, length=10, probes="auto")
+    a, b = (voi_plan(w, res, pi0, pi2_hat, sc.robot1, sc.inference.temperature,
+                     np.random.default_rng(0), exploit_value=v, **opts) for v in (None, V0))
+    assert a.evpi == b.evpi and a.explored == b.explored and a.scores == b.scores

@@ -63,6 +63,24 @@ def test_slot_model_backups_and_policy_weights_match_brute_force():
     assert isinstance(m, FactoredModel) and not isinstance(m.transitions(), FactoredModel)
 
 
+@pytest.mark.parametrize("robot1", ["deterministic", "stochastic"])
+def test_the_kernels_system_matrix_is_identity_minus_gamma_p_bit_for_bit(robot1):
+    from scipy.sparse import identity
+
+    f = Floor(Grid(3, 3), (8,), (4,), 0.2)
+    jf = JointFloor(f, f)
+    jk, rng = jf.kernel, np.random.default_rng(2)
+    q2 = jf.robot2_slots(rng.dirichlet(np.ones(5), size=81))
+    pi1 = (np.eye(5)[rng.integers(0, 5, jf.S)] if robot1 == "deterministic"
+           else rng.dirichlet(np.ones(5), size=jf.S))
+    want = identity(jf.S, format="csc") - 0.9 * jk.matrix(q2, pi1).tocsc()
+    got = jk.system(q2, pi1, 0.9)
+    assert got.format == "csc" and got.has_sorted_indices
+    for part in ("data", "indices", "indptr"):  # the same LU, so the same values
+        assert np.array_equal(getattr(got, part), getattr(want, part))
+    assert (got.data != 0).all()
+
+
 def test_swap_is_a_collision():
     f = Floor(Grid(1, 2), (), (), 0.0)
     jf = JointFloor(f, f)
