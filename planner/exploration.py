@@ -56,7 +56,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.sparse.linalg import splu
+from scipy.sparse.linalg import bicgstab, gmres, splu
 from scipy.special import expit
 
 from proactive.inference.policy import greedy_policy, softmax_policy
@@ -177,10 +177,34 @@ def thompson_policy(world, res, kappa: float, rng: np.random.Generator) -> np.nd
     return softmax_policy(world.F, theta, kappa)
 
 
+LU_MAX_STATES = 8192
+"""Joint floors up to this many states solve voi's policy evaluations by sparse LU in the
+natural order (the joint index keeps the system banded); larger ones by BiCGSTAB, one
+sparse mat-vec an iteration: the LU's fill grows with the band (robot1's row stride times
+the floor's cells), 0.66 s a solve on warehouse's 10,001 states against BiCGSTAB's 7 ms
+(fire-doors' 6,562, mostly shelves, factor in 7 ms)."""
+
+
+def solve_system(M, b: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """x (S,) with M x = b, M = I - gamma P_pi (S, S) sparse: LU up to LU_MAX_STATES, else
+    BiCGSTAB (GMRES where it breaks down, LU where both fail) to a residual 2-norm of
+    tol * max(1, |b|): |x - x*| <= that / (1 - gamma), M's inverse being at most
+    1 / (1 - gamma) in the max norm."""
+    if M.shape[0] <= LU_MAX_STATES:
+        return splu(M, permc_spec="NATURAL").solve(b)
+    atol = tol * max(1.0, float(np.linalg.norm(b)))
+    x, info = bicgstab(M, b, rtol=0.0, atol=atol, maxiter=2000)
+    if info != 0:
+        x, info = gmres(M, b, rtol=0.0, atol=atol, restart=50, maxiter=200)
+    if info != 0:
+        return splu(M.tocsc(), permc_spec="NATURAL").solve(b)
+    return x
+
+
 def _value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray, gamma: float
            ) -> np.ndarray:
     """Exact value (S,) of robot1's pi1 (S, 5) when robot2 moves by q2 (n*n, 5)."""
-    return splu(jk.system(q2, pi1, gamma), permc_spec="NATURAL").solve((pi1 * R).sum(axis=1))
+    return solve_system(jk.system(q2, pi1, gamma), (pi1 * R).sum(axis=1))
 
 
 def _improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,

@@ -327,3 +327,28 @@ def test_the_em_plans_own_value_stands_in_for_the_gates_first_evaluation():
     a, b = (voi_plan(w, res, pi0, pi2_hat, sc.robot1, sc.inference.temperature,
                      np.random.default_rng(0), exploit_value=v, **opts) for v in (None, V0))
     assert a.evpi == b.evpi and a.explored == b.explored and a.scores == b.scores
+
+
+def test_large_floors_evaluate_by_bicgstab_to_the_lus_values(monkeypatch):
+    # above LU_MAX_STATES the evaluations are iterative; forced here on ch4-multi's 626
+    # states, they agree with the LU and voi decides the same
+    from proactive.planner import exploration
+
+    sc = proactive.load_scenario("ch4-multi")
+    w = multi_world(sc)
+    res = prior_result(w, sc.inference)
+    pi2_hat = softmax_policy(w.F, res.mu, sc.inference.temperature)
+    pi0, _, _ = plan(w, pi2_hat, sc.robot1)
+    jk, rng = w.joint.kernel, np.random.default_rng(3)
+    q2 = w.joint.robot2_slots(rng.dirichlet(np.ones(5), size=w.floor.n ** 2))
+    lu = exploration._value(jk, q2, pi0, w.R, sc.robot1.gamma)
+    opts = dict(BATCH, trajectories=10, length=10, probes="auto")
+    want = voi_plan(w, res, pi0, pi2_hat, sc.robot1, sc.inference.temperature,
+                    np.random.default_rng(0), **opts)
+    monkeypatch.setattr(exploration, "LU_MAX_STATES", 0)
+    krylov = exploration._value(jk, q2, pi0, w.R, sc.robot1.gamma)
+    assert np.abs(krylov - lu).max() <= 1e-10 and not np.array_equal(krylov, lu)
+    got = voi_plan(w, res, pi0, pi2_hat, sc.robot1, sc.inference.temperature,
+                   np.random.default_rng(0), **opts)
+    assert got.evpi == pytest.approx(want.evpi, rel=1e-8, abs=1e-12)
+    assert (got.explored, got.chosen) == (want.explored, want.chosen)
