@@ -177,12 +177,14 @@ def thompson_policy(world, res, kappa: float, rng: np.random.Generator) -> np.nd
     return softmax_policy(world.F, theta, kappa)
 
 
-LU_MAX_STATES = 8192
-"""Joint floors up to this many states solve voi's policy evaluations by sparse LU in the
-natural order (the joint index keeps the system banded); larger ones by BiCGSTAB, one
-sparse mat-vec an iteration: the LU's fill grows with the band (robot1's row stride times
-the floor's cells), 0.66 s a solve on warehouse's 10,001 states against BiCGSTAB's 7 ms
-(fire-doors' 6,562, mostly shelves, factor in 7 ms)."""
+LU_MAX_STATES = 1025
+"""Joint floors up to this many states (32 cells) solve voi's policy evaluations by sparse
+LU in the natural order (the joint index keeps the system banded); larger ones by
+BiCGSTAB, one sparse mat-vec an iteration.  The LU's fill grows with the band (robot1's
+row stride times the floor's cells) and with slip (each robot1 action reaching three
+cells): ``python bench/solves.py`` has LU 1.2-18x faster on the scenarios up to 1,025
+states, and BiCGSTAB 11x faster on chaser's slippery 1,297, 1.5x on fire-doors' 6,562 and
+160x on warehouse's slippery 10,001."""
 
 
 def solve_system(M, b: np.ndarray, tol: float = 1e-12) -> np.ndarray:

@@ -53,3 +53,12 @@ def test_exploration_bench_times_every_design_against_passive():
     for design in ("passive", "bonus-thesis", "bonus-variance", "thompson", "voi"):
         assert f"| {design} |" in out
     assert "| passive | " in out and "1.00x" in out
+
+
+def test_solves_bench_compares_lu_and_bicgstab_on_each_floor():
+    out = bench("solves.py", "corridor-bay", "chaser", "--repeats", "1")
+    rows = {line.split(" | ")[0].lstrip("| "): line.split(" | ") for line in out.splitlines()
+            if line.startswith("| corridor-bay |") or line.startswith("| chaser |")}
+    assert rows["corridor-bay"][1] == "785" and rows["corridor-bay"][-1].startswith("LU")
+    assert rows["chaser"][1] == "1297" and rows["chaser"][-1].startswith("BiCGSTAB")
+    assert all(float(r[6]) <= 1e-10 for r in rows.values())  # the two agree
