@@ -73,15 +73,17 @@ regret)
   .venv/bin/python experiments/oracle_goals.py > "$OUT/../oracle_goals.md"
   .venv/bin/python experiments/voi_posterior.py > "$OUT/../voi_posterior.md"
   # the settings before the glance default (one probe on its plan, no cap; two probes on
-  # corridor-bay-slip's floor), pinned so that these sweeps keep their numbers
+  # corridor-bay-slip's floor), pinned so that these sweeps keep their numbers; every sweep
+  # below ran with the lookahead's 4 simulations, the default before the seventh session
+  S4="--set loop.voi_simulations=4"
   PLAN="--set loop.probe=plan --set loop.exploit_share=0"
   old() { [ "${1%-slip}" != "$1" ] && echo "--set loop.probes=2" || echo "--set loop.probes=1"; }
   for s in corridor-parked corridor-bay aisle-bay corridor-bay-slip; do
-    sweep regret-look-$s scenarios/$s.toml --trials 50 --arms voi $(old $s) --set loop.exploit_share=0 --set 'loop.probe="look"'
+    sweep regret-look-$s scenarios/$s.toml $S4 --trials 50 --arms voi $(old $s) --set loop.exploit_share=0 --set 'loop.probe="look"'
   done
   probes() {  # scenario, then the loop.probes values (auto quoted), e.g. probes ch 0 '"auto"'
     local sc=$1; shift
-    for p in "$@"; do sweep "regret-probes-${p//\"/}-$sc" "scenarios/${sc%-seed1}.toml" --trials 50 \
+    for p in "$@"; do sweep "regret-probes-${p//\"/}-$sc" "scenarios/${sc%-seed1}.toml" $S4 --trials 50 \
       --arms voi $PLAN --set "loop.probes=$p" $([ "${sc%-seed1}" != "$sc" ] && echo --set seed=1); done
   }
   for s in corridor-parked corridor-bay aisle-bay; do probes $s 0 2 '"auto"'; done
@@ -91,29 +93,40 @@ regret)
   probes corridor-parked-slip 0 1 2 '"auto"'
   LOOK="--set loop.probes=auto --set loop.probe=look --set loop.exploit_share=0"
   for s in corridor-parked corridor-parked-slip corridor-bay-slip corridor-bay aisle-bay; do
-    sweep regret-auto-look-$s scenarios/$s.toml --trials 50 --arms voi $LOOK
+    sweep regret-auto-look-$s scenarios/$s.toml $S4 --trials 50 --arms voi $LOOK
   done
   for r in 0.5 0.2; do for s in corridor-parked-slip corridor-bay-slip; do
-    sweep regret-react$r-$s scenarios/$s.toml --trials 50 --arms voi $LOOK --set inference.mobile_react=$r
+    sweep regret-react$r-$s scenarios/$s.toml $S4 --trials 50 --arms voi $LOOK --set inference.mobile_react=$r
   done; done
-  sweep regret-warmup-corridor-bay scenarios/corridor-bay.toml --trials 50 --arms voi $PLAN --set loop.probes=1 --set loop.warmup=1
-  sweep regret-warmup-corridor-parked scenarios/corridor-parked.toml --trials 50 --arms voi $PLAN --set loop.probes=1 --set loop.warmup=1
+  sweep regret-warmup-corridor-bay scenarios/corridor-bay.toml $S4 --trials 50 --arms voi $PLAN --set loop.probes=1 --set loop.warmup=1
+  sweep regret-warmup-corridor-parked scenarios/corridor-parked.toml $S4 --trials 50 --arms voi $PLAN --set loop.probes=1 --set loop.warmup=1
   for s in corridor-bay-slip corridor-parked-slip; do
-    sweep regret-warmup-auto-look-$s scenarios/$s.toml --trials 50 --arms voi --set loop.warmup=1 $LOOK
+    sweep regret-warmup-auto-look-$s scenarios/$s.toml $S4 --trials 50 --arms voi --set loop.warmup=1 $LOOK
   done
-  sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi $PLAN --set loop.probes=auto
-  sweep regret-auto-look-fire-doors scenarios/fire-doors.toml --trials 20 --arms voi $LOOK
-  sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml --trials 50 --arms voi $PLAN --set loop.probes=2 --set loop.hypotheses=16
+  sweep regret-probes-auto-fire-doors scenarios/fire-doors.toml $S4 --trials 20 --arms voi $PLAN --set loop.probes=auto
+  sweep regret-auto-look-fire-doors scenarios/fire-doors.toml $S4 --trials 20 --arms voi $LOOK
+  sweep regret-corridor-bay-slip-k16 scenarios/corridor-bay-slip.toml $S4 --trials 50 --arms voi $PLAN --set loop.probes=2 --set loop.hypotheses=16
   # glances (the default since the sixth session): without the cap on the dry floors, with
   # it and with one or two glances on the slippery pair (whose files lift the cap), and the
   # slippery pair on fresh seeds
   for s in corridor-bay aisle-bay corridor-parked; do
-    sweep regret-glance-nocap-$s scenarios/$s.toml --trials 50 --arms voi --set loop.exploit_share=0
+    sweep regret-glance-nocap-$s scenarios/$s.toml $S4 --trials 50 --arms voi --set loop.exploit_share=0
   done
   for s in corridor-bay-slip corridor-parked-slip; do
-    sweep regret-glance-cap-$s scenarios/$s.toml --trials 50 --arms voi --set loop.exploit_share=0.6
-    for p in 1 2; do sweep regret-glance-$p-$s scenarios/$s.toml --trials 50 --arms voi --set loop.probes=$p; done
-    sweep regret-seed1-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=1
+    sweep regret-glance-cap-$s scenarios/$s.toml $S4 --trials 50 --arms voi --set loop.exploit_share=0.6
+    for p in 1 2; do sweep regret-glance-$p-$s scenarios/$s.toml $S4 --trials 50 --arms voi --set loop.probes=$p; done
+    sweep regret-seed1-$s scenarios/$s.toml $S4 --trials 50 --arms passive,voi --set seed=1
+  done
+  # the seventh session: 4 simulations on every floor (the main loop above runs 6, the
+  # default), and 4, 6 and 8 on the slippery pair on fresh seeds too
+  for s in corridor-bay corridor-bay-slip aisle-bay fire-doors corridor-parked corridor-parked-slip ch4-multi ch4-stuck; do
+    sweep regret-sim4-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=4
+  done
+  for s in corridor-bay-slip corridor-parked-slip; do
+    sweep regret-sim8-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=8
+    for n in 4 6 8; do
+      sweep regret-sim$n-seed1-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=$n --set seed=1
+    done
   done ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

@@ -305,9 +305,10 @@ def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
     return best, max(0.0, v_best - float(start @ V))
 
 
-SIZED_REPEATS = 4
-"""probes = "auto": simulated batches per hypothesis and plan in the lookahead (a
-misleading look is a rare event; one batch per hypothesis seldom shows it)."""
+SIMULATIONS = 6
+"""probes = "auto": simulated batches per hypothesis and plan in the lookahead
+(loop.voi_simulations); a misleading look is a rare event, one batch per hypothesis
+seldom shows it."""
 
 
 def probe_sizes(trajectories: int) -> list[int]:
@@ -332,15 +333,15 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
                      U: np.ndarray, base: float, trajectories: int, length: int,
                      batches_left: int, evpi: float, rng: np.random.Generator,
                      t0: float, weights: np.ndarray | None = None,
-                     most: int | None = None) -> VOIChoice:
+                     most: int | None = None, simulations: int = SIMULATIONS) -> VOIChoice:
     """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
     probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
-    common random numbers -- per hypothesis one simulated exploit batch and one simulated
-    probe batch per candidate, option (j, m) observing the probe batch's first m
-    trajectories and the exploit batch's last D - m; sizes above ``most`` are left out."""
+    common random numbers -- per hypothesis ``simulations`` simulated exploit batches and as
+    many probe batches per candidate, option (j, m) observing a probe batch's first m
+    trajectories and its exploit batch's last D - m; sizes above ``most`` are left out."""
     D = trajectories
     sizes = [m for m in probe_sizes(D) if most is None or m <= most]
-    reps = range(SIZED_REPEATS)
+    reps = range(simulations)
     exploit_ll = [[_per_trajectory_loglik(logq, _simulate(world, dest, cands[0], q2, D, length,
                                                           rng), D) for _ in reps] for q2 in q2s]
     options, scores, evsis = [(0, 0)], [], []
@@ -383,7 +384,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
              trajectories: int, length: int, tolerance: float, probes: int | str,
              give_up: bool | str = False, react: float = 1.0,
              prior: tuple[float, float] = (0.0, 1.0), most: int | None = None,
-             exploit_value: np.ndarray | None = None) -> VOIChoice:
+             exploit_value: np.ndarray | None = None,
+             simulations: int = SIMULATIONS) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -396,6 +398,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     most: at most this many of the batch's trajectories probe (None: all may);
     exploit_value (S,): pi_exploit's exact value against pi2_hat when the planner has it
     (EM's; a stochastic plan's evaluation is the gate's dearest);
+    simulations: probes = "auto"'s simulated batches per hypothesis and candidate;
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -457,7 +460,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":
         return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
-                                batches_left, evpi, rng, t0, weights, most)
+                                batches_left, evpi, rng, t0, weights, most, simulations)
     m = min(trajectories if probes <= 0 else probes, most)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):

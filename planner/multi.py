@@ -121,7 +121,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       react=sc.inference.mobile_react,
                       prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
                       most=D - math.ceil(loop.exploit_share * D - 1e-9),
-                      exploit_value=V0 if sc.robot1.planner == "em" else None)
+                      exploit_value=V0 if sc.robot1.planner == "em" else None,
+                      simulations=loop.voi_simulations)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi}
 

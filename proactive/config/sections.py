@@ -334,6 +334,11 @@ class Loop(_Section):
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
     trajectories - ceil(share x trajectories), so that 0.6 keeps 3 of 5 on the task."""
+    voi_simulations: COUNT = 6
+    """voi, loop.probes = "auto": simulated batches per hypothesis and candidate plan in the
+    lookahead that weighs how many trajectories probe, >= 1; a misleading look (robot2
+    blocking where it would give way) is rare, and more simulations show it more often,
+    so they probe more (4: the default before the seventh session)."""
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""

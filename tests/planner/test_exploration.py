@@ -123,7 +123,7 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
     ("loop.exploration", "curious"), ("loop.hypotheses", 0), ("loop.probes", -1),
     ("loop.voi_tolerance", -0.1), ("loop.probe", "peek"), ("inference.prior_width", "wide"),
     ("inference.mobile_nu0", -1.0), ("loop.exploit_share", 1.5), ("loop.exploit_share", -0.1),
-    ("loop.probe", "wait"),
+    ("loop.probe", "wait"), ("loop.voi_simulations", 0),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
@@ -296,9 +296,9 @@ def test_the_no_reaction_weight_takes_one_prior_width_per_weight():
 def test_exploit_share_caps_the_probes_and_keeps_the_rest_of_the_batch_on_the_task():
     sc, w, res = _corridor_at_prior(**{"loop.exploit_share": 0.6})
     assert sc.loop.exploit_share == 0.6
-    kw = BATCH | {"give_up": "glance"}
+    kw = BATCH | {"give_up": "glance", "simulations": 8}
     free, _ = _voi(sc, w, res, probes="auto", **kw)
-    assert free.details["probes"] > 2  # at the prior, auto would send more than two
+    assert free.details["probes"] > 2  # at the prior, auto (8 simulations) sends four
     capped, pi0 = _voi(sc, w, res, probes="auto", most=2, **kw)
     assert capped.explored and capped.details["probes"] <= 2
     assert all(j == 0 or m <= 2 for j, m in capped.details["options"])
