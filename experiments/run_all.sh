@@ -127,6 +127,10 @@ regret)
     for n in 4 6 8; do
       sweep regret-sim$n-seed1-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=$n --set seed=1
     done
+  done
+  # the eighth session: a wider mobile prior with the default design
+  for s in corridor-bay-slip corridor-parked-slip corridor-bay aisle-bay; do
+    sweep regret-mobile10-$s scenarios/$s.toml --trials 50 --arms passive,voi --set inference.mobile_nu0=10
   done ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
