@@ -118,13 +118,14 @@ regret)
     sweep regret-seed1-$s scenarios/$s.toml $S4 --trials 50 --arms passive,voi --set seed=1
   done
   # the seventh session: 4 simulations on every floor (the main loop above runs 6, the
-  # default), and 4, 6 and 8 on the slippery pair on fresh seeds too
+  # default), and 4, 6 and 8 on the slippery pair on fresh seeds too (7: the eighth)
   for s in corridor-bay corridor-bay-slip aisle-bay fire-doors corridor-parked corridor-parked-slip ch4-multi ch4-stuck; do
     sweep regret-sim4-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=4
   done
   for s in corridor-bay-slip corridor-parked-slip; do
     sweep regret-sim8-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=8
-    for n in 4 6 8; do
+    sweep regret-sim7-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=7
+    for n in 4 6 7 8; do
       sweep regret-sim$n-seed1-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=$n --set seed=1
     done
   done
