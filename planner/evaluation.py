@@ -66,6 +66,16 @@ class TaskOracle:
         v = self.value_of(pi1)
         return v, self.value - v
 
+    def losses(self, pi1: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Where pi1 (S, 5) loses: (loss (S,), occupancy (S,)) with occupancy pi1's
+        normalised discounted occupancy d on the true model and loss(s) = d(s) x
+        [V*(s) - Q*(s, pi1)] / (1 - gamma), each state's share of the regret (the
+        performance-difference lemma: the losses sum to regret(pi1))."""
+        d = discounted_occupancy(self.evaluator.transitions(pi1), self.start, self.gamma)
+        Q = self.R + self.gamma * self.model.expect(self.V)
+        advantage = Q.max(axis=1) - (Q * pi1).sum(axis=1)
+        return d * advantage / (1.0 - self.gamma), d
+
 
 def discounted_occupancy(P_pi, start: np.ndarray, gamma: float,
                          tol: float = 1e-12) -> np.ndarray:

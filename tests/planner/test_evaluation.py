@@ -68,6 +68,23 @@ def test_regret_is_never_negative(seed):
     assert oracle.regret(pi1)[1] >= -1e-9
 
 
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 10_000))
+def test_state_losses_sum_to_the_regret_and_vanish_for_the_oracle(seed):
+    sc, w, oracle = _CACHE.setdefault("o", _build())
+    pi1 = _random_policy(np.random.default_rng(seed), w.joint.S)
+    loss, d = oracle.losses(pi1)
+    assert loss.min() >= -1e-12 and d.sum() == pytest.approx(1.0)
+    assert loss.sum() == pytest.approx(oracle.regret(pi1)[1], rel=1e-8, abs=1e-10)
+    # a plan that differs from the oracle's in one visited state loses there only
+    s = int(np.argmax(oracle.occupancy[:-1]))
+    worse = oracle.pi.copy()
+    worse[s] = np.roll(worse[s], 1)
+    loss, _ = oracle.losses(worse)
+    assert loss[s] > 0 and np.delete(loss, s).max() == pytest.approx(0.0, abs=1e-12)
+    assert oracle.losses(oracle.pi)[0].max() == pytest.approx(0.0, abs=1e-9)
+
+
 _CACHE: dict = {}
 
 
