@@ -125,6 +125,7 @@ regret)
   for s in corridor-bay-slip corridor-parked-slip; do
     sweep regret-sim8-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=8
     sweep regret-sim7-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=7
+    sweep regret-k16-$s scenarios/$s.toml --trials 50 --arms voi --set loop.hypotheses=16
     for n in 4 6 7 8; do
       sweep regret-sim$n-seed1-$s scenarios/$s.toml --trials 50 --arms voi --set loop.voi_simulations=$n --set seed=1
     done
