@@ -65,7 +65,8 @@ def fit(data: Transitions, settings: Inference, rng: np.random.Generator, *,
 
 
 def evidence_width(data: Transitions, settings, res: FitResult, mu0: np.ndarray,
-                   width: np.ndarray, iterations: int = 30, rtol: float = 1e-3) -> FitResult:
+                   width: np.ndarray, iterations: int = 30, rtol: float = 1e-3,
+                   group: np.ndarray | None = None, floor: float = 0.0) -> FitResult:
     """Empirical Bayes for the prior width of the fixed kernels' weights: maximise the
     Laplace evidence by MacKay's fixed point, nu^2 = |mu_f - mu0_f|^2 / g with
     g = |f| - tr(Sigma_ff) / nu^2 the number of those weights the data determines,
@@ -75,15 +76,17 @@ def evidence_width(data: Transitions, settings, res: FitResult, mu0: np.ndarray,
     The mobile kernel's weights keep their width: until robot1 has been close to robot2
     the data says next to nothing about them, and the evidence then prefers ever smaller
     widths (Occam's razor on a group the data cannot see), which would make a reaction of
-    robot2 implausible before robot1 ever looked."""
+    robot2 implausible before robot1 ever looked.  ``group`` (indices into theta) picks
+    another group instead, its width kept at least ``floor``
+    (experiments/exploit_gap.py does so for the mobile kernel's weights)."""
     width = np.array(width, dtype=float)
-    idx = _fixed(settings, len(mu0))
+    idx = _fixed(settings, len(mu0)) if group is None else np.asarray(group)
     for _ in range(iterations):
         old = float(width[idx][0])
         dev = float(np.sum((res.mu[idx] - mu0[idx]) ** 2))
         tr = float(np.diag(res.covariance)[idx].sum())
         g = len(idx) - tr / old**2
-        new = np.sqrt(dev / g) if g >= 1.0 else np.sqrt((dev + tr) / len(idx))
+        new = max(floor, np.sqrt(dev / g) if g >= 1.0 else np.sqrt((dev + tr) / len(idx)))
         width[idx] = new
         res = fit_laplace(data, settings.temperature, settings.likelihood, mu0=mu0,
                           nu0=width, starts=[res.mu])
