@@ -141,3 +141,25 @@ def test_evidence_width_is_macKays_fixed_point_and_raises_the_evidence():
         return L + prior + 0.5 * np.linalg.slogdet(res.covariance)[1]
 
     assert log_evidence(eb, nu) > log_evidence(fixed, 1.0)
+
+
+def test_evidence_width_of_another_group_keeps_the_rest_and_its_floor():
+    from proactive.config import Inference
+    from proactive.inference.fit import evidence_width, fit
+
+    f = Floor(Grid(4, 4), (), (), 0.2)
+    F = fixed_features(f, np.array([0, 3, 12, 15, 5, 10]), 1.5)
+    rng = np.random.default_rng(4)
+    theta = 4.0 * rng.normal(size=30)
+    states, _ = rollout(f, softmax_policy(F, theta, 1.0), rng.integers(0, 16, 3000), 10, rng)
+    data = single_transitions(f, F, states)
+    settings = Inference(kernels=(0, 3, 12, 15, 5, 10), temperature=1.0, nu0=1.0)
+    res = fit(data, settings, rng)
+    group, width, mu0 = np.arange(25, 30), np.ones(30), np.zeros(30)
+    eb = evidence_width(data, settings, res, mu0, width, group=group)
+    nu = eb.info["nu0"]
+    assert np.all(nu[:25] == 1.0) and np.all(nu[group] == nu[-1]) and nu[-1] > 1.5
+    g = 5 - np.trace(eb.covariance[np.ix_(group, group)]) / nu[-1] ** 2
+    assert nu[-1] ** 2 == pytest.approx(np.sum(eb.mu[group] ** 2) / g, rel=5e-3)
+    floored = evidence_width(data, settings, res, mu0, width, group=group, floor=50.0)
+    assert np.all(floored.info["nu0"][group] == 50.0)
