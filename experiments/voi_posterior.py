@@ -8,14 +8,16 @@ weights at their conditional posterior mean, as voi's hypotheses have them):
 * ``voi``: the design's own 8 hypotheses (planner.exploration.draw_interactions);
 * ``laplace``: 300 draws from the Laplace posterior N(mu, Sigma);
 * ``exact``: 300 draws resampled from 4,000 importance-weighted proposals (the Laplace
-  block with doubled widths) with weights exact likelihood x prior / proposal -- the
-  posterior itself, without the Gaussian approximation.
+  block with doubled widths, --inflate; with --wide half of them at the prior's widths
+  about the posterior mean, to reach mass far along a direction the Laplace pins) with
+  weights exact likelihood x prior / proposal -- the posterior itself, without the
+  Gaussian approximation.
 
 For each: EVPI (the mean gain of knowing robot2 over the plan against the point
 estimate) and the share of draws whose own best plan gains more than 10% of a batch's
 value.  If ``exact`` and ``laplace`` agree, the approximation is not the trap.
 
-    python experiments/voi_posterior.py [--seeds S ...] [--at 1 2 5]
+    python experiments/voi_posterior.py [--seeds S ...] [--at 1 2 5] [--wide]
 """
 
 from __future__ import annotations
@@ -48,8 +50,15 @@ def _gains(steps: MultiSteps, thetas: np.ndarray, pi_map: np.ndarray) -> np.ndar
     return np.array(out)
 
 
+def _log_normal(d: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """log N(d; 0, L L^T) up to the constant shared by every proposal, for d (m, k)."""
+    y = np.linalg.solve(L, d.T)
+    return -0.5 * (y ** 2).sum(axis=0) - np.log(np.abs(np.diag(L))).sum()
+
+
 def compare(steps: MultiSteps, data, res, rng: np.random.Generator, draws: int = 300,
-            proposals: int = 4000, inflate: float = 2.0) -> dict[str, tuple[float, float]]:
+            proposals: int = 4000, inflate: float = 2.0, wide: bool = False
+            ) -> dict[str, tuple[float, float]]:
     """{picture: (EVPI, share of draws gaining > 10% of a batch)} after a fit ``res``."""
     world, sc = steps.world, steps.sc
     kappa = sc.inference.temperature
@@ -68,12 +77,23 @@ def compare(steps: MultiSteps, data, res, rng: np.random.Generator, draws: int =
     pi_exploit, _, _ = plan(world, pi2_hat, sc.robot1)
     pi_map, _, v_map = ex._improve(world.joint.kernel, world.joint.robot2_slots(pi2_hat),
                                    R, gamma, start, pi_exploit)
-    z = rng.standard_normal((proposals, len(block)))
-    th = full(mu[block] + inflate * z @ L.T)
     nu0 = np.asarray(res.info["nu0"], dtype=float)
     mu0 = np.full_like(mu, float(sc.inference.mu0))
+    # proposals: the Laplace block with widths x inflate, or (wide) half of them from
+    # N(mu_b, diag(nu0_b^2)), the prior's widths about the posterior mean
+    if wide:
+        Ls = [inflate * L, np.diag(nu0[block])]
+        pick = rng.integers(2, size=proposals)
+        z = rng.standard_normal((proposals, len(block)))
+        m = mu[block] + np.einsum("pj,pij->pi", z, np.stack(Ls)[pick])
+        logq = np.logaddexp(*[_log_normal(m - mu[block], Lq) for Lq in Ls])
+    else:
+        z = rng.standard_normal((proposals, len(block)))
+        m = mu[block] + inflate * z @ L.T
+        logq = -0.5 * (z ** 2).sum(axis=1)
+    th = full(m)
     logw = (loglik_batch(data, th, kappa, sc.inference.likelihood)
-            - 0.5 * (((th - mu0) / nu0) ** 2).sum(axis=1) + 0.5 * (z ** 2).sum(axis=1))
+            - 0.5 * (((th - mu0) / nu0) ** 2).sum(axis=1) - logq)
     w = np.exp(logw - logw.max())
     w /= w.sum()
     pictures = {
@@ -95,6 +115,10 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=list(TRAPPED))
     ap.add_argument("--at", type=int, nargs="+", default=[1, 2, 5],
                     help="batches after whose fit to compare (1-based)")
+    ap.add_argument("--inflate", type=float, default=2.0,
+                    help="the importance proposals' Laplace widths, times this")
+    ap.add_argument("--wide", action="store_true",
+                    help="half the proposals at the prior's widths about the posterior mean")
     args = ap.parse_args()
     print("| trial seed | after batch | explored so far | voi EVPI (share > 10%) | "
           "laplace EVPI (share) | exact EVPI (share) | importance ESS |")
@@ -112,7 +136,7 @@ def main() -> None:
             res = steps.fit(b, data, res)
             steps.record(b, chosen, rolls[-1], data, res)
             if b in args.at:
-                c = compare(steps, data, res, rng)
+                c = compare(steps, data, res, rng, inflate=args.inflate, wide=args.wide)
                 cells = " | ".join(f"{c[k][0]:.3f} ({c[k][1]:.2f})"
                                    for k in ("voi", "laplace", "exact"))
                 print(f"| {seed} | {b} | {sum(explored)} of {b} | {cells} | "
