@@ -133,6 +133,17 @@ regret)
   # the eighth session: a wider mobile prior with the default design
   for s in corridor-bay-slip corridor-parked-slip corridor-bay aisle-bay; do
     sweep regret-mobile10-$s scenarios/$s.toml --trials 50 --arms passive,voi --set inference.mobile_nu0=10
-  done ;;
+  done
+  # the ninth session: the slippery pair on root seeds 1-5 as well (300 trials with the
+  # main loop's seed 0), what the trapped trials saw, and the posterior check with proposals
+  # at the prior's widths
+  for s in corridor-bay-slip corridor-parked-slip; do for r in 1 2 3 4 5; do
+    sweep regret-seed$r-default-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=$r
+  done; done
+  for r in 0 1; do
+    .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml --set seed=$r > "$OUT/../looks-seed$r.md"
+  done
+  .venv/bin/python experiments/voi_posterior.py --seeds 3043591966 3521360814 3917595041 4183152444 \
+    --at 1 2 4 --wide > "$OUT/../voi_posterior_wide.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
