@@ -48,10 +48,11 @@ def trial_looks(sc, batches: int, show: int, at: int) -> tuple[float, list[tuple
         if b > show:
             continue
         S = rolls[-1].states  # (D, T + 1, 2) cells of robot1 and robot2
-        for traj in S:
-            for t in range(len(traj) - 1):
+        hit = rolls[-1].collision_step  # (D,): both stay put from there on (-1: never)
+        for traj, h in zip(S, hit, strict=True):
+            for t in range(len(traj) - 1 if h < 0 else h + 1):
                 c1, c2 = int(traj[t, 0]), int(traj[t, 1])
-                if c1 < n and c2 == at and int(traj[t + 1, 1]) < n and look[c1 * n + c2]:
+                if c2 == at and look[c1 * n + c2]:
                     looks.append((b, move_name(grid, c2, int(traj[t + 1, 1]))))
     return rec["regret"] / rec["oracle_value"], looks
 

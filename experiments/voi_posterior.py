@@ -80,15 +80,14 @@ def compare(steps: MultiSteps, data, res, rng: np.random.Generator, draws: int =
     nu0 = np.asarray(res.info["nu0"], dtype=float)
     mu0 = np.full_like(mu, float(sc.inference.mu0))
     # proposals: the Laplace block with widths x inflate, or (wide) half of them from
-    # N(mu_b, diag(nu0_b^2)), the prior's widths about the posterior mean
-    if wide:
+    # N(mu_b, diag(nu0_b^2)), the prior's widths about the posterior mean; the same normal
+    # draws either way, so voi's and the Laplace pictures are the same as without --wide
+    z = rng.standard_normal((proposals, len(block)))
+    if wide:  # every other proposal from each (the mixture's density weighs them all)
         Ls = [inflate * L, np.diag(nu0[block])]
-        pick = rng.integers(2, size=proposals)
-        z = rng.standard_normal((proposals, len(block)))
-        m = mu[block] + np.einsum("pj,pij->pi", z, np.stack(Ls)[pick])
+        m = mu[block] + np.einsum("pj,pij->pi", z, np.stack(Ls)[np.arange(proposals) % 2])
         logq = np.logaddexp(*[_log_normal(m - mu[block], Lq) for Lq in Ls])
     else:
-        z = rng.standard_normal((proposals, len(block)))
         m = mu[block] + inflate * z @ L.T
         logq = -0.5 * (z ** 2).sum(axis=1)
     th = full(m)
