@@ -135,11 +135,16 @@ regret)
     sweep regret-mobile10-$s scenarios/$s.toml --trials 50 --arms passive,voi --set inference.mobile_nu0=10
   done
   # the ninth session: the slippery pair on root seeds 1-5 as well (300 trials with the
-  # main loop's seed 0), what the trapped trials saw, and the posterior check with proposals
-  # at the prior's widths
-  for s in corridor-bay-slip corridor-parked-slip; do for r in 1 2 3 4 5; do
-    sweep regret-seed$r-default-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=$r
-  done; done
+  # main loop's seed 0) and with the cap restored, what the trapped trials saw, and the
+  # posterior check with proposals at the prior's widths
+  CAP="--trials 50 --arms voi --set loop.exploit_share=0.6"
+  for s in corridor-bay-slip corridor-parked-slip; do
+    for r in 1 2 3 4 5; do
+      sweep regret-seed$r-default-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=$r
+    done
+    sweep regret-sim6-cap-$s scenarios/$s.toml $CAP
+    sweep regret-sim6-cap-seed1-$s scenarios/$s.toml $CAP --set seed=1
+  done
   for r in 0 1; do
     .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml --set seed=$r > "$OUT/../looks-seed$r.md"
   done
