@@ -41,6 +41,11 @@ only until its look (a step next to robot2), then the exploit plan (a SwitchingP
 a ``"glance"`` (the default) takes the exploit plan's step at the look already, so robot1
 sees robot2's reaction without betting on it (a probe that steps towards robot2 collides
 where robot2 stays).
+With ``loop.replan = "probe"`` the loop (planner.multi.MultiSteps) runs an exploring
+batch's probes one trajectory at a time; after each it refits robot2's policy on all it
+has seen and calls voi_plan again for the trajectories left, so a look that shows robot2
+ignoring robot1 ends the batch's probing, and one that shows it giving way changes the
+exploit plan of the same batch.
 With ``react`` < 1 (``inference.mobile_react``) the prior also allows a robot2 that
 ignores robot1 (interaction weights exactly 0): that hypothesis joins the drawn ones with
 its posterior probability (no_reaction_weight), and every mean over hypotheses above is

@@ -90,10 +90,13 @@ def prior_result(world: MultiWorld, inf) -> FitResult:
 
 
 def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResult | None,
-                bonus: np.ndarray | None, rng: np.random.Generator
+                bonus: np.ndarray | None, rng: np.random.Generator,
+                trajectories: int | None = None, most: int | None = None
                 ) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
-    whole batch, or the exploit plan and a probe plan), and what the design recorded.
+    whole batch, or the exploit plan and a probe plan, the probe last), and what the
+    design recorded.  ``trajectories`` (default loop.trajectories) and ``most`` (voi: at
+    most this many probe; default loop.exploit_share's cap) plan what is left of a batch.
 
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
     reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
@@ -104,7 +107,7 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     """
     loop, kappa = sc.loop, sc.inference.temperature
     design = loop.exploration if loop.active and b > loop.warmup else "passive"
-    D = loop.trajectories
+    D = loop.trajectories if trajectories is None else trajectories
     if design in ("passive", "bonus"):
         pi1, _, info = plan(world, pi2_hat, sc.robot1, bonus if design == "bonus" else None)
         return [(pi1, D)], {"planning": info, "explored": design == "bonus"}
@@ -120,11 +123,30 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       give_up="glance" if loop.probe == "glance" else loop.probe == "look",
                       react=sc.inference.mobile_react,
                       prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
-                      most=D - math.ceil(loop.exploit_share * D - 1e-9),
+                      most=probe_cap(loop) if most is None else most,
                       exploit_value=V0 if sc.robot1.planner == "em" else None,
                       simulations=loop.voi_simulations)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
-    return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi}
+    return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
+                          "probes": choice.plans[-1][1] if choice.explored else 0,
+                          "exploit": pi0}
+
+
+def probe_cap(loop) -> int:
+    """voi: the most trajectories of a batch that may probe (loop.exploit_share's cap)."""
+    D = loop.trajectories
+    return D - math.ceil(loop.exploit_share * D - 1e-9)
+
+
+def join_rollouts(parts: list[JointRollout]) -> JointRollout:
+    """One batch's JointRollout from parts run one after the other (trajectories stacked)."""
+    if len(parts) == 1:
+        return parts[0]
+    poses = None if any(p.poses is None for p in parts) else np.concatenate(
+        [p.poses for p in parts])
+    return JointRollout(*(np.concatenate([getattr(p, k) for p in parts])
+                          for k in ("states", "actions1", "actions2", "collision_step")),
+                        poses=poses)
 
 
 def batch_policy(plans: list[tuple[np.ndarray | SwitchingPolicy, int]]
@@ -197,10 +219,53 @@ class MultiSteps:
                            self.r_explore)
 
     def roll(self, b: int, plan) -> JointRollout:
+        sc = self.sc
+        plans, design = plan
+        if sc.loop.replan == "probe" and design["explored"] and "evpi" in design:
+            return self._roll_probes(b, plans, design)
+        return self._rollout(batch_policy(plans), sc.loop.trajectories)
+
+    def _rollout(self, pi1, count: int) -> JointRollout:
         sc, world = self.sc, self.world
-        return world.backend.rollout_joint(batch_policy(plan[0]), world.pi2,
-                                           _starts(world, sc.loop.trajectories, self.r_roll),
+        return world.backend.rollout_joint(pi1, world.pi2, _starts(world, count, self.r_roll),
                                            sc.loop.length, self.r_roll)
+
+    def _roll_probes(self, b: int, plans, design: dict) -> JointRollout:
+        """loop.replan = "probe": the batch's probes one trajectory at a time, each followed
+        by a fit on everything seen so far and voi's plans for the rest of the batch; once
+        those no longer probe, the rest of the batch follows their exploit plan.  Records
+        the plans executed in design["executed"] [(plan, trajectories)], the last exploit
+        plan in design["exploit"] and the probes run in design["probes"]."""
+        sc, world = self.sc, self.world
+        left, most, last = sc.loop.trajectories, probe_cap(sc.loop), self.last
+        parts, executed, probes = [], [], 0
+        seen = [] if b == 1 else [(self.states, self.hits)]
+        explored, exploit = True, design["exploit"]
+        while left > 0:
+            if not explored:
+                parts.append(self._rollout(exploit, left))
+                executed.append((exploit, left))
+                break
+            part = self._rollout(plans[-1][0], 1)  # the probe plan is the last
+            parts.append(part)
+            executed.append((plans[-1][0], 1))
+            seen.append((part.states, part.collision_step))
+            left, most, probes = left - 1, most - 1, probes + 1
+            if left == 0:
+                break
+            data = joint_transitions(world.floor, world.F,
+                                     np.concatenate([s for s, _ in seen]),
+                                     np.concatenate([h for _, h in seen]))
+            last = fit(data, sc.inference, self.r_fit, mu=None if last is None else last.mu,
+                       nu=None if last is None else last.nu,
+                       nu0=None if last is None else last.info.get("nu0"))
+            pi2_hat = softmax_policy(world.F, last.mu, sc.inference.temperature)
+            plans, again = choose_plan(world, sc, b, pi2_hat, last, None, self.r_explore,
+                                       trajectories=left, most=most)
+            design["planning"]["seconds"] += again["planning"]["seconds"]
+            explored, exploit = again["explored"], again["exploit"]
+        design.update(executed=executed, exploit=exploit, probes=probes)
+        return join_rollouts(parts)
 
     def data(self, rolls: list[JointRollout]):
         self.states = np.concatenate([r.states for r in rolls])
@@ -216,6 +281,7 @@ class MultiSteps:
     def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
         sc, world = self.sc, self.world
         plans, design = plan
+        plans = design.get("executed", plans)
         self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
         self.om = omega(world.F, res.nu, sc.inference.known_threshold)
         if world.floor.n ** 2 <= PER_BATCH_LIMIT:  # for the replay's per-batch overlays
@@ -223,7 +289,8 @@ class MultiSteps:
             self.per_batch["omega_batches"].append(self.om.astype(np.float32))
         self.bonus = (make_bonus(world, res, sc)
                       if sc.loop.active and sc.loop.exploration == "bonus" else None)
-        self.pi1 = plans[0][0]  # the exploit plan (the batch's only plan unless it probes)
+        # the exploit plan (the batch's only plan unless it probes)
+        self.pi1 = design["exploit"] if "executed" in design else plans[0][0]
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(self.oracle, world, plans, self.pi2_hat)
         return batch_record(
@@ -231,7 +298,7 @@ class MultiSteps:
             int((roll.collision_step >= 0).sum()),
             planner_iterations=design["planning"]["iterations"],
             bonus_max=float(self.bonus.max()) if self.bonus is not None else 0.0,
-            explored=design["explored"], evpi=design.get("evpi"),
+            explored=design["explored"], evpi=design.get("evpi"), probes=design.get("probes"),
             prior_width=_widths(res), **task)
 
     def output(self, rolls: list[JointRollout], records: list[dict],

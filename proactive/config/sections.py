@@ -330,6 +330,13 @@ class Loop(_Section):
     there and back, not the trajectory) | glance (a look whose step next to robot2 is
     already the exploit plan's: robot2's reaction shows all the same, and robot1 never
     bets on it by stepping towards robot2)."""
+    replan: choice("batch", "probe") = "batch"
+    """voi: when robot1 revises an exploring batch's plans: batch (once, before the batch:
+    its trajectories run together, as in the thesis's batches) | probe (its probe
+    trajectories run one at a time, and after each robot1 refits robot2's policy on all
+    it has seen and plans the rest of the batch anew, exploit plan included: a look that
+    shows robot2 ignoring robot1 ends the batch's probing, one that shows it giving way is
+    acted on at once)."""
     exploit_share: number(ge=0, le=1) = 0.6
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at

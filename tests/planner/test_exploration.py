@@ -123,7 +123,7 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
     ("loop.exploration", "curious"), ("loop.hypotheses", 0), ("loop.probes", -1),
     ("loop.voi_tolerance", -0.1), ("loop.probe", "peek"), ("inference.prior_width", "wide"),
     ("inference.mobile_nu0", -1.0), ("loop.exploit_share", 1.5), ("loop.exploit_share", -0.1),
-    ("loop.probe", "wait"), ("loop.voi_simulations", 0),
+    ("loop.probe", "wait"), ("loop.voi_simulations", 0), ("loop.replan", "trajectory"),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
@@ -352,3 +352,59 @@ def test_large_floors_evaluate_by_bicgstab_to_the_lus_values(monkeypatch):
                    np.random.default_rng(0), **opts)
     assert got.evpi == pytest.approx(want.evpi, rel=1e-8, abs=1e-12)
     assert (got.explored, got.chosen) == (want.explored, want.chosen)
+
+
+def _first_batch(name: str, seed: int, replan: str) -> tuple[dict, object]:
+    """Batch 1 of scenario ``name`` (root seed ``seed``) with loop.replan = ``replan``: its
+    record and rollout."""
+    from proactive.planner.multi import MultiSteps
+
+    steps = MultiSteps(proactive.load_scenario(name, overrides={"loop.replan": replan,
+                                                                 "seed": seed}))
+    chosen = steps.plan(1)
+    roll = steps.roll(1, chosen)
+    data = steps.data([roll])
+    return steps.record(1, chosen, roll, data, steps.fit(1, data, None)), roll
+
+
+def test_replanning_after_each_probe_stops_probing_where_robot2_ignores_robot1():
+    batch, _ = _first_batch("corridor-parked-slip", 1, "batch")
+    probe, roll = _first_batch("corridor-parked-slip", 1, "probe")
+    assert batch["probes"] == 5 and batch["goal_reached"] == 0  # every trajectory looks
+    # one look shows robot2 sitting still; the other four trajectories take the task
+    assert probe["explored"] and probe["probes"] == 1 and probe["goal_reached"] >= 3
+    assert probe["regret"] < 0.3 * batch["regret"]
+    assert roll.states.shape[0] == probe["trajectories"] == 5
+    again, _ = _first_batch("corridor-parked-slip", 1, "probe")
+    timed = {"inference_seconds"}
+    assert {k: v for k, v in again.items() if k not in timed} == \
+        {k: v for k, v in probe.items() if k not in timed}  # deterministic
+
+
+def test_replanning_after_each_probe_takes_the_corridor_once_robot2_gives_way():
+    batch, _ = _first_batch("corridor-bay-slip", 1, "batch")
+    probe, roll = _first_batch("corridor-bay-slip", 1, "probe")
+    assert batch["probes"] == 5 and probe["probes"] < 5
+    assert probe["regret"] < 0.5 * batch["regret"]  # the same batch goes through
+    through = (roll.states[:, :, 0] == 17).any(axis=1)  # robot1 passed robot2's cell
+    assert through.sum() > probe["probes"]
+
+
+def test_join_rollouts_stacks_trajectories_and_poses():
+    from proactive.planner.multi import join_rollouts
+    from proactive.sim.joint import JointRollout
+
+    rng = np.random.default_rng(0)
+
+    def part(d: int, poses: bool) -> JointRollout:
+        return JointRollout(rng.integers(0, 9, (d, 4, 2)), rng.integers(0, 5, (d, 3)),
+                            rng.integers(0, 5, (d, 3)), rng.integers(-1, 3, d),
+                            rng.standard_normal((d, 7, 2, 3)) if poses else None)
+
+    a, b = part(1, True), part(3, True)
+    ab = join_rollouts([a, b])
+    assert np.array_equal(ab.states, np.concatenate([a.states, b.states]))
+    assert np.array_equal(ab.collision_step, np.concatenate([a.collision_step,
+                                                             b.collision_step]))
+    assert ab.poses.shape == (4, 7, 2, 3) and np.array_equal(ab.poses[1:], b.poses)
+    assert join_rollouts([part(1, False), part(2, False)]).poses is None
