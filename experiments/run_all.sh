@@ -149,6 +149,24 @@ regret)
     .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml --set seed=$r > "$OUT/../looks-seed$r.md"
   done
   .venv/bin/python experiments/voi_posterior.py --seeds 3043591966 3521360814 3917595041 4183152444 \
-    --at 1 2 4 --wide > "$OUT/../voi_posterior_wide.md" ;;
+    --at 1 2 4 --wide > "$OUT/../voi_posterior_wide.md"
+  # the tenth session: probes one at a time, each followed by a refit and a new plan
+  for s in corridor-bay-slip corridor-parked-slip corridor-bay aisle-bay; do
+    for r in 0 1; do
+      sweep regret-replan-seed$r-$s scenarios/$s.toml --trials 50 --arms voi --set loop.replan=probe --set seed=$r
+    done
+  done
+  for s in corridor-bay aisle-bay; do
+    sweep regret-seed1-default-$s scenarios/$s.toml --trials 50 --arms voi --set seed=1
+  done
+  for s in corridor-parked fire-doors ch4-multi ch4-stuck; do
+    sweep regret-replan-$s scenarios/$s.toml --trials 50 --arms voi --set loop.replan=probe
+  done
+  for r in 0 1; do
+    sweep regret-replan-mobile10-seed$r-corridor-parked-slip scenarios/corridor-parked-slip.toml \
+      --trials 50 --arms voi --set loop.replan=probe --set inference.mobile_nu0=10 --set seed=$r
+  done
+  sweep regret-replan-mobile10-corridor-bay-slip scenarios/corridor-bay-slip.toml --trials 50 \
+    --arms voi --set loop.replan=probe --set inference.mobile_nu0=10 ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
