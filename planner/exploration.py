@@ -280,8 +280,9 @@ def _simulate(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy, q2: np
 class VOIChoice:
     """What the value-of-information step decided for one batch.
 
-    plans: [(pi1 (S, 5), trajectories)], the exploit plan first, then the probe plan
-    when the batch explores (``probes`` of its trajectories follow it)."""
+    plans: [(pi1 (S, 5), trajectories)], the exploit plan first (left out when every
+    trajectory probes), then the probe plan when the batch explores (``probes`` of its
+    trajectories follow it)."""
 
     plans: list[tuple[np.ndarray, int]]
     explored: bool
@@ -338,7 +339,8 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
                      U: np.ndarray, base: float, trajectories: int, length: int,
                      batches_left: int, evpi: float, rng: np.random.Generator,
                      t0: float, weights: np.ndarray | None = None,
-                     most: int | None = None, simulations: int = SIMULATIONS) -> VOIChoice:
+                     most: int | None = None, simulations: int = SIMULATIONS,
+                     share: float = 1.0) -> VOIChoice:
     """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
     probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
     common random numbers -- per hypothesis ``simulations`` simulated exploit batches and as
@@ -363,7 +365,7 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
         else:
             evsi = float(weights @ np.reshape(picked, (len(lls), -1)).mean(axis=1)) - base
             value = weights @ (m * U[:, j] + (D - m) * U[:, 0]) / D
-        scores.append(float(value) + batches_left * evsi)
+        scores.append(float(value) * share + batches_left * evsi)
         evsis.append(evsi)
 
     score([[e.sum(axis=1) for e in per_k] for per_k in exploit_ll], 0, 0)
@@ -390,7 +392,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
              give_up: bool | str = False, react: float = 1.0,
              prior: tuple[float, float] = (0.0, 1.0), most: int | None = None,
              exploit_value: np.ndarray | None = None,
-             simulations: int = SIMULATIONS) -> VOIChoice:
+             simulations: int = SIMULATIONS, batch: int | None = None) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -404,6 +406,9 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     exploit_value (S,): pi_exploit's exact value against pi2_hat when the planner has it
     (EM's; a stochastic plan's evaluation is the gate's dearest);
     simulations: probes = "auto"'s simulated batches per hypothesis and candidate;
+    batch: the whole batch's trajectories when ``trajectories`` is what is left of it
+    (loop.replan = "probe"): the lookahead weighs the trajectories' value as their share of
+    a batch, as it weighs the information in batches;
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -411,6 +416,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     the rest.
     """
     t0 = time.perf_counter()
+    share = 1.0 if batch is None else trajectories / batch
     exploit = [(pi_exploit, trajectories)]
     block = interaction_block(world)
     most = trajectories if most is None else min(most, trajectories)
@@ -465,7 +471,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":
         return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
-                                batches_left, evpi, rng, t0, weights, most, simulations)
+                                batches_left, evpi, rng, t0, weights, most, simulations, share)
     m = min(trajectories if probes <= 0 else probes, most)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
@@ -488,7 +494,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         else:
             evsi = float(weights @ picked) - base
             value = weights @ (m * U[:, j] + (trajectories - m) * U[:, 0]) / trajectories
-        scores.append(float(value) + batches_left * evsi)
+        scores.append(float(value) * share + batches_left * evsi)
         picks.append(chose)
         evsis.append(evsi)
     j = int(np.argmax(scores))

@@ -96,7 +96,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
     design recorded.  ``trajectories`` (default loop.trajectories) and ``most`` (voi: at
-    most this many probe; default loop.exploit_share's cap) plan what is left of a batch.
+    most this many probe; default loop.exploit_share's cap) plan what is left of a batch,
+    its value weighed as a share of the whole batch.
 
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
     reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
@@ -125,7 +126,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
                       most=probe_cap(loop) if most is None else most,
                       exploit_value=V0 if sc.robot1.planner == "em" else None,
-                      simulations=loop.voi_simulations)
+                      simulations=loop.voi_simulations,
+                      batch=None if trajectories is None else loop.trajectories)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.plans[-1][1] if choice.explored else 0,
@@ -238,6 +240,8 @@ class MultiSteps:
         plan in design["exploit"] and the probes run in design["probes"]."""
         sc, world = self.sc, self.world
         left, most, last = sc.loop.trajectories, probe_cap(sc.loop), self.last
+        if isinstance(sc.loop.probes, int) and sc.loop.probes > 0:  # a batch's probes
+            most = min(most, sc.loop.probes)
         parts, executed, probes = [], [], 0
         seen = [] if b == 1 else [(self.states, self.hits)]
         explored, exploit = True, design["exploit"]
@@ -253,16 +257,11 @@ class MultiSteps:
             left, most, probes = left - 1, most - 1, probes + 1
             if left == 0:
                 break
-            data = joint_transitions(world.floor, world.F,
-                                     np.concatenate([s for s, _ in seen]),
-                                     np.concatenate([h for _, h in seen]))
-            last = fit(data, sc.inference, self.r_fit, mu=None if last is None else last.mu,
-                       nu=None if last is None else last.nu,
-                       nu0=None if last is None else last.info.get("nu0"))
+            last = self.fit(b, self._transitions(np.concatenate([s for s, _ in seen]),
+                                                 np.concatenate([h for _, h in seen])), last)
             pi2_hat = softmax_policy(world.F, last.mu, sc.inference.temperature)
             plans, again = choose_plan(world, sc, b, pi2_hat, last, None, self.r_explore,
                                        trajectories=left, most=most)
-            design["planning"]["seconds"] += again["planning"]["seconds"]
             explored, exploit = again["explored"], again["exploit"]
         design.update(executed=executed, exploit=exploit, probes=probes)
         return join_rollouts(parts)
@@ -270,7 +269,10 @@ class MultiSteps:
     def data(self, rolls: list[JointRollout]):
         self.states = np.concatenate([r.states for r in rolls])
         self.hits = np.concatenate([r.collision_step for r in rolls])
-        return joint_transitions(self.world.floor, self.world.F, self.states, self.hits)
+        return self._transitions(self.states, self.hits)
+
+    def _transitions(self, states: np.ndarray, hits: np.ndarray):
+        return joint_transitions(self.world.floor, self.world.F, states, hits)
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
         mu, nu = (None, None) if last is None else (last.mu, last.nu)
@@ -289,8 +291,7 @@ class MultiSteps:
             self.per_batch["omega_batches"].append(self.om.astype(np.float32))
         self.bonus = (make_bonus(world, res, sc)
                       if sc.loop.active and sc.loop.exploration == "bonus" else None)
-        # the exploit plan (the batch's only plan unless it probes)
-        self.pi1 = design["exploit"] if "executed" in design else plans[0][0]
+        self.pi1 = design.get("exploit", plans[0][0])  # the exploit plan
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(self.oracle, world, plans, self.pi2_hat)
         return batch_record(

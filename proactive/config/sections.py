@@ -336,7 +336,8 @@ class Loop(_Section):
     trajectories run one at a time, and after each robot1 refits robot2's policy on all
     it has seen and plans the rest of the batch anew, exploit plan included: a look that
     shows robot2 ignoring robot1 ends the batch's probing, one that shows it giving way is
-    acted on at once)."""
+    acted on at once; a number of loop.probes and loop.exploit_share's cap still bound the
+    batch's probes)."""
     exploit_share: number(ge=0, le=1) = 0.6
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at

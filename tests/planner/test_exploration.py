@@ -386,8 +386,24 @@ def test_replanning_after_each_probe_takes_the_corridor_once_robot2_gives_way():
     probe, roll = _first_batch("corridor-bay-slip", 1, "probe")
     assert batch["probes"] == 5 and probe["probes"] < 5
     assert probe["regret"] < 0.5 * batch["regret"]  # the same batch goes through
-    through = (roll.states[:, :, 0] == 17).any(axis=1)  # robot1 passed robot2's cell
-    assert through.sum() > probe["probes"]
+    # the trajectories after the probes (they run first) pass robot2's cell on the task
+    assert (roll.states[probe["probes"]:, :, 0] == 17).any(axis=1).all()
+
+
+def test_replanning_keeps_the_cap_later_batches_and_leaves_other_designs_alone():
+    over = {"loop.batches": 3, "loop.replan": "probe", "loop.exploit_share": 0.6}
+    out = run_multi(proactive.load_scenario("corridor-bay", overrides=over))
+    assert any(b["probes"] for b in out.batches[1:])  # batch 2 probes on batch 1's data
+    assert all(b["probes"] <= 2 for b in out.batches)  # 3 of 5 stay on the task
+    fixed = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.exploit_share": 0.0, "loop.probes": 1}))
+    assert all(b["probes"] <= 1 for b in fixed.batches)  # a number bounds the batch
+    for design in ("thompson", "bonus"):
+        plain = {"loop.batches": 2, "loop.exploration": design}
+        a = run_multi(proactive.load_scenario("corridor-bay", overrides=plain))
+        b = run_multi(proactive.load_scenario("corridor-bay", overrides=plain | {
+            "loop.replan": "probe"}))
+        assert [x["value"] for x in a.batches] == [x["value"] for x in b.batches]
 
 
 def test_join_rollouts_stacks_trajectories_and_poses():
