@@ -58,7 +58,10 @@ def policy_jacobian_gram(F: np.ndarray, theta: np.ndarray, kappa: float,
                          mask: np.ndarray) -> np.ndarray:
     """M (W, W) = sum over states in mask of J^T J, J = d pi(.|s) / d theta (A, W)."""
     S, A, K = F.shape
-    pi = np.exp(log_softmax_policy(q_values(F[mask], theta), kappa))  # (S', A)
+    q = q_values(F[mask], theta)
+    if getattr(F, "offset", None) is not None:  # dense rows leave the known term out
+        q = q + F.offset[mask]
+    pi = np.exp(log_softmax_policy(q, kappa))  # (S', A)
     # J[s, a, (l, b)] = pi_a (delta_ab - pi_b) F[s, b, l] / kappa
     d = (np.eye(A)[None] - pi[:, None, :]) * pi[:, :, None] / kappa  # (S', a, b)
     J = d[:, :, None, :] * np.transpose(F[mask], (0, 2, 1))[:, None, :, :]  # (S', a, l, b)

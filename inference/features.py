@@ -60,14 +60,22 @@ class JointFeatures:
     Memory is O(n K + n^2) instead of O(n^2 K): at 32x32 with a kernel on every cell
     the dense array would hold 5.4e9 numbers (43 GB).  Indexing rows (``F[rows]``, an
     int or bool index) gives a dense (m, 5, K [+1]) array, as does ``np.asarray(F)``
-    (the whole thing: for small floors only); ``linear`` gives Q-like sums directly."""
+    (the whole thing: for small floors only); ``linear`` gives Q-like sums directly.
 
-    def __init__(self, fixed: np.ndarray, mobile: np.ndarray | None = None):
+    ``offset`` (n*n, 5), if given, is a known term of Q that no weight multiplies
+    (collision_offset): ``linear`` adds it, the dense rows leave it out, so code that
+    scores rows itself adds ``offset[rows]`` (Transitions.offset does)."""
+
+    def __init__(self, fixed: np.ndarray, mobile: np.ndarray | None = None,
+                 offset: np.ndarray | None = None):
         self.fixed = np.ascontiguousarray(fixed, dtype=float)
         self.n = self.fixed.shape[0]
         self.mobile = None if mobile is None else np.ascontiguousarray(mobile, dtype=float)
         if self.mobile is not None and self.mobile.shape != (self.n * self.n, N_ACTIONS):
             raise ValueError(f"mobile must be ({self.n ** 2}, 5), got {self.mobile.shape}")
+        self.offset = None if offset is None else np.ascontiguousarray(offset, dtype=float)
+        if self.offset is not None and self.offset.shape != (self.n * self.n, N_ACTIONS):
+            raise ValueError(f"offset must be ({self.n ** 2}, 5), got {self.offset.shape}")
 
     @property
     def shape(self) -> tuple[int, int, int]:
@@ -107,6 +115,8 @@ class JointFeatures:
         lead = q.shape[:-2]
         q = np.broadcast_to(q[..., None, :, :], lead + (self.n, self.n, N_ACTIONS))
         q = q.reshape(lead + (self.n * self.n, N_ACTIONS))
+        if self.offset is not None:
+            q = q + self.offset
         if self.mobile is None:
             return np.ascontiguousarray(q)
         return q + self.mobile * th[..., K, :][..., None, :]
@@ -127,11 +137,21 @@ def mobile_features(floor: Floor, sigma: float) -> np.ndarray:
     return val.reshape(n * n, N_ACTIONS)
 
 
-def joint_features(floor: Floor, centres: np.ndarray, sigma, mobile_sigma: float | None
-                   ) -> JointFeatures:
+def joint_features(floor: Floor, centres: np.ndarray, sigma, mobile_sigma: float | None,
+                   offset: np.ndarray | None = None) -> JointFeatures:
     """F over joint states (n*n, 5, K [+1]), factored (JointFeatures): robot2's fixed
     kernels (which depend on s2 only), plus the mobile kernel as the last column when
-    ``mobile_sigma`` is given."""
+    ``mobile_sigma`` is given; ``offset`` (n*n, 5): a known term of Q (collision_offset)."""
     fixed = fixed_features(floor, centres, sigma)  # (n, 5, K)
     return JointFeatures(fixed, None if mobile_sigma is None
-                         else mobile_features(floor, mobile_sigma))
+                         else mobile_features(floor, mobile_sigma), offset)
+
+
+def collision_offset(floor: Floor, penalty: float) -> np.ndarray:
+    """(n*n, 5) with row s1 * n + s2: -penalty where robot2's move a from s2 nominally
+    ends on robot1's cell s1, 0 elsewhere: robot1's knowledge that robot2 does not drive
+    into it (inference.collision_penalty).  A slip may still take robot2 there; the exact
+    likelihood then reads that as a slip of another move."""
+    n = floor.n
+    hit = floor.neighbours[None, :, :] == np.arange(n)[:, None, None]  # [s1, s2, a]
+    return -penalty * hit.reshape(n * n, N_ACTIONS).astype(float)

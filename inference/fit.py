@@ -21,6 +21,16 @@ def prior_widths(settings: Inference, W: int) -> np.ndarray:
     return nu
 
 
+def prior_means(settings: Inference, W: int) -> np.ndarray:
+    """The prior's means (W,): ``mu0`` for every weight, except the mobile kernel's five
+    (the last ones, when inference.mobile_kernel), which get ``mobile_mu0`` when it is
+    set."""
+    mu0 = np.full(W, float(settings.mu0))
+    if settings.mobile_kernel and settings.mobile_mu0 is not None:
+        mu0[-5:] = float(settings.mobile_mu0)
+    return mu0
+
+
 def _fixed(settings: Inference, W: int) -> np.ndarray:
     """Indices of the fixed kernels' weights (all but the mobile kernel's last five)."""
     return np.arange(W - 5 if settings.mobile_kernel else W)
@@ -32,15 +42,16 @@ def fit(data: Transitions, settings: Inference, rng: np.random.Generator, *,
     """Fit (mu, nu) to ``data`` with ``settings`` (a proactive.config.Inference).
 
     ``mu``/``nu`` warm-start the fit (the last batch's posterior); by default the
-    prior N(mu0, nu0^2).  For laplace the prior stays N(mu0, nu0^2) and ``mu`` is an
-    extra starting point besides the outcome fit; for pgpe (mu, nu) is the initial
-    search distribution.  The prior's widths are :func:`prior_widths` (W,), or ``nu0``
-    when given (the last fit's, for empirical Bayes).  With ``settings.prior_width =
+    prior N(mu0, nu0^2), its means :func:`prior_means` (W,).  For laplace the prior stays
+    N(mu0, nu0^2) and ``mu`` is an extra starting point besides the outcome fit; for
+    pgpe (mu, nu) is the initial search distribution.  The prior's widths are
+    :func:`prior_widths` (W,), or ``nu0`` when given (the last fit's, for empirical
+    Bayes).  With ``settings.prior_width =
     "evidence"`` (laplace) each group's width is estimated from the data (see
     :func:`evidence_width`); the result's ``info["nu0"]`` holds the widths used (W,).
     """
     W = data.F.shape[1] * data.F.shape[2]
-    mu0 = np.full(W, float(settings.mu0))
+    mu0 = prior_means(settings, W)
     kappa = settings.temperature
     width = prior_widths(settings, W) if nu0 is None else np.asarray(nu0, dtype=float)
     if settings.estimator == "laplace":

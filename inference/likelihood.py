@@ -28,7 +28,8 @@ def _q(data: Transitions, theta: np.ndarray) -> np.ndarray:
     """Q at the observed steps: theta (..., W) -> (..., P, A), one matmul per action."""
     P, A, K = data.F.shape
     th = theta.reshape(theta.shape[:-1] + (K, A))
-    return np.stack([th[..., :, a] @ data.F[:, a, :].T for a in range(A)], axis=-1)
+    q = np.stack([th[..., :, a] @ data.F[:, a, :].T for a in range(A)], axis=-1)
+    return q if data.offset is None else q + data.offset
 
 
 def _log_terms(data: Transitions, logpi: np.ndarray, kind: str) -> np.ndarray:

@@ -17,7 +17,7 @@ from proactive.inference.bonus import (
     variance_reduction,
 )
 from proactive.inference.data import joint_transitions
-from proactive.inference.fit import fit, prior_widths
+from proactive.inference.fit import fit, prior_means, prior_widths
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
@@ -84,7 +84,7 @@ def prior_result(world: MultiWorld, inf) -> FitResult:
     """The prior N(mu0, diag(nu0^2)) as a FitResult: the posterior before any data."""
     W = world.F.shape[1] * world.F.shape[2]
     nu = prior_widths(inf, W)
-    return FitResult(mu=np.full(W, float(inf.mu0)), nu=nu, loglik=0.0, iterations=0,
+    return FitResult(mu=prior_means(inf, W), nu=nu, loglik=0.0, iterations=0,
                      converged=True, estimator="prior", likelihood=inf.likelihood,
                      cov=np.diag(nu**2))
 
@@ -123,7 +123,9 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       probes=loop.probes,
                       give_up="glance" if loop.probe == "glance" else loop.probe == "look",
                       react=sc.inference.mobile_react,
-                      prior=(sc.inference.mu0, sc.inference.mobile_nu0 or sc.inference.nu0),
+                      prior=(sc.inference.mu0 if sc.inference.mobile_mu0 is None
+                             else sc.inference.mobile_mu0,
+                             sc.inference.mobile_nu0 or sc.inference.nu0),
                       most=probe_cap(loop) if most is None else most,
                       exploit_value=V0 if sc.robot1.planner == "em" else None,
                       simulations=loop.voi_simulations,
@@ -212,6 +214,9 @@ class MultiSteps:
         self.oracle = task_oracle(world, sc.robot1)
         self.r_roll, self.r_fit, self.r_explore = streams(sc.seed, 3)  # the first two as in
         self.pi2_hat = np.full((world.floor.n ** 2, 5), 0.2)  # every loop; the prior's mean
+        if sc.inference.mobile_mu0 is not None:  # robot2 reacts to robot1 a priori
+            self.pi2_hat = softmax_policy(world.F, prior_result(world, sc.inference).mu,
+                                          sc.inference.temperature)
         self.bonus = None
         self.last = None
         self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}

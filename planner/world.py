@@ -6,7 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proactive.inference.features import fixed_features, joint_features, kernel_centres
+from proactive.inference.features import (
+    collision_offset,
+    fixed_features,
+    joint_features,
+    kernel_centres,
+)
 from proactive.planner.backend import Backend, make_backend
 from proactive.planner.robot2 import joint_robot_policy, single_robot_policy
 from proactive.sim.grid import STAY
@@ -93,8 +98,10 @@ def multi_world(sc, progress: bool = False) -> MultiWorld:
     backend, floor = make_backend(sc, make_floor(sc.floor), progress)
     jf = JointFloor(floor, floor)
     centres = kernel_centres(floor, sc.inference.kernels)
+    penalty = sc.inference.collision_penalty
     F = joint_features(floor, centres, sc.inference.sigma,
-                       sc.inference.mobile_sigma if sc.inference.mobile_kernel else None)
+                       sc.inference.mobile_sigma if sc.inference.mobile_kernel else None,
+                       offset=collision_offset(floor, penalty) if penalty > 0 else None)
     s1, s2 = jf.split(np.arange(floor.n ** 2))
     scored = jf.occupiable & ~floor.sink[s2]
     R = np.zeros((jf.S, 5))

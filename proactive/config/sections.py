@@ -262,9 +262,21 @@ class Inference(_Section):
     0 uses nu0.  Passive data says nothing about them until robot1 comes close to robot2,
     so this width is how strongly robot1 believes, before it has looked, that robot2 may
     react: a design choice of the active loop (see EXPERIMENTS.md)."""
+    mobile_mu0: maybe(number()) = None
+    """Prior mean of the mobile kernel's weights (unset: mu0).  Each weight multiplies the
+    kernel at robot2's destination, so a negative mean is the belief, before robot1 has
+    looked, that robot2 moves away from robot1 (robots avoid each other), and a positive
+    one that it comes closer."""
+    collision_penalty: NONNEG = 0.0
+    """Robot1's knowledge that robot2 does not drive into it, >= 0 (two-robot scenarios):
+    each of robot2's moves whose nominal cell is robot1's is scored -collision_penalty, a
+    known term of the inferred policy that no weight multiplies, so with the exact
+    likelihood robot2 ending on robot1's cell reads as a slip of another move.  0: none
+    (the thesis's model); 100: never (more than the weights' prior widths can outweigh);
+    10: a soft belief.  Batch 1's point estimate stays the uniform policy."""
     mobile_react: number(gt=0, le=1) = 1.0
     """Prior probability that robot2 reacts to robot1 at all, in (0, 1]: the mobile
-    weights are N(mu0, mobile_nu0^2) with this probability and exactly 0 (robot2 ignores
+    weights are N(mobile_mu0, mobile_nu0^2) with this probability and exactly 0 (robot2 ignores
     robot1) otherwise; after each fit the two are weighed by their evidence (Savage-Dickey)
     and voi counts the no-reaction hypothesis with that weight (the other designs and the
     point estimate keep the Gaussian).  1: the Gaussian alone."""

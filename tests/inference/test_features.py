@@ -93,3 +93,45 @@ def test_joint_features_of_a_large_floor_never_hold_every_state_times_every_kern
     assert q.shape == (65536, 5)
     dense_bytes = 65536 * 5 * 257 * 8  # 674 MB
     assert peak < dense_bytes / 20, f"peak {peak / 2**20:.0f} MiB"
+
+
+def test_the_collision_term_scores_the_moves_that_head_onto_robot1():
+    from proactive.inference.data import joint_transitions
+    from proactive.inference.features import collision_offset, joint_features
+    from proactive.inference.likelihood import derivatives, loglik
+    from proactive.inference.policy import softmax_policy
+
+    f = Floor(Grid(3, 4), (5,), (), 0.2)
+    T = f.dense()  # (n, 5, n): robot2's own motion model
+    off = collision_offset(f, 10.0)
+    for s1 in range(12):
+        for s2 in set(range(12)) - {s1}:  # -10 for the one move nominally onto s1, if any
+            heads = [a for a in range(1, 5) if f.neighbours[s2, a] == s1]
+            assert np.array_equal(off[s1 * 12 + s2] != 0, np.isin(np.arange(5), heads))
+    assert off[2 * 12 + 3, 4] == -10.0  # West from 3 onto robot1 at 2 (it slips in 20%)
+    assert off[2 * 12 + 3].sum() == -10.0 and off[2 * 12 + 10].sum() == 0.0  # 10: two off
+    J = joint_features(f, np.array([0, 3, 11]), 2.0, 1.5, offset=off)
+    plain = joint_features(f, np.array([0, 3, 11]), 2.0, 1.5)
+    rng = np.random.default_rng(1)
+    theta = rng.normal(size=20)
+    assert np.allclose(q_values(J, theta), q_values(plain, theta) + off)
+    pi = softmax_policy(J, np.zeros(20), 0.5)[2 * 12 + 3]
+    assert pi[4] < 1e-6 * pi[0]  # robot2 all but never drives West into robot1
+    # observed joint steps: robot1 parked at 7, robot2 moving by a random policy
+    cells = np.flatnonzero(~f.shelf & (np.arange(12) != 7))
+    s2 = rng.choice(cells, 400)
+    a = rng.integers(0, 5, 400)
+    nxt = np.array([rng.choice(12, p=T[c, k]) for c, k in zip(s2, a, strict=True)])
+    keep = nxt != 7
+    states = np.stack([np.stack([np.full(keep.sum(), 7), s2[keep]], 1),
+                       np.stack([np.full(keep.sum(), 7), nxt[keep]], 1)], axis=1)
+    d = joint_transitions(f, J, states)
+    assert np.array_equal(d.offset, off[d.state])
+    P = softmax_policy(J, theta, 0.7)[d.state]
+    brute = (d.count * np.log((d.T * P).sum(axis=1))).sum()
+    assert loglik(d, theta, 0.7) == pytest.approx(brute)
+    L, g, _ = derivatives(d, theta, 0.7, "exact")
+    e, I = 1e-6, np.eye(20)
+    g_fd = [(loglik(d, theta + e * I[i], 0.7) - loglik(d, theta - e * I[i], 0.7)) / (2 * e)
+            for i in range(20)]
+    assert np.allclose(g, g_fd, rtol=1e-5, atol=1e-5)

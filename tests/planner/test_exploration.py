@@ -13,7 +13,7 @@ from proactive.planner.exploration import (
     interaction_block,
     voi_plan,
 )
-from proactive.planner.multi import plan, prior_result, run_multi
+from proactive.planner.multi import MultiSteps, plan, prior_result, run_multi
 from proactive.planner.world import multi_world
 from tests.helpers import SCENARIOS
 from tests.planner.test_multi import scenario
@@ -124,11 +124,75 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
     ("loop.voi_tolerance", -0.1), ("loop.probe", "peek"), ("inference.prior_width", "wide"),
     ("inference.mobile_nu0", -1.0), ("loop.exploit_share", 1.5), ("loop.exploit_share", -0.1),
     ("loop.probe", "wait"), ("loop.voi_simulations", 0), ("loop.replan", "trajectory"),
+    ("inference.mobile_mu0", "away"), ("inference.collision_penalty", -1.0),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
         proactive.load_scenario("corridor-bay", overrides={key: value})
     assert err.value.key == key
+
+
+def test_a_negative_mobile_prior_mean_is_a_robot2_that_keeps_away_before_any_look():
+    from proactive.inference.fit import fit
+
+    sc = proactive.load_scenario("corridor-bay", overrides={"inference.mobile_mu0": -2.0})
+    steps = MultiSteps(sc)
+    n = steps.world.floor.n
+    pi = steps.pi2_hat[16 * n + 17]  # robot1 next to robot2 parked at 17: (Stay, N, S, E, W)
+    assert pi[4] < pi[0] < min(pi[2], pi[3])  # into robot1's cell least, away most
+    assert np.array_equal(prior_result(steps.world, sc.inference).mu[-5:], np.full(5, -2.0))
+    # passive data, seen from far away, says nothing about the reaction: the mean stays
+    plain = MultiSteps(proactive.load_scenario("corridor-bay",
+                                               overrides={"loop.active": False}))
+    roll = plain.roll(1, plain.plan(1))
+    data = plain.data([roll])
+    res = fit(data, sc.inference, np.random.default_rng(0))
+    unset = fit(data, plain.sc.inference, np.random.default_rng(0))
+    assert np.allclose(res.mu[-5:] - unset.mu[-5:], -2.0, atol=0.05)
+    assert np.allclose(res.mu[:-5], unset.mu[:-5], atol=0.05)
+
+
+@pytest.mark.parametrize("penalty", [10.0, 100.0])
+def test_with_the_collision_penalty_a_move_onto_robot1_reads_as_a_slip(penalty):
+    import dataclasses
+
+    from proactive.inference.data import joint_transitions
+    from proactive.inference.features import collision_offset
+    from proactive.inference.fit import fit
+
+    sc = proactive.load_scenario("corridor-bay-slip",
+                                 overrides={"inference.collision_penalty": penalty})
+    w = multi_world(sc)
+    plain = multi_world(proactive.load_scenario(
+        "corridor-bay-slip", overrides={"inference.collision_penalty": 0.0}))
+    assert plain.F.offset is None
+    assert np.array_equal(w.F.offset, collision_offset(w.floor, penalty))
+    n = w.floor.n
+    # robot1 at 16 next to robot2 parked at 17; robot2 ends on 16 (a collision)
+    states = np.array([[[16, 17], [16, 16]]])
+    est, west = {}, {}
+    for name, world, settings in (
+            ("penalty", w, sc.inference),
+            ("none", plain, dataclasses.replace(sc.inference, collision_penalty=0.0))):
+        data = joint_transitions(world.floor, world.F, states, np.zeros(1, dtype=int))
+        res = fit(data, settings, np.random.default_rng(0))
+        est[name] = softmax_policy(world.F, res.mu, settings.temperature)[16 * n + 17]
+        west[name] = res.mu[-1]  # the mobile kernel's weight for West
+    assert est["none"][4] > 0.9  # West onto robot1: without it robot2 drove into robot1
+    if penalty < 50:  # a soft penalty: the fit raises the West weight to outweigh it
+        assert est["penalty"][4] < est["none"][4] - 0.1
+        assert west["penalty"] > west["none"] + 3.0
+    else:  # one the prior's widths cannot outweigh: a slip of a move North or South
+        assert est["penalty"][4] < 1e-6 and est["penalty"][[1, 2]].sum() > 0.8
+        assert abs(west["penalty"]) < abs(west["none"])
+
+
+def test_the_new_prior_keys_reach_the_inference_settings():
+    sc = proactive.load_scenario("corridor-bay", overrides={
+        "inference.mobile_mu0": -1.5, "inference.collision_penalty": 7.0})
+    assert (sc.inference.mobile_mu0, sc.inference.collision_penalty) == (-1.5, 7.0)
+    plain = proactive.load_scenario("corridor-bay")
+    assert (plain.inference.mobile_mu0, plain.inference.collision_penalty) == (None, 0.0)
 
 
 BATCH = {"hypotheses": 8, "batches_left": 29, "trajectories": 5, "length": 12,
@@ -356,11 +420,11 @@ def test_large_floors_evaluate_by_bicgstab_to_the_lus_values(monkeypatch):
 
 def _first_batch(name: str, seed: int, replan: str) -> tuple[dict, object]:
     """Batch 1 of scenario ``name`` (root seed ``seed``) with loop.replan = ``replan``: its
-    record and rollout."""
+    record and rollout (without the pair's collision penalty: the tenth session's cases)."""
     from proactive.planner.multi import MultiSteps
 
-    steps = MultiSteps(proactive.load_scenario(name, overrides={"loop.replan": replan,
-                                                                 "seed": seed}))
+    steps = MultiSteps(proactive.load_scenario(name, overrides={
+        "loop.replan": replan, "seed": seed, "inference.collision_penalty": 0.0}))
     chosen = steps.plan(1)
     roll = steps.roll(1, chosen)
     data = steps.data([roll])
