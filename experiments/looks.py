@@ -7,7 +7,9 @@ parked cell (its goal, or --at), with robot2's move in that step (Stay, or the d
 it went: on a slippery floor a sideways slip of a step into the bay shows as E or W).  A
 trial counts as trapped when its regret at the last batch is above --trapped of the
 oracle's value.  The summary splits the trials by the moves robot2 made at their looks
-of the first batch.
+of the first batch.  For each trapped trial it also prints robot1's estimate of robot2's
+policy after the last batch at the look states with robot2 at its parked cell (robot1
+on a neighbour cell; moves Stay, N, S, E, W): what keeps robot1 from the corridor.
 
     python experiments/looks.py scenarios/corridor-bay-slip.toml [--set seed=1]
 """
@@ -32,9 +34,12 @@ def move_name(grid, c: int, c2: int) -> str:
     return {(0, 0): "Stay", (-1, 0): "N", (1, 0): "S", (0, 1): "E", (0, -1): "W"}[(dr, dk)]
 
 
-def trial_looks(sc, batches: int, show: int, at: int) -> tuple[float, list[tuple[int, str]]]:
+def trial_looks(sc, batches: int, show: int, at: int
+                ) -> tuple[float, list[tuple[int, str]], dict[int, np.ndarray]]:
     """(regret at the last batch as a fraction of the oracle's value, [(batch, robot2's
-    move)] at every look of the first ``show`` batches with robot2 at cell ``at``)."""
+    move)] at every look of the first ``show`` batches with robot2 at cell ``at``, and
+    {robot1's cell: the estimate of robot2's policy (5,)} at the look states with robot2
+    at ``at`` after the last batch)."""
     steps = MultiSteps(sc)
     grid, n = steps.world.floor.grid, steps.world.floor.n
     look = look_states(steps.world)
@@ -54,7 +59,10 @@ def trial_looks(sc, batches: int, show: int, at: int) -> tuple[float, list[tuple
                 c1, c2 = int(traj[t, 0]), int(traj[t, 1])
                 if c2 == at and look[c1 * n + c2]:
                     looks.append((b, move_name(grid, c2, int(traj[t + 1, 1]))))
-    return rec["regret"] / rec["oracle_value"], looks
+    open_ = ~steps.world.floor.shelf
+    estimate = {c1: steps.pi2_hat[c1 * n + at] for c1 in range(n)
+                if look[c1 * n + at] and open_[c1]}
+    return rec["regret"] / rec["oracle_value"], looks, estimate
 
 
 def main() -> None:
@@ -75,7 +83,8 @@ def main() -> None:
     at = sc0.robot2.goal if args.at is None else args.at
     groups: dict[str, list[bool]] = {}
     for t, seed in enumerate(trial_seeds(sc0.seed, args.trials)):
-        frac, looks = trial_looks(arm_scenario(sc0, seed, args.arm), args.batches, args.show, at)
+        frac, looks, estimate = trial_looks(arm_scenario(sc0, seed, args.arm), args.batches,
+                                            args.show, at)
         trapped = frac > args.trapped
         first = Counter(m for b, m in looks if b == 1)
         key = ", ".join(f"{k} {first[k]}" for k in sorted(first)) or "no look"
@@ -83,6 +92,10 @@ def main() -> None:
         print(f"trial {t:3d}  regret at batch {args.batches} {100 * frac:5.1f}%"
               f"{'  trapped' if trapped else '         '}  looks: "
               + " ".join(f"b{b}:{m}" for b, m in looks), flush=True)
+        if trapped:
+            print("           estimate after it, robot1 at "
+                  + "; ".join(f"{c1}: " + " ".join(f"{p:.2f}" for p in pi)
+                              for c1, pi in estimate.items()), flush=True)
     print(f"\n| robot2's moves at the looks of batch 1 | trials | trapped at batch "
           f"{args.batches} |\n|---|---|---|")
     for key, flags in sorted(groups.items(), key=lambda kv: -len(kv[1])):

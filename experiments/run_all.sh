@@ -167,6 +167,33 @@ regret)
       --trials 50 --arms voi --set loop.replan=probe --set inference.mobile_nu0=10 --set seed=$r
   done
   sweep regret-replan-mobile10-corridor-bay-slip scenarios/corridor-bay-slip.toml --trials 50 \
-    --arms voi --set loop.replan=probe --set inference.mobile_nu0=10 ;;
+    --arms voi --set loop.replan=probe --set inference.mobile_nu0=10
+  # the eleventh session: a prior mean for robot2's reaction, and a robot2 that does not
+  # drive into robot1 (inference.collision_penalty; 10 soft, 100 never)
+  for s in corridor-bay-slip corridor-parked-slip; do
+    .venv/bin/python experiments/looks.py scenarios/$s.toml > "$OUT/../looks-$s.md"
+    .venv/bin/python experiments/looks.py scenarios/$s.toml --set seed=1 > "$OUT/../looks-seed1-$s.md"
+    for m in -1 -2; do
+      sweep regret-mobilemu$m-$s scenarios/$s.toml --trials 50 --arms voi --set inference.mobile_mu0=$m
+    done
+    sweep regret-replan-mobilemu-2-$s scenarios/$s.toml --trials 50 --arms voi \
+      --set inference.mobile_mu0=-2 --set loop.replan=probe
+    for r in 0 1 2 3 4 5; do
+      sweep regret-collision100-seed$r-$s scenarios/$s.toml --trials 50 --arms voi \
+        --set inference.collision_penalty=100 --set seed=$r
+    done
+    for r in 0 1; do
+      sweep regret-collision10-seed$r-$s scenarios/$s.toml --trials 50 --arms voi \
+        --set inference.collision_penalty=10 --set seed=$r
+    done
+  done
+  for s in corridor-bay aisle-bay corridor-parked fire-doors; do
+    sweep regret-collision10-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+      --set inference.collision_penalty=10
+  done
+  for s in corridor-bay aisle-bay corridor-parked; do
+    sweep regret-collision100-$s scenarios/$s.toml --trials 50 --arms voi \
+      --set inference.collision_penalty=100
+  done ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done

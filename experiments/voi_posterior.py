@@ -27,6 +27,7 @@ import argparse
 import numpy as np
 
 from proactive.config import load_scenario
+from proactive.inference.fit import prior_means
 from proactive.inference.likelihood import loglik_batch
 from proactive.inference.policy import softmax_policy
 from proactive.planner import exploration as ex
@@ -78,7 +79,7 @@ def compare(steps: MultiSteps, data, res, rng: np.random.Generator, draws: int =
     pi_map, _, v_map = ex._improve(world.joint.kernel, world.joint.robot2_slots(pi2_hat),
                                    R, gamma, start, pi_exploit)
     nu0 = np.asarray(res.info["nu0"], dtype=float)
-    mu0 = np.full_like(mu, float(sc.inference.mu0))
+    mu0 = prior_means(sc.inference, len(mu))
     # proposals: the Laplace block with widths x inflate, or (wide) half of them from
     # N(mu_b, diag(nu0_b^2)), the prior's widths about the posterior mean; the same normal
     # draws either way, so voi's and the Laplace pictures are the same as without --wide
