@@ -90,19 +90,31 @@ def regret_table(name: str, doc: dict) -> str:
         de = np.array([s["final_decision_error"] for s in rows])
         plan_ms = np.mean([1000 * s["timings"]["planning"] / len(s["batches"]) for s in rows])
         ratio = f"{cum.mean() / p_cum:.2f}" if p_cum else "—"
+        exact = _goal_probabilities(rows)
+        low = "—" if exact is None else f"{exact.min():.2f} ({(exact < 0.6).mean():.3f})"
         exc = f"{100 * excess.mean() / oracle:+.2f}%" if excess is not None else "—"
         lines.append(f"| {name} | {arm} | {_fmt(cum)} | {ratio} | {exc} | "
                      f"{100 * b5.mean():.1f}% | {goals.mean(axis=0).min():.2f} | "
-                     f"{(goals < 0.6).mean():.3f} | {_fmt(ef)} | {_fmt(de)} | {plan_ms:.0f} |")
+                     f"{(goals < 0.6).mean():.3f} | {low} | {_fmt(ef)} | {_fmt(de)} | "
+                     f"{plan_ms:.0f} |")
     return "\n".join(lines)
+
+
+def _goal_probabilities(rows: list[dict]) -> np.ndarray | None:
+    """(trials, batches) exact expected goal reach of each batch's plans, or None where a
+    run predates ``goal_probability``."""
+    if any(b.get("goal_probability") is None for s in rows for b in s["batches"]):
+        return None
+    return np.array([[b["goal_probability"] for b in s["batches"]] for s in rows])
 
 
 REGRET_HEADER = (
     "| scenario | arm | cumulative regret (30 batches) | × passive | excess regret, % of the "
     "summed oracle value | regret at batch 5, % of oracle | lowest per-batch mean goal "
-    "reach | share of (trial, batch) below 60% goals | final error fraction | final "
-    "decision error | planning ms / batch |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|")
+    "reach | share of (trial, batch) below 60% goals | lowest exact goal probability of "
+    "any (trial, batch) (share below 0.6) | final error fraction | final decision error | "
+    "planning ms / batch |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 KEEP = {"error_fraction", "goals", "l1", "policy", "regret", "cumulative_regret",
         "decision_error"}

@@ -15,6 +15,11 @@ normalised discounted occupancy of joint states, and
 
 over scored states (a total-variation distance in [0, 1]): the part of the estimate that
 robot1's optimal behaviour depends on.
+
+The goal reach of a batch is exact too: the probability that robot1 stands on its goal at
+some step 0..T of a T-step trajectory before any collision (what a rollout's goal count
+estimates from a handful of trajectories), by T steps of the start distribution forward
+through the true model with the goal's joint states absorbing.
 """
 
 from __future__ import annotations
@@ -49,6 +54,8 @@ class TaskOracle:
     pi: np.ndarray
     value: float
     occupancy: np.ndarray
+    goal: np.ndarray
+    """(S,) bool: the joint states with robot1 on its goal."""
 
     def value_of(self, pi1: np.ndarray | SwitchingPolicy) -> float:
         """start . V^pi1: the exact discounted task value of robot1's policy pi1 (S, 5), or
@@ -60,6 +67,31 @@ class TaskOracle:
         V = switched_value(P, (pi1.first * self.R).sum(axis=1), V_after, pi1.trigger,
                            self.gamma)
         return float(self.start @ V)
+
+    def goal_reach(self, pi1: np.ndarray | SwitchingPolicy, length: int) -> float:
+        """P(robot1 stands on its goal at some step 0..length before any collision) from
+        the start distribution, under pi1 (S, 5) or a SwitchingPolicy of two, on the true
+        model: the expected share of a batch's trajectories of ``length`` steps that reach
+        the goal."""
+        switching = isinstance(pi1, SwitchingPolicy)
+        P_first = self.evaluator.transitions(pi1.first if switching else pi1).T.tocsr()
+        P_after = self.evaluator.transitions(pi1.after).T.tocsr() if switching else None
+        keep = ~self.goal
+        keep[-1] = False  # the collision sink
+        trig = np.asarray(pi1.trigger, dtype=float) if switching else None
+        first, after = self.start.astype(float), np.zeros_like(self.start, dtype=float)
+        reached = 0.0
+        for t in range(length + 1):
+            reached += first[self.goal].sum() + after[self.goal].sum()
+            if t == length:
+                break
+            first, after = first * keep, after * keep
+            if switching:
+                first, after = (P_first @ (first * (1.0 - trig)),
+                                P_first @ (first * trig) + P_after @ after)
+            else:
+                first = P_first @ first
+        return float(reached)
 
     def regret(self, pi1: np.ndarray) -> tuple[float, float]:
         """(value, regret) of pi1; regret = oracle value - value."""
@@ -102,8 +134,10 @@ def task_oracle(world, r1) -> TaskOracle:
     V, _, pi, _ = sparse_value_iteration(model, world.R, r1.gamma, tol=1e-10)
     evaluator = PolicyEvaluator(model)
     d = discounted_occupancy(evaluator.transitions(pi), start, r1.gamma)
+    n = world.joint.n
+    goal = np.append(np.arange(n * n) // n == r1.goal, False)
     return TaskOracle(model=model, evaluator=evaluator, R=world.R, gamma=r1.gamma,
-                      start=start, V=V, pi=pi, value=float(start @ V), occupancy=d)
+                      start=start, V=V, pi=pi, value=float(start @ V), occupancy=d, goal=goal)
 
 
 def decision_error(oracle: TaskOracle, pi2: np.ndarray, pi2_hat: np.ndarray,

@@ -186,14 +186,17 @@ def _starts(world: MultiWorld, count: int, rng) -> np.ndarray:
 
 
 def task_record(oracle: TaskOracle, world: MultiWorld, plans: list[tuple[np.ndarray, int]],
-                pi2_hat: np.ndarray) -> dict:
+                pi2_hat: np.ndarray, length: int) -> dict:
     """A batch's task metrics: ``value`` of the executed plans on the true model (their
-    mean over the batch's trajectories), ``oracle_value``, ``regret`` and the
-    ``decision_error`` of pi2_hat."""
+    mean over the batch's trajectories), ``oracle_value``, ``regret``, the
+    ``decision_error`` of pi2_hat and ``goal_probability``, the exact expected share of
+    the batch's trajectories of ``length`` steps that reach robot1's goal."""
     count = sum(c for _, c in plans)
     value = sum(c * oracle.value_of(pi) for pi, c in plans) / count
+    reach = sum(c * oracle.goal_reach(pi, length) for pi, c in plans) / count
     return {"value": value, "oracle_value": oracle.value, "regret": oracle.value - value,
-            "decision_error": decision_error(oracle, world.pi2, pi2_hat, world.scored)}
+            "decision_error": decision_error(oracle, world.pi2, pi2_hat, world.scored),
+            "goal_probability": reach}
 
 
 def _goal_reached(states: np.ndarray, collision_step: np.ndarray, goal: int) -> np.ndarray:
@@ -298,7 +301,7 @@ class MultiSteps:
                       if sc.loop.active and sc.loop.exploration == "bonus" else None)
         self.pi1 = design.get("exploit", plans[0][0])  # the exploit plan
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
-        task = task_record(self.oracle, world, plans, self.pi2_hat)
+        task = task_record(self.oracle, world, plans, self.pi2_hat, sc.loop.length)
         return batch_record(
             b, world, self.pi2_hat, res, data, self.states.shape[0], int(reached.sum()),
             int((roll.collision_step >= 0).sum()),
@@ -351,7 +354,8 @@ class JointBatchSteps(MultiSteps):
         self.pi1 = plans[0][0]
         self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
-        task = task_record(task_oracle(world, sc.robot1), world, plans, self.pi2_hat)
+        task = task_record(task_oracle(world, sc.robot1), world, plans, self.pi2_hat,
+                           sc.loop.length)
         return batch_record(1, world, self.pi2_hat, res, data, sc.loop.trajectories,
                             int(reached.sum()), int((roll.collision_step >= 0).sum()),
                             planner_iterations=design["planning"]["iterations"], bonus_max=0.0,

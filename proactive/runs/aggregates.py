@@ -22,7 +22,7 @@ def mean_ci(values) -> dict:
     return {"mean": m.tolist(), "ci": h.tolist(), "lo": (m - h).tolist(), "hi": (m + h).tolist()}
 
 
-REGRET_KEYS = ("regret", "value", "decision_error", "cumulative_regret")
+REGRET_KEYS = ("regret", "value", "decision_error", "cumulative_regret", "goal_probability")
 """Per-batch aggregates of two-robot sweeps only (None for one robot)."""
 
 
@@ -67,9 +67,11 @@ def aggregate(entries: list[dict], arms: Iterable[str] | None = None) -> dict:
     """Per arm (``arms``, default those of ``entries`` in order of appearance):
     "runs", "batch", per-batch mean / 95% CI (:func:`mean_ci`) of l1 and error_fraction,
     and for two robots (None otherwise) of goal_fraction, collision_fraction, regret,
-    value, decision_error and cumulative_regret (each run's running sum of regret);
+    value, decision_error, cumulative_regret (each run's running sum of regret) and
+    goal_probability (the exact expected goal reach of the batch's plans);
     "final": the last batch's mean / CI of each of those, goal_reach_rate and
-    collision_rate, cumulative_regret (of summary["cumulative_regret"]), and with a
+    collision_rate, cumulative_regret (of summary["cumulative_regret"]),
+    lowest_goal_probability (its least over every trial's batches), and with a
     "passive" arm excess_regret (mean / CI over trials of the arm's cumulative regret
     minus passive's on the same trial; 0 for passive) and excess_regret_fraction (its
     mean over the mean of passive's oracle value summed over the run's batches)."""
@@ -96,6 +98,10 @@ def aggregate(entries: list[dict], arms: Iterable[str] | None = None) -> dict:
         cum = [s.get("cumulative_regret") for s in rows]
         if regret and all(c is not None for c in cum):  # else the running sum's last batch
             final["cumulative_regret"] = mean_ci(cum)
+        probs = np.array([p for s in rows for p in _per_batch(s, "goal_probability")]
+                         if regret else [])
+        final["lowest_goal_probability"] = (  # None where a run predates the key
+            float(probs.min()) if probs.size and not np.isnan(probs).any() else None)
         ex, frac = _excess_regret(entries, arm) if regret else (None, None)
         final["excess_regret"], final["excess_regret_fraction"] = ex, frac
         agg["final"] = final

@@ -99,10 +99,14 @@ def write_run_plots(folder: Path, sc: Scenario, out: RunOutput) -> None:
                           ylabel="||pi2 - pi2_hat||_1", title="inference error per batch")
         if multi:
             per = sc.loop.trajectories
-            plots.plot_curves(p / "goals.png", x, {
+            curves = {
                 "goal reached": np.array([b["goal_reached"] / per for b in out.batches]),
-                "collision": np.array([b["collisions"] / per for b in out.batches])},
-                ylabel="fraction of trajectories", ylim=(0, 1.05), title="robot1's task")
+                "collision": np.array([b["collisions"] / per for b in out.batches])}
+            if all(b.get("goal_probability") is not None for b in out.batches):
+                curves["goal probability (exact)"] = np.array(
+                    [b["goal_probability"] for b in out.batches])
+            plots.plot_curves(p / "goals.png", x, curves, ylabel="fraction of trajectories",
+                              ylim=(0, 1.05), title="robot1's task")
             if all(b.get("regret") is not None and b.get("value") is not None
                    and b.get("oracle_value") is not None for b in out.batches):
                 regret = np.array([b["regret"] for b in out.batches], dtype=float)

@@ -45,6 +45,8 @@ def write_sweep_plots(folder: str | os.PathLike, sc: Scenario, doc: dict) -> Non
     if multi:
         series = {f"{a} goal reached": band(a, "goal_fraction") for a in arms}
         series |= {f"{a} collision": band(a, "collision_fraction") for a in arms}
+        series |= {f"{a} goal probability (exact)": band(a, "goal_probability") for a in arms
+                   if aggregates[a].get("goal_probability") is not None}
         plots.plot_curves(p / "goals.png", x, series, ylabel="fraction of the batch's "
                           "trajectories", ylim=(0, 1.05), title=f"{sc.name}: robot1's task")
         regret = [a for a in arms if aggregates[a].get("regret") is not None]

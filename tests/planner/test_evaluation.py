@@ -161,3 +161,52 @@ def test_a_switching_plan_is_valued_exactly_and_rolls_out_as_it_is_valued(world_
     moving = np.arange(T)[None] < np.where(roll.collision_step < 0, T, roll.collision_step)[:, None]
     assert (roll.actions1[moving] == want[moving]).all()
     assert switched[:, -1].mean() > 0.2 and (~switched[:, -1]).mean() > 0.01
+
+
+def _rollout_goal_share(sc, w, pi1, rng, T: int, D: int = 40_000):
+    """(mean, standard error) of the share of D rollouts of T steps that reach robot1's
+    goal before any collision (planner.multi's count)."""
+    from proactive.planner.multi import _goal_reached
+
+    starts = np.stack(w.joint.split(rng.choice(len(w.starts), D, p=w.starts)), axis=1)
+    roll = joint_rollout(w.joint, pi1, w.pi2, starts, T, rng)
+    r = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal).astype(float)
+    return r.mean(), r.std() / np.sqrt(D)
+
+
+def test_goal_reach_is_the_exact_share_of_rollouts_that_reach_the_goal(world_and_oracle):
+    from proactive.planner.exploration import look_states
+    from proactive.sim.rollout import SwitchingPolicy
+
+    sc, w, oracle = world_and_oracle
+    rng = np.random.default_rng(7)
+    T = 2 * sc.loop.length
+    pi_random = _random_policy(rng, w.joint.S)
+    first = np.eye(5)[rng.integers(0, 5, w.joint.S)]
+    plan = SwitchingPolicy(first, oracle.pi, look_states(w))
+    reach = {name: oracle.goal_reach(pi, T) for name, pi in
+             (("oracle", oracle.pi), ("random", pi_random), ("switching", plan))}
+    for name, pi in (("oracle", oracle.pi), ("random", pi_random), ("switching", plan)):
+        mean, se = _rollout_goal_share(sc, w, pi, rng, T)
+        assert reach[name] == pytest.approx(mean, abs=4 * se + 1e-12), name
+    # the cases differ by far more than the check's resolution, and the switch matters
+    assert reach["oracle"] > reach["switching"] + 0.3 > reach["random"] + 0.6
+    assert reach["switching"] > oracle.goal_reach(first, T) + 0.3
+    # monotone in the length; a start on the goal reaches it at step 0
+    at_start = oracle.goal_reach(oracle.pi, 0)
+    assert at_start == pytest.approx(oracle.start[oracle.goal].sum())
+    assert at_start < oracle.goal_reach(oracle.pi, T)
+    assert oracle.goal_reach(oracle.pi, T) <= oracle.goal_reach(oracle.pi, T + 5) <= 1.0
+
+
+def test_every_batch_records_its_exact_goal_probability():
+    sc = scenario(floor=SLIPPY, loop={"active": False})
+    out = run_multi(sc)
+    w = multi_world(sc)
+    oracle = task_oracle(w, sc.robot1)
+    for b in out.batches:
+        assert 0.0 <= b["goal_probability"] <= 1.0
+    # passive robot1 follows its plan against pi2_hat: recompute the first batch's
+    pi1, _, _ = plan(w, np.full_like(w.pi2, 0.2), sc.robot1)
+    assert out.batches[0]["goal_probability"] == pytest.approx(
+        oracle.goal_reach(pi1, sc.loop.length))

@@ -350,9 +350,13 @@ def test_multi_arm_sweep_regret_aggregates_and_plots(tmp_path):
         agg = aggs[arm]
         rows = [e["summary"] for e in d["entries"] if e["arm"] == arm]
         assert agg["runs"] == 3
-        for key in ("regret", "value", "decision_error", "cumulative_regret"):
+        for key in ("regret", "value", "decision_error", "cumulative_regret",
+                    "goal_probability"):
             assert len(agg[key]["mean"]) == len(agg[key]["ci"]) == 3, key
             assert agg["final"][key]["mean"] == pytest.approx(agg[key]["mean"][-1]), key
+        probs = np.array([[b["goal_probability"] for b in s["batches"]] for s in rows])
+        assert agg["goal_probability"]["mean"] == pytest.approx(probs.mean(axis=0).tolist())
+        assert agg["final"]["lowest_goal_probability"] == probs.min()
         regret = np.array([[b["regret"] for b in s["batches"]] for s in rows])
         assert np.all(regret >= -1e-9)
         assert agg["regret"]["mean"] == pytest.approx(regret.mean(axis=0).tolist())
