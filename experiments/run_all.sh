@@ -194,6 +194,21 @@ regret)
   for s in corridor-bay aisle-bay corridor-parked; do
     sweep regret-collision100-$s scenarios/$s.toml --trials 50 --arms voi \
       --set inference.collision_penalty=100
-  done ;;
+  done
+  # the twelfth session: every file's default with its exact goal probability, and the
+  # slippery pair's trade-off between the regret and the goal targets
+  .venv/bin/python experiments/oracle_goals.py > "$OUT/../oracle-goals.md"
+  for s in corridor-bay aisle-bay fire-doors corridor-bay-slip corridor-parked \
+           corridor-parked-slip ch4-multi ch4-stuck; do
+    sweep regret-goals-$s scenarios/$s.toml --trials 50 --arms passive,voi
+  done
+  for s in corridor-bay-slip corridor-parked-slip; do
+    for x in 0.6 0.8; do
+      sweep regret-share$x-$s scenarios/$s.toml --trials 50 --arms voi --set loop.exploit_share=$x
+    done
+    sweep regret-replan-collision100-$s scenarios/$s.toml --trials 50 --arms voi --set loop.replan=probe
+  done
+  .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml --set loop.replan=probe \
+    > "$OUT/../looks-replan-corridor-bay-slip.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
