@@ -71,7 +71,8 @@ def aggregate(entries: list[dict], arms: Iterable[str] | None = None) -> dict:
     goal_probability (the exact expected goal reach of the batch's plans);
     "final": the last batch's mean / CI of each of those, goal_reach_rate and
     collision_rate, cumulative_regret (of summary["cumulative_regret"]),
-    lowest_goal_probability (its least over every trial's batches), and with a
+    lowest_goal_probability (its least over every trial's batches; goal_probability and it
+    are None where a run predates the key), and with a
     "passive" arm excess_regret (mean / CI over trials of the arm's cumulative regret
     minus passive's on the same trial; 0 for passive) and excess_regret_fraction (its
     mean over the mean of passive's oracle value summed over the run's batches)."""
@@ -87,9 +88,12 @@ def aggregate(entries: list[dict], arms: Iterable[str] | None = None) -> dict:
         agg: dict[str, Any] = {"runs": len(rows),
                                "batch": [b["batch"] for b in rows[0]["batches"]]}
         keys = ("l1", "error_fraction", "goal_fraction", "collision_fraction", *REGRET_KEYS)
+        exact = regret and all(b.get("goal_probability") is not None  # None: a run that
+                               for s in rows for b in s["batches"])  # predates the key
         for key in keys:
             on = regret if key in REGRET_KEYS else (
                 multi or key not in ("goal_fraction", "collision_fraction"))
+            on = on and (key != "goal_probability" or exact)
             agg[key] = mean_ci([_per_batch(s, key) for s in rows]) if on else None
         final = {key: (None if agg[key] is None else
                        mean_ci([_per_batch(s, key)[-1] for s in rows])) for key in keys}
@@ -98,10 +102,8 @@ def aggregate(entries: list[dict], arms: Iterable[str] | None = None) -> dict:
         cum = [s.get("cumulative_regret") for s in rows]
         if regret and all(c is not None for c in cum):  # else the running sum's last batch
             final["cumulative_regret"] = mean_ci(cum)
-        probs = np.array([p for s in rows for p in _per_batch(s, "goal_probability")]
-                         if regret else [])
-        final["lowest_goal_probability"] = (  # None where a run predates the key
-            float(probs.min()) if probs.size and not np.isnan(probs).any() else None)
+        final["lowest_goal_probability"] = (float(min(
+            p for s in rows for p in _per_batch(s, "goal_probability"))) if exact else None)
         ex, frac = _excess_regret(entries, arm) if regret else (None, None)
         final["excess_regret"], final["excess_regret_fraction"] = ex, frac
         agg["final"] = final

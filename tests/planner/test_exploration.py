@@ -428,7 +428,14 @@ def _first_batch(name: str, seed: int, replan: str) -> tuple[dict, object]:
     chosen = steps.plan(1)
     roll = steps.roll(1, chosen)
     data = steps.data([roll])
-    return steps.record(1, chosen, roll, data, steps.fit(1, data, None)), roll
+    rec = steps.record(1, chosen, roll, data, steps.fit(1, data, None))
+    # the batch's exact goal probability is its executed plans' own, weighed by trajectories
+    plans = chosen[1].get("executed", chosen[0])
+    reach = [steps.oracle.goal_reach(p, steps.sc.loop.length) for p, _ in plans]
+    counts = [c for _, c in plans]
+    assert sum(counts) == roll.states.shape[0]
+    assert rec["goal_probability"] == pytest.approx(np.dot(counts, reach) / sum(counts))
+    return rec, roll
 
 
 def test_replanning_after_each_probe_stops_probing_where_robot2_ignores_robot1():

@@ -389,6 +389,16 @@ def test_multi_arm_sweep_regret_aggregates_and_plots(tmp_path):
     assert list(no_passive) == ["active", "bonus-thesis"]
     assert no_passive["active"]["final"]["excess_regret"] is None
     assert batches_to_reach(no_passive) is None
+    # a trial file from before goal_probability leaves its arm without the exact measure
+    import copy
+
+    old = copy.deepcopy(d["entries"])
+    first = next(e for e in old if e["arm"] == "active")
+    del first["summary"]["batches"][1]["goal_probability"]
+    mixed = aggregate(old)
+    assert mixed["active"]["goal_probability"] is None
+    assert mixed["active"]["final"]["lowest_goal_probability"] is None
+    assert mixed["passive"]["goal_probability"] == aggs["passive"]["goal_probability"]
     for f in ("regret.png", "cumulative_regret.png", "decision_error.png", "goals.png",
               "l1.png", "error_fraction.png", "omega.png", "policy.png",
               *(f"error_map_{a}.png" for a in MULTI_ARMS)):
