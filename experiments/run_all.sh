@@ -202,6 +202,9 @@ regret)
            corridor-parked-slip ch4-multi ch4-stuck; do
     sweep regret-goals-$s scenarios/$s.toml --trials 50 --arms passive,voi
   done
+  for s in corridor-bay aisle-bay corridor-bay-slip corridor-parked corridor-parked-slip; do
+    sweep regret-goals-seed1-$s scenarios/$s.toml --trials 50 --arms voi --set seed=1
+  done
   for s in corridor-bay-slip corridor-parked-slip; do
     for x in 0.6 0.8; do
       sweep regret-share$x-$s scenarios/$s.toml --trials 50 --arms voi --set loop.exploit_share=$x
