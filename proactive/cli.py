@@ -110,13 +110,22 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _lowest(summary: dict) -> str:
+    """The run's least per-batch goal_probability as a suffix for its goal reach ("" for
+    a run without it)."""
+    probs = [b.get("goal_probability") for b in summary["batches"]]
+    if not probs or any(p is None for p in probs):
+        return ""
+    return f" (least exact chance in a batch {min(probs):.3f})"
+
+
 def _print_table(summary: dict, folder: Path) -> None:
     rows = [("scenario", summary["scenario"]), ("seed", summary["seed"]),
             ("estimator", f"{summary['estimator']} + {summary['likelihood']}"),
             ("final L1", f"{summary['final_l1']:.4f}"),
             ("error fraction", f"{summary['final_error_fraction']:.4f}"),
             ("iterations", summary["iterations"]),
-            *([("goal reach", f"{summary['goal_reach_rate']:.3f}"),
+            *([("goal reach", f"{summary['goal_reach_rate']:.3f}" + _lowest(summary)),
                ("cum. regret", f"{summary['cumulative_regret']:.3f} (oracle value "
                 f"{summary['batches'][0]['oracle_value']:.3f} per batch)")]
               if summary.get("cumulative_regret") is not None else []),
@@ -204,6 +213,8 @@ def _sweep(args, sc: Scenario) -> Path:
             if fin["goal_reach_rate"] is not None:
                 g = fin["goal_reach_rate"]
                 line += f"   goal reach {g['mean']:.3f} ± {g['ci']:.3f}"
+                if fin.get("lowest_goal_probability") is not None:
+                    line += f" (least exact chance {fin['lowest_goal_probability']:.3f})"
             if fin.get("cumulative_regret") is not None:
                 r = fin["cumulative_regret"]
                 line += f"   cumulative regret {r['mean']:.4g} ± {r['ci']:.3g}"

@@ -236,3 +236,16 @@ def test_schema_prints_or_writes_the_scenario_schema(tmp_path):
     assert json.loads((tmp_path / "s.json").read_text()) == scenario_schema()
     r = proactive("schema", "--out", tmp_path / "no" / "s.json")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "cannot write" in r.stderr
+
+
+def test_a_two_robot_run_prints_its_regret_and_least_exact_goal_chance(tmp_path):
+    out = tmp_path / "cb"
+    r = proactive("run", ROOT / "scenarios" / "corridor-bay.toml", "--out", out,
+                  "--set", "loop.batches=2")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    low = min(b["goal_probability"] for b in s["batches"])
+    assert 0.0 <= low <= 1.0
+    assert f"goal reach       {s['goal_reach_rate']:.3f} (least exact chance in a batch " \
+           f"{low:.3f})" in r.stdout
+    assert f"cum. regret      {s['cumulative_regret']:.3f}" in r.stdout

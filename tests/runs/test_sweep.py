@@ -458,6 +458,9 @@ def test_cli_arms(tmp_path, capsys):
         assert "cumulative regret" in ln and ln.count("±") == 3
     assert "of oracle vs passive" in lines["active"]
     d = json.loads((out / "sweep.json").read_text())
+    for arm, ln in lines.items():
+        low = d["aggregates"][arm]["final"]["lowest_goal_probability"]
+        assert f"(least exact chance {low:.3f})" in ln
     assert d["arms"] == ["passive", "active", "bonus-thesis"] and len(d["entries"]) == 6
     rc = cli.main(["sweep", str(f), "--trials", "2", "--out", str(out), "--arms",
                    "bonus-thesis"])
