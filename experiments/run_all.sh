@@ -212,6 +212,10 @@ regret)
     sweep regret-replan-collision100-$s scenarios/$s.toml --trials 50 --arms voi --set loop.replan=probe
   done
   .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml --set loop.replan=probe \
-    > "$OUT/../looks-replan-corridor-bay-slip.md" ;;
+    > "$OUT/../looks-replan-corridor-bay-slip.md"
+  sed 's/^exploit_share = 0.0/exploit_share = 0.0\nreplan = "probe"/' \
+    scenarios/corridor-bay-slip.toml > "$OUT/../corridor-bay-slip-probe.toml"
+  .venv/bin/python experiments/voi_posterior.py --scenario "$OUT/../corridor-bay-slip-probe.toml" \
+    --seeds 3685993406 4183152444 3907629306 --at 1 2 --wide > "$OUT/../voi-posterior-replan.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
