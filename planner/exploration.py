@@ -40,7 +40,9 @@ them on the exploit plan; _sized_lookahead), and with ``give_up`` a probe follow
 only until its look (a step next to robot2), then the exploit plan (a SwitchingPolicy);
 a ``"glance"`` (the default) takes the exploit plan's step at the look already, so robot1
 sees robot2's reaction without betting on it (a probe that steps towards robot2 collides
-where robot2 stays).
+where robot2 stays).  The batch's value counts what such a probe does; the picks after
+the simulated data, and max_i in EVSI, are over the whole candidate plans, since those
+(not a look) are what robot1 may follow in the batches after it.
 With ``loop.replan = "probe"`` the loop (planner.multi.MultiSteps) runs an exploring
 batch's probes one trajectory at a time; after each it refits robot2's policy on all it
 has seen and calls voi_plan again for the trajectories left, so a look that shows robot2
@@ -292,8 +294,10 @@ class VOIChoice:
     scores: list[float]
     seconds: float
     details: dict = field(default_factory=dict)
-    """U (K, J): candidate j's value under hypothesis k; picks (J, K): the candidate
-    robot1 picks after simulating batch j under hypothesis k; evsi (J,)."""
+    """U (K, J): candidate j's value under hypothesis k; T (K, J): the value of the whole
+    plan behind candidate j (U itself for plan probes; for a look or a glance the
+    hypothesis's plan it looks by), what robot1 may follow once it knows; picks (J, K): the
+    candidate robot1 picks after simulating batch j under hypothesis k; evsi (J,)."""
 
 
 def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
@@ -340,13 +344,14 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
                      batches_left: int, evpi: float, rng: np.random.Generator,
                      t0: float, weights: np.ndarray | None = None,
                      most: int | None = None, simulations: int = SIMULATIONS,
-                     share: float = 1.0) -> VOIChoice:
+                     share: float = 1.0, T: np.ndarray | None = None) -> VOIChoice:
     """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
     probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
     common random numbers -- per hypothesis ``simulations`` simulated exploit batches and as
     many probe batches per candidate, option (j, m) observing a probe batch's first m
     trajectories and its exploit batch's last D - m; sizes above ``most`` are left out."""
     D = trajectories
+    T = U if T is None else T
     sizes = [m for m in probe_sizes(D) if most is None or m <= most]
     reps = range(simulations)
     exploit_ll = [[_per_trajectory_loglik(logq, _simulate(world, dest, cands[0], q2, D, length,
@@ -358,7 +363,7 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
         for k, per_k in enumerate(lls):
             for ll in per_k:
                 w = np.exp(ll - ll.max()) if weights is None else np.exp(ll - ll.max()) * weights
-                picked.append(U[k, int(np.argmax((w / w.sum()) @ U))])
+                picked.append(T[k, int(np.argmax((w / w.sum()) @ T))])
         if weights is None:
             evsi = float(np.mean(picked)) - base
             value = (m * U[:, j] + (D - m) * U[:, 0]).mean() / D
@@ -383,7 +388,8 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
     plans = [(cands[0], D)] if j == 0 else [(cands[0], D - m), (cands[j], m)]
     plans = [(pi, c) for pi, c in plans if c > 0]
     return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0,
-                     {"U": U, "options": options, "evsi": np.array(evsis), "probes": m})
+                     {"U": U, "T": T, "options": options, "evsi": np.array(evsis),
+                      "probes": m})
 
 
 def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa: float,
@@ -453,25 +459,29 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     # candidates: the exploit plan and every hypothesis's plan that gains over pi_map
     cands = [pi_exploit] + [p for p, g in zip(best_plans, gains, strict=True) if g > tol]
     if give_up:
+        task = cands  # what robot1 may follow in later batches: the whole plans
         trigger = look_states(world)
         if give_up == "glance":  # the look state's own step is the exploit plan's
             cands = cands[:1] + [np.where(trigger[:, None], pi_exploit, p) for p in cands[1:]]
         cands = [pi_exploit] + [SwitchingPolicy(p, pi_exploit, trigger) for p in cands[1:]]
-        U = []
+        U, T = [], []
         for q2 in q2s:
             V0 = _value(jk, q2, pi_exploit, R, gamma)
             U.append([float(start @ V0)] + [float(start @ _switched(jk, q2, p, V0, R, gamma))
                                             for p in cands[1:]])
-        U = np.array(U)  # (K, J)
+            T.append([U[-1][0]] + [float(start @ _value(jk, q2, p, R, gamma)) for p in task[1:]])
+        U, T = np.array(U), np.array(T)  # (K, J)
     else:
         U = np.array([[float(start @ _value(jk, q2, p, R, gamma)) for p in cands]
                       for q2 in q2s])  # (K, J)
-    base = U.mean(axis=0).max() if weights is None else (weights @ U).max()
+        T = U
+    base = T.mean(axis=0).max() if weights is None else (weights @ T).max()
     dest = world.joint.destinations
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":
         return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
-                                batches_left, evpi, rng, t0, weights, most, simulations, share)
+                                batches_left, evpi, rng, t0, weights, most, simulations, share,
+                                T)
     m = min(trajectories if probes <= 0 else probes, most)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
@@ -485,8 +495,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
             ll = logq[:, s, c2].sum(axis=1)  # (K,) log-likelihood under every hypothesis
             w = np.exp(ll - ll.max()) if weights is None else np.exp(ll - ll.max()) * weights
             w /= w.sum()
-            chose.append(int(np.argmax(w @ U)))
-            picked.append(U[k, chose[-1]])
+            chose.append(int(np.argmax(w @ T)))
+            picked.append(T[k, chose[-1]])
         if weights is None:
             evsi = float(np.mean(picked)) - base
             value = (m * U[:, j] + (trajectories - m) * U[:, 0]).mean() / trajectories if j \
@@ -501,4 +511,4 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     plans = exploit if j == 0 else [(pi_exploit, trajectories - m), (cands[j], m)]
     plans = [(pi, c) for pi, c in plans if c > 0]
     return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0,
-                     {"U": U, "picks": np.array(picks), "evsi": np.array(evsis)})
+                     {"U": U, "T": T, "picks": np.array(picks), "evsi": np.array(evsis)})
