@@ -207,15 +207,21 @@ regret)
   done
   for s in corridor-bay-slip corridor-parked-slip; do
     for x in 0.6 0.8; do
-      sweep regret-share$x-$s scenarios/$s.toml --trials 50 --arms voi --set loop.exploit_share=$x
+      sweep regret-share$x-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+        --set loop.replan=batch --set loop.exploit_share=$x
     done
-    sweep regret-replan-collision100-$s scenarios/$s.toml --trials 50 --arms voi --set loop.replan=probe
+    sweep regret-batch-$s scenarios/$s.toml --trials 50 --arms passive,voi --set loop.replan=batch
   done
-  .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml --set loop.replan=probe \
+  .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml \
     > "$OUT/../looks-replan-corridor-bay-slip.md"
-  sed 's/^exploit_share = 0.0/exploit_share = 0.0\nreplan = "probe"/' \
-    scenarios/corridor-bay-slip.toml > "$OUT/../corridor-bay-slip-probe.toml"
-  .venv/bin/python experiments/voi_posterior.py --scenario "$OUT/../corridor-bay-slip-probe.toml" \
-    --seeds 3685993406 4183152444 3907629306 --at 1 2 --wide > "$OUT/../voi-posterior-replan.md" ;;
+  .venv/bin/python experiments/voi_posterior.py --scenario scenarios/corridor-bay-slip.toml \
+    --seeds 3685993406 4183152444 3907629306 --at 1 2 --wide > "$OUT/../voi-posterior-replan.md"
+  # the thirteenth session (the fixed lookahead; the pair's files now replan = "probe"):
+  # the sweeps above give every table row after the fix, these the trapped looks and one
+  # decision of voi's
+  .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml \
+    --set loop.exploit_share=0.8 --set loop.replan=batch > "$OUT/../looks-share0.8-corridor-bay-slip.md"
+  .venv/bin/python experiments/voi_choice.py scenarios/corridor-bay-slip.toml --trial 2 --after 1 \
+    --set loop.exploit_share=0.8 --set loop.replan=batch > "$OUT/../voi-choice-trial2.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
