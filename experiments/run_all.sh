@@ -222,6 +222,9 @@ regret)
   .venv/bin/python experiments/looks.py scenarios/corridor-bay-slip.toml \
     --set loop.exploit_share=0.8 --set loop.replan=batch > "$OUT/../looks-share0.8-corridor-bay-slip.md"
   .venv/bin/python experiments/voi_choice.py scenarios/corridor-bay-slip.toml --trial 2 --after 1 \
-    --set loop.exploit_share=0.8 --set loop.replan=batch > "$OUT/../voi-choice-trial2.md" ;;
+    --set loop.exploit_share=0.8 --set loop.replan=batch > "$OUT/../voi-choice-trial2.md"
+  for s in corridor-bay-slip corridor-parked-slip; do
+    sweep regret-probe-seed1-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=1
+  done ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
