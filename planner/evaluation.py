@@ -73,25 +73,11 @@ class TaskOracle:
         the start distribution, under pi1 (S, 5) or a SwitchingPolicy of two, on the true
         model: the expected share of a batch's trajectories of ``length`` steps that reach
         the goal."""
-        switching = isinstance(pi1, SwitchingPolicy)
-        P_first = self.evaluator.transitions(pi1.first if switching else pi1).T.tocsr()
-        P_after = self.evaluator.transitions(pi1.after).T.tocsr() if switching else None
-        keep = ~self.goal
-        keep[-1] = False  # the collision sink
-        trig = np.asarray(pi1.trigger, dtype=float) if switching else None
-        first, after = self.start.astype(float), np.zeros_like(self.start, dtype=float)
-        reached = 0.0
-        for t in range(length + 1):
-            reached += first[self.goal].sum() + after[self.goal].sum()
-            if t == length:
-                break
-            first, after = first * keep, after * keep
-            if switching:
-                first, after = (P_first @ (first * (1.0 - trig)),
-                                P_first @ (first * trig) + P_after @ after)
-            else:
-                first = P_first @ first
-        return float(reached)
+        if not isinstance(pi1, SwitchingPolicy):
+            return reach_within(self.evaluator.transitions(pi1), self.start, self.goal, length)
+        P_first = self.evaluator.transitions(pi1.first).copy()  # the evaluator reuses it
+        return reach_within(P_first, self.start, self.goal, length,
+                            self.evaluator.transitions(pi1.after), pi1.trigger)
 
     def regret(self, pi1: np.ndarray) -> tuple[float, float]:
         """(value, regret) of pi1; regret = oracle value - value."""
@@ -107,6 +93,31 @@ class TaskOracle:
         Q = self.R + self.gamma * self.model.expect(self.V)
         advantage = Q.max(axis=1) - (Q * pi1).sum(axis=1)
         return d * advantage / (1.0 - self.gamma), d
+
+
+def reach_within(P_first, start: np.ndarray, goal: np.ndarray, length: int,
+                 P_after=None, trigger: np.ndarray | None = None) -> float:
+    """P(the goal at some step 0..length before the collision sink, the last state) from
+    ``start`` (S,) through a policy's transitions P_first (S, S); with P_after and trigger
+    (S,) bool, a switching policy: P_first until the first step taken from a trigger
+    state, P_after from the next state on.  goal (S,) bool; its states absorb."""
+    Pf = P_first.T.tocsr()
+    Pa = P_after.T.tocsr() if P_after is not None else None
+    keep = ~np.asarray(goal, dtype=bool)
+    keep[-1] = False  # the collision sink
+    trig = np.asarray(trigger, dtype=float) if Pa is not None else None
+    first, after = np.asarray(start, dtype=float), np.zeros(len(start))
+    reached = 0.0
+    for t in range(length + 1):
+        reached += first[goal].sum() + after[goal].sum()
+        if t == length:
+            break
+        first, after = first * keep, after * keep
+        if Pa is not None:
+            first, after = Pf @ (first * (1.0 - trig)), Pf @ (first * trig) + Pa @ after
+        else:
+            first = Pf @ first
+    return float(reached)
 
 
 def discounted_occupancy(P_pi, start: np.ndarray, gamma: float,
@@ -134,10 +145,9 @@ def task_oracle(world, r1) -> TaskOracle:
     V, _, pi, _ = sparse_value_iteration(model, world.R, r1.gamma, tol=1e-10)
     evaluator = PolicyEvaluator(model)
     d = discounted_occupancy(evaluator.transitions(pi), start, r1.gamma)
-    n = world.joint.n
-    goal = np.append(np.arange(n * n) // n == r1.goal, False)
     return TaskOracle(model=model, evaluator=evaluator, R=world.R, gamma=r1.gamma,
-                      start=start, V=V, pi=pi, value=float(start @ V), occupancy=d, goal=goal)
+                      start=start, V=V, pi=pi, value=float(start @ V), occupancy=d,
+                      goal=world.goal_states)
 
 
 def decision_error(oracle: TaskOracle, pi2: np.ndarray, pi2_hat: np.ndarray,

@@ -68,6 +68,7 @@ from scipy.special import expit
 
 from proactive.inference.policy import greedy_policy, softmax_policy
 from proactive.planner.em import switched_value
+from proactive.planner.evaluation import reach_within
 from proactive.sim.joint import JointKernel
 from proactive.sim.rollout import SwitchingPolicy, sample_categorical
 
@@ -241,6 +242,17 @@ def _switched(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy, V_after: n
                           plan.trigger, gamma)
 
 
+def goal_reach_under(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray | SwitchingPolicy,
+                     start: np.ndarray, goal: np.ndarray, length: int) -> float:
+    """P(robot1 reaches its goal within ``length`` steps before any collision) under pi1
+    (S, 5) or a SwitchingPolicy of two when robot2 moves by q2
+    (planner.evaluation.reach_within); goal (S,) bool."""
+    if not isinstance(pi1, SwitchingPolicy):
+        return reach_within(jk.matrix(q2, pi1), start, goal, length)
+    return reach_within(jk.matrix(q2, pi1.first), start, goal, length,
+                        jk.matrix(q2, pi1.after), pi1.trigger)
+
+
 def _simulate(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
               trajectories: int, length: int, rng: np.random.Generator
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -297,7 +309,9 @@ class VOIChoice:
     """U (K, J): candidate j's value under hypothesis k; T (K, J): the value of the whole
     plan behind candidate j (U itself for plan probes; for a look or a glance the
     hypothesis's plan it looks by), what robot1 may follow once it knows; picks (J, K): the
-    candidate robot1 picks after simulating batch j under hypothesis k; evsi (J,)."""
+    candidate robot1 picks after simulating batch j under hypothesis k; evsi (J,); with
+    a goal floor, goal (J,): candidate j's goal reach averaged over the hypotheses, and
+    goal_ran: the expected goals of the batch's trajectories already run."""
 
 
 def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
@@ -344,12 +358,14 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
                      batches_left: int, evpi: float, rng: np.random.Generator,
                      t0: float, weights: np.ndarray | None = None,
                      most: int | None = None, simulations: int = SIMULATIONS,
-                     share: float = 1.0, T: np.ndarray | None = None) -> VOIChoice:
+                     share: float = 1.0, T: np.ndarray | None = None,
+                     allowed=None) -> VOIChoice:
     """The lookahead of ``probes = "auto"``: over every candidate j and every number m of
     probe trajectories (probe_sizes), the batch's value plus B_left x EVSI(j, m), with
     common random numbers -- per hypothesis ``simulations`` simulated exploit batches and as
     many probe batches per candidate, option (j, m) observing a probe batch's first m
-    trajectories and its exploit batch's last D - m; sizes above ``most`` are left out."""
+    trajectories and its exploit batch's last D - m; sizes above ``most`` are left out, and
+    so are the options (j, m) for which ``allowed(j, m)`` is false (the goal floor)."""
     D = trajectories
     T = U if T is None else T
     sizes = [m for m in probe_sizes(D) if most is None or m <= most]
@@ -379,6 +395,8 @@ def _sized_lookahead(world, dest: np.ndarray, logq: np.ndarray, q2s: list, cands
                                                             length, rng), D) for _ in reps]
                     for q2 in q2s]
         for m in sizes:
+            if allowed is not None and not allowed(j, m):
+                continue
             options.append((j, m))
             score([[p[:, :m].sum(axis=1) + e[:, m:].sum(axis=1)
                     for p, e in zip(pk, ek, strict=True)]
@@ -398,7 +416,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
              give_up: bool | str = False, react: float = 1.0,
              prior: tuple[float, float] = (0.0, 1.0), most: int | None = None,
              exploit_value: np.ndarray | None = None,
-             simulations: int = SIMULATIONS, batch: int | None = None) -> VOIChoice:
+             simulations: int = SIMULATIONS, batch: int | None = None,
+             goal_floor: float = 0.0, ran: list | tuple = ()) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -415,6 +434,13 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     batch: the whole batch's trajectories when ``trajectories`` is what is left of it
     (loop.replan = "probe"): the lookahead weighs the trajectories' value as their share of
     a batch, as it weighs the information in batches;
+    goal_floor > 0: a chance constraint on robot1's task -- an option may probe only if
+    the batch's expected share of trajectories that reach robot1's goal within ``length``
+    steps stays at goal_floor or above, by robot1's belief now: each of the batch's
+    trajectories, those already run (``ran``, [(plan, trajectories)], with loop.replan =
+    "probe") and those left, at its plan's goal reach averaged over the hypotheses
+    (goal_reach_under; a plan's chance, as the batch's goal_probability is, not whether
+    it happened to reach the goal);
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -476,12 +502,30 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
                       for q2 in q2s])  # (K, J)
         T = U
     base = T.mean(axis=0).max() if weights is None else (weights @ T).max()
+    allowed = None
+    if goal_floor > 0:
+        goal = world.goal_states
+
+        def reach(p) -> float:  # the mean over hypotheses
+            g = np.array([goal_reach_under(jk, q2, p, start, goal, length) for q2 in q2s])
+            return float(g.mean() if weights is None else weights @ g)
+
+        G = [reach(p) for p in cands]
+        done = sum(c * reach(p) for p, c in ran)
+        total = trajectories + sum(c for _, c in ran)
+
+        def allowed(j: int, m: int) -> bool:
+            expected = done + m * G[j] + (trajectories - m) * G[0]
+            return expected / total >= goal_floor - 1e-12
     dest = world.joint.destinations
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":
-        return _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories, length,
-                                batches_left, evpi, rng, t0, weights, most, simulations, share,
-                                T)
+        choice = _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories,
+                                  length, batches_left, evpi, rng, t0, weights, most,
+                                  simulations, share, T, allowed)
+        if goal_floor > 0:
+            choice.details.update(goal=np.array(G), goal_ran=done)
+        return choice
     m = min(trajectories if probes <= 0 else probes, most)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
@@ -504,11 +548,14 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         else:
             evsi = float(weights @ picked) - base
             value = weights @ (m * U[:, j] + (trajectories - m) * U[:, 0]) / trajectories
-        scores.append(float(value) * share + batches_left * evsi)
+        ok = j == 0 or allowed is None or allowed(j, m)
+        scores.append(float(value) * share + batches_left * evsi if ok else -np.inf)
         picks.append(chose)
         evsis.append(evsi)
     j = int(np.argmax(scores))
     plans = exploit if j == 0 else [(pi_exploit, trajectories - m), (cands[j], m)]
     plans = [(pi, c) for pi, c in plans if c > 0]
-    return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0,
-                     {"U": U, "T": T, "picks": np.array(picks), "evsi": np.array(evsis)})
+    details = {"U": U, "T": T, "picks": np.array(picks), "evsi": np.array(evsis)}
+    if goal_floor > 0:
+        details.update(goal=np.array(G), goal_ran=done)
+    return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0, details)

@@ -91,13 +91,14 @@ def prior_result(world: MultiWorld, inf) -> FitResult:
 
 def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResult | None,
                 bonus: np.ndarray | None, rng: np.random.Generator,
-                trajectories: int | None = None, most: int | None = None
-                ) -> tuple[list[tuple[np.ndarray, int]], dict]:
+                trajectories: int | None = None, most: int | None = None,
+                ran: list | tuple = ()) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
     design recorded.  ``trajectories`` (default loop.trajectories) and ``most`` (voi: at
     most this many probe; default loop.exploit_share's cap) plan what is left of a batch,
-    its value weighed as a share of the whole batch.
+    its value weighed as a share of the whole batch, ``ran`` [(plan, trajectories)] the
+    batch's plans already run (for loop.goal_floor).
 
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
     reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
@@ -129,7 +130,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       most=probe_cap(loop) if most is None else most,
                       exploit_value=V0 if sc.robot1.planner == "em" else None,
                       simulations=loop.voi_simulations,
-                      batch=None if trajectories is None else loop.trajectories)
+                      batch=None if trajectories is None else loop.trajectories,
+                      goal_floor=loop.goal_floor, ran=ran)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.plans[-1][1] if choice.explored else 0,
@@ -269,7 +271,7 @@ class MultiSteps:
                                                  np.concatenate([h for _, h in seen])), last)
             pi2_hat = softmax_policy(world.F, last.mu, sc.inference.temperature)
             plans, again = choose_plan(world, sc, b, pi2_hat, last, None, self.r_explore,
-                                       trajectories=left, most=most)
+                                       trajectories=left, most=most, ran=executed)
             explored, exploit = again["explored"], again["exploit"]
         design.update(executed=executed, exploit=exploit, probes=probes)
         return join_rollouts(parts)

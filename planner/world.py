@@ -68,7 +68,8 @@ class MultiWorld:
     features over joint states (the mobile kernel last when enabled); pi2: (n*n, 5)
     robot2's hidden policy; scored: (n*n,) joint states the L1 is summed over
     (occupiable, robot2 not in a hazard); R: (S, 5) robot1's reward (1 for Stay on
-    its goal); starts: (n*n,) the joint start distribution.
+    its goal); starts: (n*n,) the joint start distribution; goal_states: (S,) bool, the
+    joint states with robot1 on its goal.
     """
 
     joint: JointFloor
@@ -78,6 +79,7 @@ class MultiWorld:
     scored: np.ndarray
     R: np.ndarray
     starts: np.ndarray
+    goal_states: np.ndarray
     backend: Backend | None = None
     """Where rollouts come from (planner.backend); its model is ``joint``."""
 
@@ -110,7 +112,8 @@ def multi_world(sc, progress: bool = False) -> MultiWorld:
     w2 = _cell_weights(floor, sc.robot2.start)
     starts = (w1[:, None] * w2[None, :]).ravel() * jf.occupiable
     return MultiWorld(joint=jf, centres=centres, F=F, pi2=joint_robot_policy(floor, sc.robot2),
-                      scored=scored, R=R, starts=starts / starts.sum(), backend=backend)
+                      scored=scored, R=R, starts=starts / starts.sum(),
+                      goal_states=np.append(s1 == sc.robot1.goal, False), backend=backend)
 
 
 def _cell_weights(floor: Floor, start) -> np.ndarray:

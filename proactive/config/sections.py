@@ -354,6 +354,12 @@ class Loop(_Section):
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
     trajectories - ceil(share x trajectories), so that 0.6 keeps 3 of 5 on the task."""
+    goal_floor: number(ge=0, le=1) = 0.0
+    """voi: a chance constraint on robot1's task, in [0, 1]: a batch probes only while the
+    share of its trajectories that robot1 expects to reach its goal within loop.length
+    steps stays at this or above, by its belief (each trajectory, those of the batch
+    already run with loop.replan = "probe" included, at its plan's chance of the goal
+    averaged over voi's hypotheses); 0: no floor."""
     voi_simulations: COUNT = 6
     """voi, loop.probes = "auto": simulated batches per hypothesis and candidate plan in the
     lookahead that weighs how many trajectories probe, >= 1; a misleading look (robot2

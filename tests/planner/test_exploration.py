@@ -514,3 +514,70 @@ def test_a_glance_values_what_it_learns_by_the_whole_plans_robot1_may_follow_aft
     # a glance returns to the exploit plan: under some robot2 it earns less than the plan
     # it looks by
     assert (T[:, 1:] > U[:, 1:] + 1e-6).any()
+
+
+def test_goal_reach_under_robot2s_true_moves_is_the_oracles():
+    from proactive.planner.evaluation import task_oracle
+    from proactive.planner.exploration import goal_reach_under, look_states
+    from proactive.sim.rollout import SwitchingPolicy
+
+    sc, w, res = _corridor_at_prior()
+    oracle = task_oracle(w, sc.robot1)
+    q2 = w.joint.robot2_slots(w.pi2)
+    start = np.append(w.starts, 0.0)
+    pi0, _, _ = plan(w, softmax_policy(w.F, res.mu, sc.inference.temperature), sc.robot1)
+    switching = SwitchingPolicy(oracle.pi, pi0, look_states(w))
+    for pi in (oracle.pi, pi0, switching):
+        for T in (3, 6, 12):
+            assert goal_reach_under(w.joint.kernel, q2, pi, start, w.goal_states, T) == \
+                pytest.approx(oracle.goal_reach(pi, T), abs=1e-12)
+    # the corridor makes the goal in 6 steps, the detour in 10, a look in between
+    assert oracle.goal_reach(oracle.pi, 6) > 0.8 and oracle.goal_reach(pi0, 6) == 0.0
+    assert 0.9 < oracle.goal_reach(switching, 12) < oracle.goal_reach(pi0, 12)
+
+
+def test_the_goal_floor_keeps_the_batchs_expected_goal_share():
+    sc, w, res = _corridor_at_prior()
+    kw = BATCH | {"give_up": "glance", "simulations": 8, "probes": "auto"}
+    free, _ = _voi(sc, w, res, **kw)
+    assert free.details["probes"] > 2 and "goal" not in free.details
+    for floor in (0.7, 0.8):
+        kept, pi0 = _voi(sc, w, res, goal_floor=floor, **kw)
+        G = kept.details["goal"]
+        assert G[0] > 0.9 > G[1:].max()  # at the prior a glance seldom makes the goal
+        share = {(j, m): (m * G[j] + (5 - m) * G[0]) / 5 for j, m in kept.details["options"]}
+        assert all(s >= floor for (j, m), s in share.items() if j)  # every probe option
+        assert len(share) < len(free.details["options"])  # some were left out
+        assert kept.explored and 1 <= kept.details["probes"] < free.details["probes"]
+        assert kept.plans[0][0] is pi0
+    # no probe can keep every trajectory on the goal: the whole batch exploits
+    none, pi0 = _voi(sc, w, res, goal_floor=1.0, **kw)
+    assert not none.explored and none.plans == [(pi0, 5)]
+    # the trajectories already run count at their plans' chance by the same belief: after
+    # a glance that seldom makes the goal, one more is left out where it was kept
+    alone, _ = _voi(sc, w, res, goal_floor=0.8, **kw | {"trajectories": 4, "most": 1})
+    after, _ = _voi(sc, w, res, goal_floor=0.8, ran=[(free.plans[-1][0], 1)],
+                    **kw | {"trajectories": 4, "most": 1, "batch": 5})
+    assert after.details["goal_ran"] == pytest.approx(after.details["goal"][free.chosen])
+    assert alone.explored and not after.explored
+
+
+def test_a_goal_floor_stops_a_first_batch_from_spending_its_goals_on_looks():
+    # corridor-parked-slip's files (probes one at a time), root seed 1: without a floor,
+    # batch 1 looks three times at a robot2 that never gives way; with loop.goal_floor =
+    # 0.6 the first look leaves too little of the batch's goals for a second one
+    from proactive.planner.multi import MultiSteps
+
+    recs = {}
+    for floor in (0.0, 0.6):
+        steps = MultiSteps(proactive.load_scenario("corridor-parked-slip", overrides={
+            "seed": 1, "loop.goal_floor": floor}))
+        chosen = steps.plan(1)
+        roll = steps.roll(1, chosen)
+        data = steps.data([roll])
+        recs[floor] = steps.record(1, chosen, roll, data, steps.fit(1, data, None))
+    assert recs[0.0]["probes"] == 3 and recs[0.0]["goal_probability"] < 0.4
+    assert recs[0.6]["probes"] == 1 and recs[0.6]["goal_probability"] > 0.6
+    assert recs[0.6]["regret"] < 0.5 * recs[0.0]["regret"]
+    with pytest.raises(proactive.ScenarioError, match="loop.goal_floor"):
+        proactive.load_scenario("corridor-bay", overrides={"loop.goal_floor": 1.5})
