@@ -440,7 +440,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     trajectories, those already run (``ran``, [(plan, trajectories)], with loop.replan =
     "probe") and those left, at its plan's goal reach averaged over the hypotheses
     (goal_reach_under; a plan's chance, as the batch's goal_probability is, not whether
-    it happened to reach the goal);
+    it happened to reach the goal), or, where the exploit plan alone keeps less, at
+    least that much;
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -514,9 +515,14 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         done = sum(c * reach(p) for p, c in ran)
         total = trajectories + sum(c for _, c in ran)
 
+        def expected(j: int, m: int) -> float:
+            return (done + m * G[j] + (trajectories - m) * G[0]) / total
+
+        # a probe that keeps more of the goals than the exploit plan is never refused
+        floor = min(goal_floor, expected(0, 0)) - 1e-12
+
         def allowed(j: int, m: int) -> bool:
-            expected = done + m * G[j] + (trajectories - m) * G[0]
-            return expected / total >= goal_floor - 1e-12
+            return expected(j, m) >= floor
     dest = world.joint.destinations
     logq = np.log(np.clip(np.stack(q2s), 1e-300, None))  # (K, n*n, 5)
     if probes == "auto":

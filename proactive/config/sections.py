@@ -359,7 +359,8 @@ class Loop(_Section):
     share of its trajectories that robot1 expects to reach its goal within loop.length
     steps stays at this or above, by its belief (each trajectory, those of the batch
     already run with loop.replan = "probe" included, at its plan's chance of the goal
-    averaged over voi's hypotheses); 0: no floor."""
+    averaged over voi's hypotheses), or at the exploit plan's own share where that is
+    lower; 0: no floor."""
     voi_simulations: COUNT = 6
     """voi, loop.probes = "auto": simulated batches per hypothesis and candidate plan in the
     lookahead that weighs how many trajectories probe, >= 1; a misleading look (robot2

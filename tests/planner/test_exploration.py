@@ -553,6 +553,22 @@ def test_the_goal_floor_keeps_the_batchs_expected_goal_share():
     # no probe can keep every trajectory on the goal: the whole batch exploits
     none, pi0 = _voi(sc, w, res, goal_floor=1.0, **kw)
     assert not none.explored and none.plans == [(pi0, 5)]
+    # where the exploit plan itself keeps less than the floor, the floor is its share: a
+    # probe that keeps more of the goals than it is never refused
+    G = none.details["goal"]
+    kept = {(j, m) for j, m in none.details["options"]}
+    assert kept == {(0, 0)} | {(j, m) for j, m in free.details["options"]
+                               if j and G[j] >= G[0] - 1e-12}
+    # an exploit plan that keeps none of the goals (robot1 stays put) leaves its floor at
+    # 0: every probe keeps more, so none is refused
+    stay = np.eye(5)[np.zeros(w.joint.S, dtype=int)]
+    pi2_hat = softmax_policy(w.F, res.mu, sc.inference.temperature)
+    idle = voi_plan(w, res, stay, pi2_hat, sc.robot1, sc.inference.temperature,
+                    np.random.default_rng(0), goal_floor=0.6, **kw | {"hypotheses": 6})
+    G = idle.details["goal"]
+    assert G[0] == 0.0 and (G[1:] > 0.0).all()  # a glance makes it now and then
+    assert {m for j, m in idle.details["options"] if j == 1} == {1, 2, 4, 5}
+    assert idle.explored
     # the trajectories already run count at their plans' chance by the same belief: after
     # a glance that seldom makes the goal, one more is left out where it was kept
     alone, _ = _voi(sc, w, res, goal_floor=0.8, **kw | {"trajectories": 4, "most": 1})
