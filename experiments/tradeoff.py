@@ -39,8 +39,9 @@ def rows(doc: dict) -> list[str]:
         line = f"{arm}: cumulative {cum.mean():.3f} ± {band(cum):.3f}"
         if passive and all(k in passive for k in seeds):
             p = np.array([passive[k]["cumulative_regret"] for k in seeds])
+            excess = 100 * (cum - p) / oracle
             line += (f", x passive {cum.mean() / p.mean():.3f}, excess "
-                     f"{100 * (cum - p).mean() / oracle:+.2f}% ± {100 * band(cum - p) / oracle:.2f}")
+                     f"{excess.mean():+.2f}% ± {band(excess):.2f}")
         line += (f", batch 5 {100 * b5.mean():.2f}% ± {100 * band(b5):.2f}, above 20: "
                  f"{int((cum > 20).sum())}, batch 1: {probes.mean():.2f} probes, goal "
                  f"{gp[:, 0].mean():.2f}; lowest {gp.min():.3f}, below 0.6: "
