@@ -225,6 +225,19 @@ regret)
     --set loop.exploit_share=0.8 --set loop.replan=batch > "$OUT/../voi-choice-trial2.md"
   for s in corridor-bay-slip corridor-parked-slip; do
     sweep regret-probe-seed1-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=1
-  done ;;
+  done
+  # the fourteenth session: a floor under the batch's goals on the pair (root seeds 0 and
+  # 1), and the dry floors' default on root seed 1 after the thirteenth session's fix
+  for s in corridor-bay-slip corridor-parked-slip; do
+    for r in 0 1; do
+      sweep regret-goalfloor-seed$r-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+        --set loop.goal_floor=0.6 --set seed=$r
+    done
+  done
+  for s in corridor-bay aisle-bay corridor-parked fire-doors; do
+    sweep regret-fixed-seed1-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=1
+  done
+  .venv/bin/python experiments/tradeoff.py "$OUT"/regret-goalfloor-* "$OUT"/regret-fixed-seed1-* \
+    > "$OUT/../tradeoff-fourteenth.md" ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
