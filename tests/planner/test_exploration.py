@@ -559,6 +559,14 @@ def test_the_goal_floor_keeps_the_batchs_expected_goal_share():
     kept = {(j, m) for j, m in none.details["options"]}
     assert kept == {(0, 0)} | {(j, m) for j, m in free.details["options"]
                                if j and G[j] >= G[0] - 1e-12}
+    # a fixed number of probes is kept or refused whole
+    fixed = {m: _voi(sc, w, res, goal_floor=f, **kw | {"probes": 2})[0]
+             for m, f in (("kept", 0.7), ("refused", 0.8))}
+    G = fixed["kept"].details["goal"]
+    share = (2 * G[1:] + 3 * G[0]) / 5
+    assert (share >= 0.7).all() and (share < 0.8).all()
+    assert fixed["kept"].explored and fixed["kept"].plans[-1][1] == 2
+    assert not fixed["refused"].explored and np.isinf(fixed["refused"].scores[1:]).all()
     # an exploit plan that keeps none of the goals (robot1 stays put) leaves its floor at
     # 0: every probe keeps more, so none is refused
     stay = np.eye(5)[np.zeros(w.joint.S, dtype=int)]
