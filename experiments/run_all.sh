@@ -233,6 +233,8 @@ regret)
       sweep regret-goalfloor-seed$r-$s scenarios/$s.toml --trials 50 --arms passive,voi \
         --set loop.goal_floor=0.6 --set seed=$r
     done
+    sweep regret-goalfloor-tol0.02-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+      --set loop.goal_floor=0.6 --set loop.voi_tolerance=0.02
   done
   for s in corridor-bay aisle-bay corridor-parked fire-doors; do
     sweep regret-fixed-seed1-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=1
