@@ -66,6 +66,8 @@ import numpy as np
 from scipy.sparse.linalg import bicgstab, gmres, splu
 from scipy.special import expit
 
+from proactive.inference.data import Transitions
+from proactive.inference.likelihood import loglik_batch
 from proactive.inference.policy import greedy_policy, softmax_policy
 from proactive.planner.em import switched_value
 from proactive.planner.evaluation import reach_within
@@ -118,6 +120,64 @@ def draw_interactions(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, count:
         z += [d, -d]
     m = mu[block] + np.array(z[:count]) @ L.T
     return _conditional(mu, cov, block, m)
+
+
+PROPOSALS = 256
+"""voi_posterior = "exact": proposals of the interaction weights per resampling."""
+
+
+@dataclass(frozen=True)
+class ExactPosterior:
+    """What weighs voi's hypotheses by the exact posterior (loop.voi_posterior =
+    "exact"): the data the fit saw, its likelihood kind, and the prior N(mu0, diag(nu0^2))
+    (W,) each."""
+
+    data: Transitions
+    kind: str
+    kappa: float
+    mu0: np.ndarray
+    nu0: np.ndarray
+
+
+def _log_normal(x: np.ndarray, mean: np.ndarray, L: np.ndarray) -> np.ndarray:
+    """log N(x; mean, L L^T) for rows x (m, d); L lower triangular with a positive
+    diagonal."""
+    z = np.linalg.solve(L, (x - mean).T).T
+    return (-0.5 * np.sum(z * z, axis=1) - np.sum(np.log(np.diag(L)))
+            - 0.5 * x.shape[1] * np.log(2 * np.pi))
+
+
+def resampled_interactions(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, count: int,
+                           rng: np.random.Generator, post: ExactPosterior,
+                           proposals: int = PROPOSALS) -> np.ndarray:
+    """``count`` hypotheses (count, W) from the exact posterior of the interaction
+    weights, by importance resampling.  ``proposals`` draws m of the weights ``block``,
+    half from the Laplace posterior N(mu_b, cov_bb) and half from their prior (a
+    defensive mixture: the prior bounds the weights where the Laplace tails are too
+    thin, as a softmax's are after a few looks), the other weights at their conditional
+    mean given m; each weighed by the exact posterior density there (likelihood x
+    prior) over the mixture's density, then ``count`` of them drawn by systematic
+    resampling (a hypothesis may repeat where the posterior is narrow)."""
+    mu = np.asarray(mu, dtype=float)
+    cov = np.asarray(cov, dtype=float)
+    nb = len(block)
+    Cbb = 0.5 * (cov[np.ix_(block, block)] + cov[np.ix_(block, block)].T)
+    lam, vec = np.linalg.eigh(Cbb)
+    Cbb = (vec * np.clip(lam, 1e-9, None)) @ vec.T
+    L = np.linalg.cholesky(Cbb)
+    P = np.diag(post.nu0[block])
+    half = proposals // 2
+    z = rng.standard_normal((proposals, nb))
+    m = np.vstack([mu[block] + z[:half] @ L.T, post.mu0[block] + z[half:] @ P.T])
+    logq = np.logaddexp(_log_normal(m, mu[block], L), _log_normal(m, post.mu0[block], P))
+    thetas = _conditional(mu, cov, block, m)
+    logp = (loglik_batch(post.data, thetas, post.kappa, post.kind)
+            - 0.5 * np.sum(((thetas - post.mu0) / post.nu0) ** 2, axis=1))
+    logw = logp - logq
+    w = np.exp(logw - logw.max())
+    c = np.cumsum(w / w.sum())
+    idx = np.searchsorted(c, (rng.random() + np.arange(count)) / count)
+    return thetas[np.minimum(idx, proposals - 1)]
 
 
 def _conditional(mu: np.ndarray, cov: np.ndarray, block: np.ndarray, m: np.ndarray
@@ -417,7 +477,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
              prior: tuple[float, float] = (0.0, 1.0), most: int | None = None,
              exploit_value: np.ndarray | None = None,
              simulations: int = SIMULATIONS, batch: int | None = None,
-             goal_floor: float = 0.0, ran: list | tuple = ()) -> VOIChoice:
+             goal_floor: float = 0.0, ran: list | tuple = (),
+             exact: ExactPosterior | None = None, widen: float = 1.0) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -442,6 +503,10 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     (goal_reach_under; a plan's chance, as the batch's goal_probability is, not whether
     it happened to reach the goal), or, where the exploit plan alone keeps less, at
     least that much;
+    exact: the hypotheses come from the exact posterior of the interaction weights
+    given the fit's data and prior (resampled_interactions), not the Laplace one;
+    widen >= 1: without ``exact``, the hypotheses come from the Laplace posterior with its
+    covariance scaled by widen^2 (optimism: a wider region of robot2s is thought plausible);
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
     interaction weights' prior mean and width otherwise; the fit's own widths,
     res.info["nu0"], where it has them), and that hypothesis joins the
@@ -457,7 +522,9 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         return VOIChoice(exploit, False, 0.0, 0, [], time.perf_counter() - t0)
     R, gamma = world.R, r1.gamma
     start = np.append(world.starts, 0.0)
-    thetas = draw_interactions(res.mu, res.covariance, block, hypotheses, rng)
+    thetas = (draw_interactions(res.mu, widen ** 2 * np.asarray(res.covariance), block,
+                                hypotheses, rng) if exact is None
+              else resampled_interactions(res.mu, res.covariance, block, hypotheses, rng, exact))
     weights = None
     if react < 1.0:
         cov = np.asarray(res.covariance, dtype=float)

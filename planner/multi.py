@@ -16,14 +16,14 @@ from proactive.inference.bonus import (
     policy_jacobian_gram,
     variance_reduction,
 )
-from proactive.inference.data import joint_transitions
+from proactive.inference.data import Transitions, joint_transitions
 from proactive.inference.fit import fit, prior_means, prior_widths
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
-from proactive.planner.exploration import thompson_policy, voi_plan
+from proactive.planner.exploration import ExactPosterior, thompson_policy, voi_plan
 from proactive.planner.loops import (
     RunOutput,
     _l1_path,
@@ -89,16 +89,29 @@ def prior_result(world: MultiWorld, inf) -> FitResult:
                      cov=np.diag(nu**2))
 
 
+def exact_posterior(sc, res: FitResult, data: Transitions) -> ExactPosterior:
+    """The exact posterior of robot2's weights that ``res`` was fitted to from ``data``:
+    the scenario's likelihood and temperature, and the fit's prior (its own widths,
+    res.info["nu0"], where it learnt them)."""
+    W = len(res.mu)
+    nu0 = res.info.get("nu0", prior_widths(sc.inference, W))
+    return ExactPosterior(data, sc.inference.likelihood, sc.inference.temperature,
+                          prior_means(sc.inference, W),
+                          np.broadcast_to(nu0, (W,)).astype(float))
+
+
 def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResult | None,
                 bonus: np.ndarray | None, rng: np.random.Generator,
                 trajectories: int | None = None, most: int | None = None,
-                ran: list | tuple = ()) -> tuple[list[tuple[np.ndarray, int]], dict]:
+                ran: list | tuple = (), data: Transitions | None = None
+                ) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
     design recorded.  ``trajectories`` (default loop.trajectories) and ``most`` (voi: at
     most this many probe; default loop.exploit_share's cap) plan what is left of a batch,
     its value weighed as a share of the whole batch, ``ran`` [(plan, trajectories)] the
-    batch's plans already run (for loop.goal_floor).
+    batch's plans already run (for loop.goal_floor), ``data`` what ``res`` was fitted
+    to (for loop.voi_posterior = "exact"; None before any data).
 
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
     reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
@@ -118,6 +131,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
         pi1, _, info = plan(world, thompson_policy(world, post, kappa, rng), sc.robot1)
         return [(pi1, D)], {"planning": info, "explored": True}
     pi0, V0, info = plan(world, pi2_hat, sc.robot1)
+    exact = (exact_posterior(sc, res, data) if loop.voi_posterior == "exact" and
+             data is not None and res is not None else None)
     choice = voi_plan(world, post, pi0, pi2_hat, sc.robot1, kappa, rng,
                       hypotheses=loop.hypotheses, batches_left=loop.batches - b,
                       trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
@@ -131,7 +146,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       exploit_value=V0 if sc.robot1.planner == "em" else None,
                       simulations=loop.voi_simulations,
                       batch=None if trajectories is None else loop.trajectories,
-                      goal_floor=loop.goal_floor, ran=ran)
+                      goal_floor=loop.goal_floor, ran=ran, exact=exact,
+                      widen=loop.voi_widen)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.plans[-1][1] if choice.explored else 0,
@@ -224,11 +240,12 @@ class MultiSteps:
                                           sc.inference.temperature)
         self.bonus = None
         self.last = None
+        self.seen = None  # the data self.last was fitted to
         self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
         return choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
-                           self.r_explore)
+                           self.r_explore, data=self.seen)
 
     def roll(self, b: int, plan) -> JointRollout:
         sc = self.sc
@@ -271,7 +288,8 @@ class MultiSteps:
                                                  np.concatenate([h for _, h in seen])), last)
             pi2_hat = softmax_policy(world.F, last.mu, sc.inference.temperature)
             plans, again = choose_plan(world, sc, b, pi2_hat, last, None, self.r_explore,
-                                       trajectories=left, most=most, ran=executed)
+                                       trajectories=left, most=most, ran=executed,
+                                       data=self.seen)
             explored, exploit = again["explored"], again["exploit"]
         design.update(executed=executed, exploit=exploit, probes=probes)
         return join_rollouts(parts)
@@ -286,6 +304,7 @@ class MultiSteps:
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
         mu, nu = (None, None) if last is None else (last.mu, last.nu)
+        self.seen = data
         self.last = fit(data, self.sc.inference, self.r_fit, mu=mu, nu=nu,
                         nu0=None if last is None else last.info.get("nu0"))
         return self.last

@@ -330,6 +330,17 @@ class Loop(_Section):
     already seen robot2 about its work."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
+    voi_posterior: choice("laplace", "exact") = "laplace"
+    """voi: the posterior its hypotheses come from: laplace (the fit's Gaussian, along
+    structured directions and in antithetic pairs) | exact (importance-resampled from the
+    exact posterior of robot2's interaction weights given the data: 256 proposals, half
+    from the Laplace posterior and half from the prior, each weighed by likelihood x prior;
+    no structured directions, so a look is valued as the posterior says, neither more nor
+    less)."""
+    voi_widen: number(ge=1) = 1.0
+    """voi, voi_posterior = "laplace": the hypotheses come from the Laplace posterior with
+    its covariance scaled by this squared, >= 1: optimism, robot1 treats a wider region of
+    robot2s as plausible than its posterior does (1: the posterior itself)."""
     probes: integer_or("auto", ge=0) = "auto"
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import proactive
+from proactive.inference.data import Transitions
 from proactive.inference.policy import softmax_policy
 from proactive.planner.exploration import (
     draw_interactions,
@@ -89,6 +90,18 @@ def test_voi_is_zero_where_no_observation_can_change_the_plan():
     assert choice.evpi == pytest.approx(0.0, abs=1e-9) and not choice.explored
 
 
+def test_a_widened_posterior_is_the_posterior_with_its_covariance_scaled():
+    sc, w = _world()
+    res = prior_result(w, sc.inference)
+    wide = prior_result(w, sc.inference)
+    wide.cov = res.covariance * 1.5 ** 2
+    widened, _ = _voi(sc, w, res, widen=1.5)
+    assert widened.evpi == _voi(sc, w, wide)[0].evpi
+    assert widened.evpi != _voi(sc, w, res)[0].evpi
+    res.cov = np.zeros_like(res.cov)  # a posterior that knows theta stays certain
+    assert _voi(sc, w, res, widen=3.0)[0].evpi == pytest.approx(0.0, abs=1e-12)
+
+
 def test_voi_without_a_mobile_kernel_never_explores():
     sc, w = _world(inference={"mobile_kernel": False},
                    robot2={"policy": "goal", "start": 6})
@@ -125,6 +138,8 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
     ("inference.mobile_nu0", -1.0), ("loop.exploit_share", 1.5), ("loop.exploit_share", -0.1),
     ("loop.probe", "wait"), ("loop.voi_simulations", 0), ("loop.replan", "trajectory"),
     ("inference.mobile_mu0", "away"), ("inference.collision_penalty", -1.0),
+    ("loop.voi_posterior", "gaussian"),
+    ("loop.voi_widen", 0.5),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
@@ -605,3 +620,72 @@ def test_a_goal_floor_stops_a_first_batch_from_spending_its_goals_on_looks():
     assert recs[0.6]["regret"] < 0.5 * recs[0.0]["regret"]
     with pytest.raises(proactive.ScenarioError, match="loop.goal_floor"):
         proactive.load_scenario("corridor-bay", overrides={"loop.goal_floor": 1.5})
+
+
+def _one_step(count: int, feature: float) -> Transitions:
+    """Data of ``count`` identical steps at one state: two kernels (W = 10), the first
+    with no features, the second (the block) ``feature`` for every move and 0 for Stay;
+    only Stay explains the outcome seen (T = [1, 0, 0, 0, 0])."""
+    F = np.zeros((1, 5, 2))
+    F[0, 1:, 1] = feature
+    T = np.zeros((1, 5))
+    T[0, 0] = 1.0
+    return Transitions(state=np.zeros(1, dtype=np.int64), F=F, T=T,
+                       label=np.zeros(1, dtype=np.int64), count=np.array([float(count)]),
+                       n_trajectories=count)
+
+
+def test_exact_hypotheses_without_data_are_the_prior_whatever_the_laplace_posterior_says():
+    from proactive.planner.exploration import ExactPosterior, resampled_interactions
+
+    W, block = 10, np.arange(5, 10)
+    mu0, nu0 = np.zeros(W), np.full(W, 2.0)
+    post = ExactPosterior(_one_step(0, 1.0), "exact", 0.5, mu0, nu0)
+    mu = np.full(W, 1.0)  # a Laplace posterior off the prior's mean and 4x too narrow
+    th = resampled_interactions(mu, np.diag(np.full(W, 0.25)), block, 4000,
+                                np.random.default_rng(3), post, proposals=40_000)
+    assert np.allclose(th[:, :5], 1.0)  # the other weights at their conditional mean
+    assert np.abs(th[:, block].mean(axis=0)).max() < 0.15
+    assert np.allclose(th[:, block].std(axis=0), 2.0, rtol=0.08)
+
+
+def test_exact_hypotheses_have_the_exact_posteriors_mean():
+    from proactive.inference.likelihood import loglik
+    from proactive.planner.exploration import ExactPosterior, resampled_interactions
+
+    W, block, kappa = 10, np.arange(5, 10), 0.5
+    data = _one_step(6, 1.0)  # robot2 stayed 6 times where every move pays theta_a
+    mu0, nu0 = np.zeros(W), np.full(W, 3.0)
+    post = ExactPosterior(data, "exact", kappa, mu0, nu0)
+    # the exact posterior's mean by weighing 400,000 prior draws by the likelihood
+    rng = np.random.default_rng(4)
+    prior = np.zeros((400_000, W))
+    prior[:, block] = nu0[block] * rng.standard_normal((400_000, 5))
+    lw = np.concatenate([loglik(data, prior[i:i + 50_000], kappa)
+                         for i in range(0, 400_000, 50_000)])
+    w = np.exp(lw - lw.max())
+    exact = (w @ prior[:, block]) / w.sum()
+    assert exact[1:].max() < -1.0  # the moves' weights are pushed down, Stay's is not
+    # a Laplace-like posterior at the mean but too narrow: the resampled ones still agree
+    mu = np.zeros(W)
+    mu[block] = exact
+    th = resampled_interactions(mu, np.diag(np.full(W, 0.5)), block, 4000,
+                                np.random.default_rng(5), post, proposals=40_000)
+    assert np.abs(th[:, block].mean(axis=0) - exact).max() < 0.2
+    # and their spread is the exact posterior's, not the narrow Gaussian's
+    sd = np.sqrt((w @ (prior[:, block] - exact) ** 2) / w.sum())
+    assert np.allclose(th[:, block].std(axis=0), sd, rtol=0.1)
+    assert sd.min() > 1.2
+
+
+def test_the_exact_posterior_reaches_voi_from_the_loop():
+    over = {"loop.batches": 3, "seed": 3}
+    a = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.voi_posterior": "exact"}))
+    b = run_multi(proactive.load_scenario("corridor-bay", overrides=over))
+    evpi_a, evpi_b = [x["evpi"] for x in a.batches], [x["evpi"] for x in b.batches]
+    assert evpi_a[0] == evpi_b[0]  # before any data the posterior is the Gaussian prior
+    assert all(e is not None for e in evpi_a) and evpi_a[1:] != evpi_b[1:]
+    again = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.voi_posterior": "exact"}))
+    assert [x["evpi"] for x in again.batches] == evpi_a  # deterministic
