@@ -20,7 +20,8 @@ from proactive.planner.multi import run_multi
 DESIGNS = {"passive": {"active": False}, "bonus-thesis": {"exploration": "bonus",
                                                           "bonus": "thesis"},
            "bonus-variance": {"exploration": "bonus", "bonus": "variance"},
-           "thompson": {"exploration": "thompson"}, "voi": {"exploration": "voi"}}
+           "thompson": {"exploration": "thompson"}, "voi": {"exploration": "voi"},
+           "voi-exact": {"exploration": "voi", "voi_posterior": "exact"}}
 
 
 def main(argv=None) -> int:

@@ -12,26 +12,17 @@ already run; for each single probe trajectory, robot1's and robot2's cells.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
+from replay import replay, trial_parser, trial_steps
 
-from proactive.config import load_scenario
 from proactive.planner import multi
 from proactive.planner.multi import MultiSteps
-from proactive.runs.trials import arm_scenario, trial_seeds
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("scenario")
-    ap.add_argument("--trial", type=int, required=True, help="the sweep's trial index")
+    ap = trial_parser(__doc__)
     ap.add_argument("--batches", type=int, default=1)
-    ap.add_argument("--set", dest="overrides", action="append", default=[],
-                    help="key=value, as proactive sweep --set")
     args = ap.parse_args()
-    sc = load_scenario(args.scenario, overrides=args.overrides)
-    sc = arm_scenario(sc, trial_seeds(sc.seed, args.trial + 1)[args.trial], "voi")
     voi_plan, rollout = multi.voi_plan, MultiSteps._rollout
 
     def traced_voi(*a, **kw):
@@ -52,17 +43,7 @@ def main() -> None:
         return r
 
     multi.voi_plan, MultiSteps._rollout = traced_voi, traced_rollout
-    steps = MultiSteps(sc)
-    rolls, res = [], None
-    for b in range(1, args.batches + 1):
-        print(f"batch {b}")
-        chosen = steps.plan(b)
-        rolls.append(steps.roll(b, chosen))
-        data = steps.data(rolls)
-        res = steps.fit(b, data, res)
-        rec = steps.record(b, chosen, rolls[-1], data, res)
-        print(f"  {rec['probes']} probes, exact goal probability {rec['goal_probability']:.3f}, "
-              f"regret {rec['regret']:.3f}")
+    replay(trial_steps(args), args.batches)
 
 
 if __name__ == "__main__":

@@ -14,38 +14,22 @@ EVSI), and what it chose; then the share of streams that probe.
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
+from replay import replay, trial_parser, trial_steps
 
-from proactive.config import load_scenario
 from proactive.planner.exploration import voi_plan
-from proactive.planner.multi import MultiSteps, plan, probe_cap
-from proactive.runs.trials import arm_scenario, trial_seeds
+from proactive.planner.multi import plan, probe_cap
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("scenario")
-    ap.add_argument("--trial", type=int, required=True, help="the sweep's trial index")
+    ap = trial_parser(__doc__)
     ap.add_argument("--after", type=int, default=1, help="batches to replay first")
     ap.add_argument("--hypotheses", type=int, default=None)
     ap.add_argument("--draws", type=int, default=10, help="voi's own random streams")
-    ap.add_argument("--set", dest="overrides", action="append", default=[],
-                    help="key=value, as proactive sweep --set (e.g. seed=1)")
     args = ap.parse_args()
-
-    sc = load_scenario(args.scenario, overrides=args.overrides)
-    sc = arm_scenario(sc, trial_seeds(sc.seed, args.trial + 1)[args.trial], "voi")
-    steps = MultiSteps(sc)
-    rolls, res = [], None
-    for b in range(1, args.after + 1):
-        chosen = steps.plan(b)
-        rolls.append(steps.roll(b, chosen))
-        data = steps.data(rolls)
-        res = steps.fit(b, data, res)
-        rec = steps.record(b, chosen, rolls[-1], data, res)
-        print(f"batch {b}: {rec['probes']} probes, regret {rec['regret']:.3f}")
+    steps = trial_steps(args)
+    sc = steps.sc
+    res = replay(steps, args.after, head=False)
     world, loop = steps.world, sc.loop
     pi0, V0, _ = plan(world, steps.pi2_hat, sc.robot1)
     probe = loop.probe if loop.probe == "glance" else loop.probe == "look"
