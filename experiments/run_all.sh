@@ -240,6 +240,30 @@ regret)
     sweep regret-fixed-seed1-$s scenarios/$s.toml --trials 50 --arms passive,voi --set seed=1
   done
   .venv/bin/python experiments/tradeoff.py "$OUT"/regret-goalfloor-* "$OUT"/regret-fixed-seed1-* \
-    > "$OUT/../tradeoff-fourteenth.md" ;;
+    > "$OUT/../tradeoff-fourteenth.md"
+  # the fifteenth session: voi's hypotheses from the exact posterior and from a widened
+  # Laplace one, with and without the floor, and what each picture says decision by decision
+  for s in corridor-bay-slip corridor-parked-slip; do
+    for f in 0.5 0.58; do
+      sweep regret-goalfloor$f-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+        --set loop.goal_floor=$f
+    done
+    sweep regret-exact-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+      --set loop.voi_posterior=exact
+    for r in 0 1; do
+      sweep regret-exact-goalfloor-seed$r-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+        --set loop.voi_posterior=exact --set loop.goal_floor=0.6 --set seed=$r
+    done
+    for w in 1.5 2; do
+      sweep regret-widen$w-goalfloor-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+        --set loop.voi_widen=$w --set loop.goal_floor=0.6
+    done
+  done
+  .venv/bin/python experiments/tradeoff.py "$OUT"/regret-goalfloor0.5* "$OUT"/regret-goalfloor0.58* \
+    "$OUT"/regret-exact-* "$OUT"/regret-widen* > "$OUT/../tradeoff-fifteenth.md"
+  for t in corridor-bay-slip:6 corridor-parked-slip:1; do
+    .venv/bin/python experiments/evpi_check.py scenarios/${t%:*}.toml --trial ${t#*:} \
+      --batches 2 --set loop.goal_floor=0.6 > "$OUT/../evpi-check-${t%:*}-${t#*:}.md"
+  done ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
