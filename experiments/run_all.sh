@@ -264,6 +264,8 @@ regret)
   for t in corridor-bay-slip:6 corridor-parked-slip:1; do
     .venv/bin/python experiments/evpi_check.py scenarios/${t%:*}.toml --trial ${t#*:} \
       --batches 2 --set loop.goal_floor=0.6 > "$OUT/../evpi-check-${t%:*}-${t#*:}.md"
+    .venv/bin/python experiments/width_check.py scenarios/${t%:*}.toml --trial ${t#*:} \
+      --set loop.goal_floor=0.6 > "$OUT/../width-check-${t%:*}-${t#*:}.md"
   done ;;
 *) echo "unknown group $g" >&2; exit 2 ;;
 esac; done
