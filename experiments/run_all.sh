@@ -259,6 +259,10 @@ regret)
         --set loop.voi_widen=$w --set loop.goal_floor=0.6
     done
   done
+  for s in corridor-bay aisle-bay corridor-parked; do
+    sweep regret-exact-goalfloor-$s scenarios/$s.toml --trials 50 --arms passive,voi \
+      --set loop.voi_posterior=exact --set loop.goal_floor=0.6
+  done
   .venv/bin/python experiments/tradeoff.py "$OUT"/regret-goalfloor0.5* "$OUT"/regret-goalfloor0.58* \
     "$OUT"/regret-exact-* "$OUT"/regret-widen* > "$OUT/../tradeoff-fifteenth.md"
   for t in corridor-bay-slip:6 corridor-parked-slip:1; do
