@@ -52,6 +52,10 @@ With ``react`` < 1 (``inference.mobile_react``) the prior also allows a robot2 t
 ignores robot1 (interaction weights exactly 0): that hypothesis joins the drawn ones with
 its posterior probability (no_reaction_weight), and every mean over hypotheses above is
 weighted.
+With ``short`` (``loop.voi_looks``: robot1 has watched robot2 from next to it fewer times
+than asked) a batch that would not probe sends one probe all the same, by the whole plan
+behind the last probe it ran (looks_seen counts the looks): a gate shut by one misleading
+look, or by prior widths refitted after it, opens again until the looks are in.
 
 Candidate plans are value-iteration plans (the exploit plan is the scenario's planner's);
 the posterior hypotheses, the simulations and the picks use their own random stream.
@@ -239,6 +243,17 @@ def look_states(world) -> np.ndarray:
     return np.append((apart == 1).reshape(-1), False)
 
 
+def looks_seen(world, states: np.ndarray, hits: np.ndarray) -> int:
+    """How many steps of the trajectories ``states`` (D, T+1, 2: cells of robot1, robot2)
+    begin in a look state (robot2's next move shows its reaction to robot1), before any
+    collision (hits (D,): the collision step, or -1)."""
+    look = look_states(world)
+    idx = states[:, :-1, 0] * world.floor.grid.n + states[:, :-1, 1]
+    T = idx.shape[1]
+    alive = np.arange(T)[None, :] < np.where(hits < 0, T, hits)[:, None]
+    return int((look[idx] & alive).sum())
+
+
 def thompson_policy(world, res, kappa: float, rng: np.random.Generator) -> np.ndarray:
     """robot2's policy (n*n, 5) at one posterior draw of theta."""
     theta = draw_thetas(res.mu, res.covariance, 1, rng)[0]
@@ -371,7 +386,9 @@ class VOIChoice:
     hypothesis's plan it looks by), what robot1 may follow once it knows; picks (J, K): the
     candidate robot1 picks after simulating batch j under hypothesis k; evsi (J,); with
     a goal floor, goal (J,): candidate j's goal reach averaged over the hypotheses, and
-    goal_ran: the expected goals of the batch's trajectories already run."""
+    goal_ran: the expected goals of the batch's trajectories already run; plan (S, 5):
+    the whole plan behind the probe (None: no probe); forced: the probe is loop.voi_looks'
+    (the lookahead would not have probed)."""
 
 
 def _screen(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
@@ -478,7 +495,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
              exploit_value: np.ndarray | None = None,
              simulations: int = SIMULATIONS, batch: int | None = None,
              goal_floor: float = 0.0, ran: list | tuple = (),
-             exact: ExactPosterior | None = None, widen: float = 1.0) -> VOIChoice:
+             exact: ExactPosterior | None = None, widen: float = 1.0,
+             short: bool = False, look: np.ndarray | None = None) -> VOIChoice:
     """The ``voi`` design's plan for one batch (see the module doc).
 
     pi_exploit (S, 5): the plan against the point estimate pi2_hat (n*n, 5) that the
@@ -505,6 +523,12 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     least that much;
     exact: the hypotheses come from the exact posterior of the interaction weights
     given the fit's data and prior (resampled_interactions), not the Laplace one;
+    short, look: robot1 has watched robot2 from next to it fewer times than
+    loop.voi_looks asks, and ``look`` (S, 5) is the whole plan behind the last probe it
+    ran (a hypothesis's optimal plan, VOIChoice.details["plan"]): where the gate is shut
+    or the lookahead would not probe, one trajectory probes by that plan all the same (a
+    probe of the same kind, with today's exploit plan after its look), if the goal floor
+    allows it;
     widen >= 1: without ``exact``, the hypotheses come from the Laplace posterior with its
     covariance scaled by widen^2 (optimism: a wider region of robot2s is thought plausible);
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
@@ -536,6 +560,35 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         weights = np.append(np.full(hypotheses, (1.0 - ws) / hypotheses), ws)
     jk = world.joint.kernel
     q2s = [world.joint.robot2_slots(softmax_policy(world.F, th, kappa)) for th in thetas]
+    goal, trigger = world.goal_states, look_states(world)
+
+    def reach(p) -> float:  # the goal reach within ``length``, the mean over hypotheses
+        g = np.array([goal_reach_under(jk, q2, p, start, goal, length) for q2 in q2s])
+        return float(g.mean() if weights is None else weights @ g)
+
+    def probe_by(p: np.ndarray) -> np.ndarray | SwitchingPolicy:  # a probe of the loop's kind
+        if not give_up:
+            return p
+        if give_up == "glance":  # the look state's own step is the exploit plan's
+            p = np.where(trigger[:, None], pi_exploit, p)
+        return SwitchingPolicy(p, pi_exploit, trigger)
+
+    def forced(choice: VOIChoice) -> VOIChoice:  # loop.voi_looks: look again all the same
+        if not short or look is None or choice.explored:
+            return choice
+        probe = probe_by(look)
+        if goal_floor > 0:
+            g0 = reach(pi_exploit)
+            done = sum(c * reach(p) for p, c in ran)
+            total = trajectories + sum(c for _, c in ran)
+            keep = (done + reach(probe) + (trajectories - 1) * g0) / total
+            if keep < min(goal_floor, (done + trajectories * g0) / total) - 1e-12:
+                return choice
+        plans = [(pi, c) for pi, c in [(pi_exploit, trajectories - 1), (probe, 1)] if c > 0]
+        return VOIChoice(plans, True, choice.evpi, choice.chosen, choice.scores,
+                         time.perf_counter() - t0,
+                         dict(choice.details, forced=True, plan=look, probes=1))
+
     # the optimal plan against the point estimate: the gate measures information, not
     # the exploit planner's own gap to optimality
     pi_map, _, v_map0 = _improve(jk, world.joint.robot2_slots(pi2_hat), R, gamma, start,
@@ -548,16 +601,13 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         best_plans.append(pi_k)
     evpi = float(np.mean(gains)) if weights is None else float(weights @ gains)
     if batches_left * evpi <= tol:  # all a probe could ever gain, over the batches left
-        return VOIChoice(exploit, False, evpi, 0, [], time.perf_counter() - t0)
+        return forced(VOIChoice(exploit, False, evpi, 0, [], time.perf_counter() - t0))
 
     # candidates: the exploit plan and every hypothesis's plan that gains over pi_map
     cands = [pi_exploit] + [p for p, g in zip(best_plans, gains, strict=True) if g > tol]
+    task = cands  # what robot1 may follow in later batches: the whole plans
     if give_up:
-        task = cands  # what robot1 may follow in later batches: the whole plans
-        trigger = look_states(world)
-        if give_up == "glance":  # the look state's own step is the exploit plan's
-            cands = cands[:1] + [np.where(trigger[:, None], pi_exploit, p) for p in cands[1:]]
-        cands = [pi_exploit] + [SwitchingPolicy(p, pi_exploit, trigger) for p in cands[1:]]
+        cands = [pi_exploit] + [probe_by(p) for p in cands[1:]]
         U, T = [], []
         for q2 in q2s:
             V0 = _value(jk, q2, pi_exploit, R, gamma)
@@ -572,12 +622,6 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     base = T.mean(axis=0).max() if weights is None else (weights @ T).max()
     allowed = None
     if goal_floor > 0:
-        goal = world.goal_states
-
-        def reach(p) -> float:  # the mean over hypotheses
-            g = np.array([goal_reach_under(jk, q2, p, start, goal, length) for q2 in q2s])
-            return float(g.mean() if weights is None else weights @ g)
-
         G = [reach(p) for p in cands]
         done = sum(c * reach(p) for p, c in ran)
         total = trajectories + sum(c for _, c in ran)
@@ -596,9 +640,10 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
         choice = _sized_lookahead(world, dest, logq, q2s, cands, U, base, trajectories,
                                   length, batches_left, evpi, rng, t0, weights, most,
                                   simulations, share, T, allowed)
+        choice.details.update(plan=task[choice.chosen] if choice.chosen else None)
         if goal_floor > 0:
             choice.details.update(goal=np.array(G), goal_ran=done)
-        return choice
+        return forced(choice)
     m = min(trajectories if probes <= 0 else probes, most)
     scores, picks, evsis = [], [], []
     for j, p in enumerate(cands):
@@ -628,7 +673,9 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     j = int(np.argmax(scores))
     plans = exploit if j == 0 else [(pi_exploit, trajectories - m), (cands[j], m)]
     plans = [(pi, c) for pi, c in plans if c > 0]
-    details = {"U": U, "T": T, "picks": np.array(picks), "evsi": np.array(evsis)}
+    details = {"U": U, "T": T, "picks": np.array(picks), "evsi": np.array(evsis),
+               "plan": task[j] if j else None}
     if goal_floor > 0:
         details.update(goal=np.array(G), goal_ran=done)
-    return VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0, details)
+    return forced(VOIChoice(plans, j != 0, evpi, j, scores, time.perf_counter() - t0,
+                            details))

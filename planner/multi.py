@@ -23,7 +23,12 @@ from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
-from proactive.planner.exploration import ExactPosterior, thompson_policy, voi_plan
+from proactive.planner.exploration import (
+    ExactPosterior,
+    looks_seen,
+    thompson_policy,
+    voi_plan,
+)
 from proactive.planner.loops import (
     RunOutput,
     _l1_path,
@@ -103,7 +108,8 @@ def exact_posterior(sc, res: FitResult, data: Transitions) -> ExactPosterior:
 def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResult | None,
                 bonus: np.ndarray | None, rng: np.random.Generator,
                 trajectories: int | None = None, most: int | None = None,
-                ran: list | tuple = (), data: Transitions | None = None
+                ran: list | tuple = (), data: Transitions | None = None, looks: int = 0,
+                look: np.ndarray | None = None
                 ) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
@@ -111,7 +117,9 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     most this many probe; default loop.exploit_share's cap) plan what is left of a batch,
     its value weighed as a share of the whole batch, ``ran`` [(plan, trajectories)] the
     batch's plans already run (for loop.goal_floor), ``data`` what ``res`` was fitted
-    to (for loop.voi_posterior = "exact"; None before any data).
+    to (for loop.voi_posterior = "exact"; None before any data); ``looks`` the steps so
+    far at which robot1 watched robot2 from next to it (looks_seen) and ``look`` the whole
+    plan behind its last probe (design["look"]), for loop.voi_looks.
 
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
     reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
@@ -147,11 +155,11 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
                       simulations=loop.voi_simulations,
                       batch=None if trajectories is None else loop.trajectories,
                       goal_floor=loop.goal_floor, ran=ran, exact=exact,
-                      widen=loop.voi_widen)
+                      widen=loop.voi_widen, short=looks < loop.voi_looks, look=look)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.plans[-1][1] if choice.explored else 0,
-                          "exploit": pi0}
+                          "exploit": pi0, "look": choice.details.get("plan")}
 
 
 def probe_cap(loop) -> int:
@@ -241,11 +249,16 @@ class MultiSteps:
         self.bonus = None
         self.last = None
         self.seen = None  # the data self.last was fitted to
+        self.look = None  # the whole plan behind voi's last probe (loop.voi_looks)
         self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
-        return choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
-                           self.r_explore, data=self.seen)
+        looks = 0 if b == 1 else looks_seen(self.world, self.states, self.hits)
+        chosen = choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
+                             self.r_explore, data=self.seen, looks=looks, look=self.look)
+        if chosen[1].get("look") is not None:
+            self.look = chosen[1]["look"]
+        return chosen
 
     def roll(self, b: int, plan) -> JointRollout:
         sc = self.sc
@@ -284,12 +297,16 @@ class MultiSteps:
             left, most, probes = left - 1, most - 1, probes + 1
             if left == 0:
                 break
-            last = self.fit(b, self._transitions(np.concatenate([s for s, _ in seen]),
-                                                 np.concatenate([h for _, h in seen])), last)
+            states = np.concatenate([s for s, _ in seen])
+            hits = np.concatenate([h for _, h in seen])
+            last = self.fit(b, self._transitions(states, hits), last)
             pi2_hat = softmax_policy(world.F, last.mu, sc.inference.temperature)
             plans, again = choose_plan(world, sc, b, pi2_hat, last, None, self.r_explore,
                                        trajectories=left, most=most, ran=executed,
-                                       data=self.seen)
+                                       data=self.seen, looks=looks_seen(world, states, hits),
+                                       look=self.look)
+            if again.get("look") is not None:
+                self.look = again["look"]
             explored, exploit = again["explored"], again["exploit"]
         design.update(executed=executed, exploit=exploit, probes=probes)
         return join_rollouts(parts)

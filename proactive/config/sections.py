@@ -341,6 +341,13 @@ class Loop(_Section):
     """voi, voi_posterior = "laplace": the hypotheses come from the Laplace posterior with
     its covariance scaled by this squared, >= 1: optimism, robot1 treats a wider region of
     robot2s as plausible than its posterior does (1: the posterior itself)."""
+    voi_looks: integer(ge=0) = 0
+    """voi: the steps robot1 must have watched robot2 from next to it (its reaction, over
+    all batches so far) before the value of information may stop a batch from probing,
+    >= 0: while fewer are seen, a batch that would not probe still sends one probe by the
+    plan behind its last probe (none before voi's first: no probe; loop.goal_floor still
+    bounds it), so that one misleading look cannot shut the gate for good
+    (explore-then-commit's forced looks; 0: none)."""
     probes: integer_or("auto", ge=0) = "auto"
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value

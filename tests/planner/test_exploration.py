@@ -12,6 +12,7 @@ from proactive.planner.exploration import (
     draw_interactions,
     draw_thetas,
     interaction_block,
+    looks_seen,
     voi_plan,
 )
 from proactive.planner.multi import MultiSteps, plan, prior_result, run_multi
@@ -139,7 +140,7 @@ def test_thompson_plans_against_a_posterior_draw_and_is_deterministic():
     ("loop.probe", "wait"), ("loop.voi_simulations", 0), ("loop.replan", "trajectory"),
     ("inference.mobile_mu0", "away"), ("inference.collision_penalty", -1.0),
     ("loop.voi_posterior", "gaussian"),
-    ("loop.voi_widen", 0.5),
+    ("loop.voi_widen", 0.5), ("loop.voi_looks", -1), ("loop.voi_looks", 1.5),
 ])
 def test_the_new_keys_are_validated(key, value):
     with pytest.raises(proactive.ScenarioError) as err:
@@ -689,3 +690,68 @@ def test_the_exact_posterior_reaches_voi_from_the_loop():
     again = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
         "loop.voi_posterior": "exact"}))
     assert [x["evpi"] for x in again.batches] == evpi_a  # deterministic
+
+
+def test_looks_seen_counts_the_steps_robot1_begins_next_to_robot2_before_a_collision():
+    sc, w, _ = _corridor_at_prior()
+    cols = w.floor.grid.cols
+    r2 = 17  # corridor-bay's robot2 cell; 16 and 18 are next to it, 15 is not
+    states = np.array([[[14, r2], [15, r2], [16, r2], [16, r2], [15, r2]],
+                       [[15, r2], [16, r2], [17, r2], [17, r2], [17, r2]],
+                       [[18, r2], [18, r2], [18, r2 + cols], [18, r2], [16, r2]]])
+    hits = np.array([-1, 2, -1])
+    # trajectory 0: steps 2 and 3 begin at 16 (the last state begins no step);
+    # trajectory 1: step 1 begins at 16, step 2 is the collision's; trajectory 2: steps 0,
+    # 1 and 3 begin at 18 next to 17 (step 2 begins with robot2 in the bay, two apart)
+    assert looks_seen(w, states, hits) == 2 + 1 + 3
+    assert looks_seen(w, states[:, :1], hits) == 0
+
+
+def test_voi_looks_probe_again_by_the_last_probes_plan_while_short():
+    from proactive.sim.rollout import SwitchingPolicy
+
+    sc, w, res = _corridor_at_prior()
+    kw = BATCH | {"give_up": "glance", "probes": "auto"}
+    first, _ = _voi(sc, w, res, **kw)
+    assert first.explored and first.details["plan"] is not None
+    look = first.details["plan"]  # the whole plan of the hypothesis the glance looked by
+    known = prior_result(w, sc.inference)
+    known.cov = np.zeros_like(known.cov)  # nothing left to learn: the gate is shut
+    shut, pi0 = _voi(sc, w, known, **kw)
+    assert not shut.explored and shut.details == {}
+    again, pi0 = _voi(sc, w, known, short=True, look=look, **kw)
+    assert again.explored and again.details["forced"] and again.details["plan"] is look
+    assert [c for _, c in again.plans] == [4, 1] and again.plans[0][0] is pi0
+    probe = again.plans[-1][0]
+    assert isinstance(probe, SwitchingPolicy) and probe.after is pi0
+    # a glance: the look states' own step is the exploit plan's, elsewhere the look's plan
+    assert np.array_equal(probe.first[probe.trigger], pi0[probe.trigger])
+    assert np.array_equal(probe.first[~probe.trigger], look[~probe.trigger])
+    # enough looks, no plan to look by, or a goal floor the look would break: no probe
+    assert not _voi(sc, w, known, short=False, look=look, **kw)[0].explored
+    assert not _voi(sc, w, known, short=True, look=None, **kw)[0].explored
+    assert not _voi(sc, w, known, short=True, look=look, goal_floor=1.0, **kw)[0].explored
+    # where the lookahead probes anyway, it chooses as before
+    same, _ = _voi(sc, w, res, short=True, look=look, **kw)
+    assert same.details["probes"] == first.details["probes"] and "forced" not in same.details
+
+
+def test_voi_looks_make_a_second_batch_look_again_where_one_look_shut_the_gate():
+    # corridor-parked-slip with the goal floor, root seed 3: batch 1 looks once and robot2
+    # does not give way; without loop.voi_looks batch 2 does not look again
+    probes, looks = {}, {}
+    for k in (0, 3):
+        steps = MultiSteps(proactive.load_scenario("corridor-parked-slip", overrides={
+            "seed": 3, "loop.goal_floor": 0.6, "loop.voi_looks": k}))
+        rolls, res, recs = [], None, []
+        for b in (1, 2):
+            chosen = steps.plan(b)
+            rolls.append(steps.roll(b, chosen))
+            data = steps.data(rolls)
+            res = steps.fit(b, data, res)
+            recs.append(steps.record(b, chosen, rolls[-1], data, res))
+        probes[k] = [r["probes"] for r in recs]
+        looks[k] = looks_seen(steps.world, steps.states, steps.hits)
+        assert all(r["goal_probability"] > 0.6 for r in recs)
+    assert probes[0] == [1, 0] and probes[3] == [1, 1]
+    assert looks[0] == 1 < looks[3]
