@@ -755,3 +755,21 @@ def test_voi_looks_make_a_second_batch_look_again_where_one_look_shut_the_gate()
         assert all(r["goal_probability"] > 0.6 for r in recs)
     assert probes[0] == [1, 0] and probes[3] == [1, 1]
     assert looks[0] == 1 < looks[3]
+
+
+def test_voi_looks_do_not_repeat_a_probe_that_never_came_next_to_robot2():
+    # corridor-parked, the sweep's trial 11 (root seed 0): batch 1's two probes wait two
+    # cells from robot2 (a hypothesis where robot2 leaves when robot1 is near) and never
+    # stand next to it; that plan is not one to look by again
+    steps = MultiSteps(proactive.load_scenario("corridor-parked", overrides={
+        "seed": 4118645239, "loop.goal_floor": 0.6, "loop.voi_looks": 3,
+        "loop.voi_posterior": "exact"}))
+    rolls, res, probes = [], None, []
+    for b in (1, 2):
+        chosen = steps.plan(b)
+        rolls.append(steps.roll(b, chosen))
+        data = steps.data(rolls)
+        res = steps.fit(b, data, res)
+        probes.append(steps.record(b, chosen, rolls[-1], data, res)["probes"])
+        assert chosen[1].get("looked") is None and steps.look is None
+    assert probes == [2, 0] and looks_seen(steps.world, steps.states, steps.hits) == 0
