@@ -528,7 +528,7 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     ran (a hypothesis's optimal plan, VOIChoice.details["plan"]): where the gate is shut
     or the lookahead would not probe, one trajectory probes by that plan all the same (a
     probe of the same kind, with today's exploit plan after its look), if the goal floor
-    allows it;
+    allows it and the plan takes a step next to robot2 with probability 1/2 or more;
     widen >= 1: without ``exact``, the hypotheses come from the Laplace posterior with its
     covariance scaled by widen^2 (optimism: a wider region of robot2s is thought plausible);
     react < 1: the prior gives 1 - react to a robot2 that ignores robot1 (prior: the
@@ -562,8 +562,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     q2s = [world.joint.robot2_slots(softmax_policy(world.F, th, kappa)) for th in thetas]
     goal, trigger = world.goal_states, look_states(world)
 
-    def reach(p) -> float:  # the goal reach within ``length``, the mean over hypotheses
-        g = np.array([goal_reach_under(jk, q2, p, start, goal, length) for q2 in q2s])
+    def reach(p, to: np.ndarray = goal, steps: int = length) -> float:  # the mean over
+        g = np.array([goal_reach_under(jk, q2, p, start, to, steps) for q2 in q2s])  # them
         return float(g.mean() if weights is None else weights @ g)
 
     def probe_by(p: np.ndarray) -> np.ndarray | SwitchingPolicy:  # a probe of the loop's kind
@@ -576,6 +576,8 @@ def voi_plan(world, res, pi_exploit: np.ndarray, pi2_hat: np.ndarray, r1, kappa:
     def forced(choice: VOIChoice) -> VOIChoice:  # loop.voi_looks: look again all the same
         if not short or look is None or choice.explored:
             return choice
+        if reach(look, trigger, length - 1) < 0.5:  # a plan that seldom stands next to
+            return choice  # robot2 (one that waits for it to leave) is no look
         probe = probe_by(look)
         if goal_floor > 0:
             g0 = reach(pi_exploit)

@@ -159,8 +159,7 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResu
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.plans[-1][1] if choice.explored else 0,
-                          "exploit": pi0, "look": choice.details.get("plan"),
-                          "forced": choice.details.get("forced", False)}
+                          "exploit": pi0, "look": choice.details.get("plan")}
 
 
 def probe_cap(loop) -> int:
@@ -250,13 +249,15 @@ class MultiSteps:
         self.bonus = None
         self.last = None
         self.seen = None  # the data self.last was fitted to
-        self.look = None  # the whole plan behind voi's last probe that looked (voi_looks)
+        self.look = None  # the whole plan behind voi's last probe (loop.voi_looks)
         self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
         looks = 0 if b == 1 else looks_seen(self.world, self.states, self.hits)
         chosen = choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
                              self.r_explore, data=self.seen, looks=looks, look=self.look)
+        if chosen[1].get("look") is not None:
+            self.look = chosen[1]["look"]
         return chosen
 
     def roll(self, b: int, plan) -> JointRollout:
@@ -264,11 +265,7 @@ class MultiSteps:
         plans, design = plan
         if sc.loop.replan == "probe" and design["explored"] and "evpi" in design:
             return self._roll_probes(b, plans, design)
-        roll = self._rollout(batch_policy(plans), sc.loop.trajectories)
-        m = design.get("probes", 0)
-        if m and looks_seen(self.world, roll.states[-m:], roll.collision_step[-m:]):
-            design["looked"] = design["look"]  # the probes are the batch's last trajectories
-        return roll
+        return self._rollout(batch_policy(plans), sc.loop.trajectories)
 
     def _rollout(self, pi1, count: int) -> JointRollout:
         sc, world = self.sc, self.world
@@ -280,8 +277,7 @@ class MultiSteps:
         by a fit on everything seen so far and voi's plans for the rest of the batch; once
         those no longer probe, the rest of the batch follows their exploit plan.  Records
         the plans executed in design["executed"] [(plan, trajectories)], the last exploit
-        plan in design["exploit"], the probes run in design["probes"], and in
-        design["looked"] the plan behind the last probe that saw robot2's reaction."""
+        plan in design["exploit"] and the probes run in design["probes"]."""
         sc, world = self.sc, self.world
         left, most, last = sc.loop.trajectories, probe_cap(sc.loop), self.last
         if isinstance(sc.loop.probes, int) and sc.loop.probes > 0:  # a batch's probes
@@ -289,7 +285,6 @@ class MultiSteps:
         parts, executed, probes = [], [], 0
         seen = [] if b == 1 else [(self.states, self.hits)]
         explored, exploit = True, design["exploit"]
-        look, looked, forced = design["look"], None, design["forced"]
         while left > 0:
             if not explored:
                 parts.append(self._rollout(exploit, left))
@@ -299,8 +294,6 @@ class MultiSteps:
             parts.append(part)
             executed.append((plans[-1][0], 1))
             seen.append((part.states, part.collision_step))
-            if looks_seen(world, part.states, part.collision_step):
-                looked = look
             left, most, probes = left - 1, most - 1, probes + 1
             if left == 0:
                 break
@@ -312,10 +305,10 @@ class MultiSteps:
                                        trajectories=left, most=most, ran=executed,
                                        data=self.seen, looks=looks_seen(world, states, hits),
                                        look=self.look)
+            if again.get("look") is not None:
+                self.look = again["look"]
             explored, exploit = again["explored"], again["exploit"]
-            look, forced = again["look"], forced or again["forced"]
-        design.update(executed=executed, exploit=exploit, probes=probes, looked=looked,
-                      forced=forced)
+        design.update(executed=executed, exploit=exploit, probes=probes)
         return join_rollouts(parts)
 
     def data(self, rolls: list[JointRollout]):
@@ -345,10 +338,6 @@ class MultiSteps:
         self.bonus = (make_bonus(world, res, sc)
                       if sc.loop.active and sc.loop.exploration == "bonus" else None)
         self.pi1 = design.get("exploit", plans[0][0])  # the exploit plan
-        if design.get("looked") is not None:  # loop.voi_looks looks again by a plan that
-            self.look = design["looked"]  # saw robot2's reaction, and not by one that missed
-        elif design.get("forced"):
-            self.look = None
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(self.oracle, world, plans, self.pi2_hat, sc.loop.length)
         return batch_record(

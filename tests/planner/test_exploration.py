@@ -434,12 +434,18 @@ def test_large_floors_evaluate_by_bicgstab_to_the_lus_values(monkeypatch):
     assert (got.explored, got.chosen) == (want.explored, want.chosen)
 
 
+LAPLACE_VOI = {"loop.voi_posterior": "laplace", "loop.goal_floor": 0.0, "loop.voi_looks": 0}
+"""voi as the tenth to fifteenth sessions ran it: Laplace hypotheses, no goal floor, no
+forced looks."""
+
+
 def _first_batch(name: str, seed: int, replan: str) -> tuple[dict, object]:
     """Batch 1 of scenario ``name`` (root seed ``seed``) with loop.replan = ``replan``: its
-    record and rollout (without the pair's collision penalty: the tenth session's cases)."""
+    record and rollout (voi with LAPLACE_VOI and without the pair's collision penalty: the
+    tenth session's cases)."""
     from proactive.planner.multi import MultiSteps
 
-    steps = MultiSteps(proactive.load_scenario(name, overrides={
+    steps = MultiSteps(proactive.load_scenario(name, overrides=LAPLACE_VOI | {
         "loop.replan": replan, "seed": seed, "inference.collision_penalty": 0.0}))
     chosen = steps.plan(1)
     roll = steps.roll(1, chosen)
@@ -479,7 +485,8 @@ def test_replanning_after_each_probe_takes_the_corridor_once_robot2_gives_way():
 
 
 def test_replanning_keeps_the_cap_later_batches_and_leaves_other_designs_alone():
-    over = {"loop.batches": 3, "loop.replan": "probe", "loop.exploit_share": 0.6, "seed": 3}
+    over = LAPLACE_VOI | {"loop.batches": 3, "loop.replan": "probe", "loop.exploit_share": 0.6,
+                          "seed": 3}
     out = run_multi(proactive.load_scenario("corridor-bay", overrides=over))
     assert any(b["probes"] for b in out.batches[1:])  # batch 2 probes on batch 1's data
     assert all(b["probes"] <= 2 for b in out.batches)  # 3 of 5 stay on the task
@@ -683,7 +690,8 @@ def test_the_exact_posterior_reaches_voi_from_the_loop():
     over = {"loop.batches": 3, "seed": 3}
     a = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
         "loop.voi_posterior": "exact"}))
-    b = run_multi(proactive.load_scenario("corridor-bay", overrides=over))
+    b = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.voi_posterior": "laplace"}))
     evpi_a, evpi_b = [x["evpi"] for x in a.batches], [x["evpi"] for x in b.batches]
     assert evpi_a[0] == evpi_b[0]  # before any data the posterior is the Gaussian prior
     assert all(e is not None for e in evpi_a) and evpi_a[1:] != evpi_b[1:]
@@ -760,7 +768,8 @@ def test_voi_looks_make_a_second_batch_look_again_where_one_look_shut_the_gate()
 def test_voi_looks_do_not_repeat_a_probe_that_never_came_next_to_robot2():
     # corridor-parked, the sweep's trial 11 (root seed 0): batch 1's two probes wait two
     # cells from robot2 (a hypothesis where robot2 leaves when robot1 is near) and never
-    # stand next to it; that plan is not one to look by again
+    # stand next to it; that plan is no look to repeat (before this check it probed in all
+    # 29 batches)
     steps = MultiSteps(proactive.load_scenario("corridor-parked", overrides={
         "seed": 4118645239, "loop.goal_floor": 0.6, "loop.voi_looks": 3,
         "loop.voi_posterior": "exact"}))
@@ -771,5 +780,4 @@ def test_voi_looks_do_not_repeat_a_probe_that_never_came_next_to_robot2():
         data = steps.data(rolls)
         res = steps.fit(b, data, res)
         probes.append(steps.record(b, chosen, rolls[-1], data, res)["probes"])
-        assert chosen[1].get("looked") is None and steps.look is None
     assert probes == [2, 0] and looks_seen(steps.world, steps.states, steps.hits) == 0
