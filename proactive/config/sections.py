@@ -330,24 +330,26 @@ class Loop(_Section):
     already seen robot2 about its work."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
-    voi_posterior: choice("laplace", "exact") = "laplace"
+    voi_posterior: choice("laplace", "exact") = "exact"
     """voi: the posterior its hypotheses come from: laplace (the fit's Gaussian, along
     structured directions and in antithetic pairs) | exact (importance-resampled from the
     exact posterior of robot2's interaction weights given the data: 256 proposals, half
     from the Laplace posterior and half from the prior, each weighed by likelihood x prior;
     no structured directions, so a look is valued as the posterior says, neither more nor
-    less)."""
+    less; the default since the sixteenth session, with loop.goal_floor 0.6 and
+    loop.voi_looks 3: EXPERIMENTS.md)."""
     voi_widen: number(ge=1) = 1.0
     """voi, voi_posterior = "laplace": the hypotheses come from the Laplace posterior with
     its covariance scaled by this squared, >= 1: optimism, robot1 treats a wider region of
     robot2s as plausible than its posterior does (1: the posterior itself)."""
-    voi_looks: integer(ge=0) = 0
+    voi_looks: integer(ge=0) = 3
     """voi: the steps robot1 must have watched robot2 from next to it (its reaction, over
     all batches so far) before the value of information may stop a batch from probing,
     >= 0: while fewer are seen, a batch that would not probe still sends one probe by the
-    plan behind its last probe (none before voi's first: no probe; loop.goal_floor still
-    bounds it), so that one misleading look cannot shut the gate for good
-    (explore-then-commit's forced looks; 0: none)."""
+    plan behind its last probe, where that plan stands next to robot2 with probability 1/2
+    or more by robot1's belief (none before voi's first probe; loop.goal_floor still bounds
+    it), so that one misleading look cannot shut the gate for good (explore-then-commit's
+    forced looks; 0: none)."""
     probes: integer_or("auto", ge=0) = "auto"
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value
@@ -372,7 +374,7 @@ class Loop(_Section):
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
     trajectories - ceil(share x trajectories), so that 0.6 keeps 3 of 5 on the task."""
-    goal_floor: number(ge=0, le=1) = 0.0
+    goal_floor: number(ge=0, le=1) = 0.6
     """voi: a chance constraint on robot1's task, in [0, 1]: a batch probes only while the
     share of its trajectories that robot1 expects to reach its goal within loop.length
     steps stays at this or above, by its belief (each trajectory, those of the batch
