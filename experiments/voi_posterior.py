@@ -119,12 +119,14 @@ def main() -> None:
                     help="the importance proposals' Laplace widths, times this")
     ap.add_argument("--wide", action="store_true",
                     help="half the proposals at the prior's widths about the posterior mean")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    help="key=value, as proactive sweep --set")
     args = ap.parse_args()
     print("| trial seed | after batch | explored so far | voi EVPI (share > 10%) | "
           "laplace EVPI (share) | exact EVPI (share) | importance ESS |")
     print("|---|---|---|---|---|---|---|")
     for seed in args.seeds:
-        sc = load_scenario(args.scenario, overrides=[f"seed={seed}"])
+        sc = load_scenario(args.scenario, overrides=args.overrides + [f"seed={seed}"])
         steps = MultiSteps(sc)
         rng = np.random.default_rng(seed)
         rolls, res, explored = [], None, []
