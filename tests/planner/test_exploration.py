@@ -744,6 +744,18 @@ def test_voi_looks_probe_again_by_the_last_probes_plan_while_short():
     assert same.details["probes"] == first.details["probes"] and "forced" not in same.details
 
 
+def _batch_records(steps: MultiSteps, batches: int) -> list[dict]:
+    """The records of the loop's first ``batches`` batches, run as run_multi runs them."""
+    rolls, res, recs = [], None, []
+    for b in range(1, batches + 1):
+        chosen = steps.plan(b)
+        rolls.append(steps.roll(b, chosen))
+        data = steps.data(rolls)
+        res = steps.fit(b, data, res)
+        recs.append(steps.record(b, chosen, rolls[-1], data, res))
+    return recs
+
+
 def test_voi_looks_make_a_second_batch_look_again_where_one_look_shut_the_gate():
     # corridor-parked-slip with the goal floor, root seed 3: batch 1 looks once and robot2
     # does not give way; without loop.voi_looks batch 2 does not look again
@@ -751,13 +763,7 @@ def test_voi_looks_make_a_second_batch_look_again_where_one_look_shut_the_gate()
     for k in (0, 3):
         steps = MultiSteps(proactive.load_scenario("corridor-parked-slip", overrides={
             "seed": 3, "loop.goal_floor": 0.6, "loop.voi_looks": k}))
-        rolls, res, recs = [], None, []
-        for b in (1, 2):
-            chosen = steps.plan(b)
-            rolls.append(steps.roll(b, chosen))
-            data = steps.data(rolls)
-            res = steps.fit(b, data, res)
-            recs.append(steps.record(b, chosen, rolls[-1], data, res))
+        recs = _batch_records(steps, 2)
         probes[k] = [r["probes"] for r in recs]
         looks[k] = looks_seen(steps.world, steps.states, steps.hits)
         assert all(r["goal_probability"] > 0.6 for r in recs)
@@ -773,11 +779,5 @@ def test_voi_looks_do_not_repeat_a_probe_that_never_came_next_to_robot2():
     steps = MultiSteps(proactive.load_scenario("corridor-parked", overrides={
         "seed": 4118645239, "loop.goal_floor": 0.6, "loop.voi_looks": 3,
         "loop.voi_posterior": "exact"}))
-    rolls, res, probes = [], None, []
-    for b in (1, 2):
-        chosen = steps.plan(b)
-        rolls.append(steps.roll(b, chosen))
-        data = steps.data(rolls)
-        res = steps.fit(b, data, res)
-        probes.append(steps.record(b, chosen, rolls[-1], data, res)["probes"])
+    probes = [r["probes"] for r in _batch_records(steps, 2)]
     assert probes == [2, 0] and looks_seen(steps.world, steps.states, steps.hits) == 0
