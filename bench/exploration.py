@@ -20,11 +20,7 @@ from proactive.planner.multi import run_multi
 DESIGNS = {"passive": {"active": False}, "bonus-thesis": {"exploration": "bonus",
                                                           "bonus": "thesis"},
            "bonus-variance": {"exploration": "bonus", "bonus": "variance"},
-           "thompson": {"exploration": "thompson"}, "voi": {"exploration": "voi"},
-           "voi-laplace": {"exploration": "voi", "voi_posterior": "laplace", "goal_floor": 0.0,
-                           "voi_looks": 0}}
-"""voi-laplace: the default voi before the sixteenth session (Laplace hypotheses, no goal
-floor, no forced looks)."""
+           "thompson": {"exploration": "thompson"}, "voi": {"exploration": "voi"}}
 
 
 def main(argv=None) -> int:

@@ -6,7 +6,7 @@
 The system is the oracle's plan against robot2's true policy (JointKernel.system); the
 table gives the least time of ``repeats`` solves by each, their ratio, the BiCGSTAB
 solution's largest difference from the LU's, and which one voi uses there
-(planner.exploration.LU_MAX_STATES).
+(planner.hypotheses.LU_MAX_STATES).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 from scipy.sparse.linalg import splu
 
 import proactive
-from proactive.planner import exploration
+from proactive.planner import hypotheses
 from proactive.planner.evaluation import task_oracle
 from proactive.planner.world import multi_world
 
@@ -57,12 +57,12 @@ def main(argv=None) -> int:
         M = jk.system(world.joint.robot2_slots(world.pi2), oracle.pi, sc.robot1.gamma)
         b = (oracle.pi * world.R).sum(axis=1)
         t_lu, x_lu = least(lu, M, b, args.repeats)
-        saved = exploration.LU_MAX_STATES
-        exploration.LU_MAX_STATES = 0  # the iterative path, whatever the size
+        saved = hypotheses.LU_MAX_STATES
+        hypotheses.LU_MAX_STATES = 0  # the iterative path, whatever the size
         try:
-            t_it, x_it = least(exploration.solve_system, M, b, args.repeats)
+            t_it, x_it = least(hypotheses.solve_system, M, b, args.repeats)
         finally:
-            exploration.LU_MAX_STATES = saved
+            hypotheses.LU_MAX_STATES = saved
         uses = "LU" if jk.S <= saved else "BiCGSTAB"
         print(f"| {name} | {jk.S} | {sc.floor.slip} | {1e3 * t_lu:.2f} | {1e3 * t_it:.2f} | "
               f"{t_it / t_lu:.2f}x | {np.abs(x_it - x_lu).max():.1e} | {uses} |", flush=True)

@@ -5,35 +5,34 @@ from __future__ import annotations
 import numpy as np
 
 from proactive.config import Inference
+from proactive.inference.belief import (
+    Belief,
+    Component,
+    ReactionPrior,
+    fit_belief,
+    prior_belief,
+)
 from proactive.inference.data import Transitions
+from proactive.inference.features import reaction_unit
 from proactive.inference.laplace import fit_laplace
 from proactive.inference.pgpe import auto_step, fit_pgpe
 from proactive.inference.result import FitResult
 
 
 def prior_widths(settings: Inference, W: int) -> np.ndarray:
-    """The prior's widths (W,): ``nu0`` for every weight, except the mobile kernel's
-    five (the last ones, when inference.mobile_kernel), which get ``mobile_nu0`` (0: the
-    same nu0)."""
-    nu = np.full(W, float(settings.nu0))
-    if settings.mobile_kernel and settings.mobile_nu0 > 0:
-        nu[-5:] = float(settings.mobile_nu0)
-    return nu
+    """The Gaussian prior's widths (W,): ``nu0`` for every weight (the scale mixture of the
+    mobile kernels' weights replaces theirs where inference.reaction_prior is "mixture")."""
+    return np.full(W, float(settings.nu0))
 
 
 def prior_means(settings: Inference, W: int) -> np.ndarray:
-    """The prior's means (W,): ``mu0`` for every weight, except the mobile kernel's five
-    (the last ones, when inference.mobile_kernel), which get ``mobile_mu0`` when it is
-    set."""
-    mu0 = np.full(W, float(settings.mu0))
-    if settings.mobile_kernel and settings.mobile_mu0 is not None:
-        mu0[-5:] = float(settings.mobile_mu0)
-    return mu0
+    """The prior's means (W,): ``mu0`` for every weight."""
+    return np.full(W, float(settings.mu0))
 
 
 def _fixed(settings: Inference, W: int) -> np.ndarray:
     """Indices of the fixed kernels' weights (all but the mobile kernel's last five)."""
-    return np.arange(W - 5 if settings.mobile_kernel else W)
+    return np.arange(W - 5 * mobile_count(settings))
 
 
 def fit(data: Transitions, settings: Inference, rng: np.random.Generator, *,
@@ -105,3 +104,64 @@ def evidence_width(data: Transitions, settings, res: FitResult, mu0: np.ndarray,
             break
     res.info["nu0"] = width
     return res
+
+
+def mobile_count(settings: Inference) -> int:
+    """M, the number of mobile kernels (one per width of inference.mobile_sigma; 0
+    without inference.mobile_kernel)."""
+    if not settings.mobile_kernel:
+        return 0
+    return len(settings.mobile_sigma) if isinstance(settings.mobile_sigma, tuple) else 1
+
+
+def interaction_block(settings: Inference, W: int) -> np.ndarray:
+    """Indices of the mobile kernels' weights in theta (W,): the last 5 M."""
+    return np.arange(W - 5 * mobile_count(settings), W)
+
+
+def reaction_prior(settings: Inference) -> ReactionPrior | None:
+    """The scale mixture of robot2's reaction (inference.reaction_widths, in logits: one
+    logit is a weight of kappa / reaction_unit(sigma) for a mobile kernel of width sigma);
+    None where the prior is one Gaussian (reaction_prior = "gaussian", no mobile kernel,
+    or the pgpe estimator)."""
+    if (settings.reaction_prior != "mixture" or not settings.mobile_kernel
+            or settings.estimator != "laplace"):
+        return None
+    unit = settings.temperature / np.atleast_1d(reaction_unit(settings.mobile_sigma))
+    return ReactionPrior.uniform(settings.reaction_widths, np.repeat(unit, 5))
+
+
+def initial_belief(settings: Inference, W: int) -> Belief:
+    """robot1's belief before any data: the prior."""
+    mu0, nu0 = prior_means(settings, W), prior_widths(settings, W)
+    block = interaction_block(settings, W)
+    prior = reaction_prior(settings)
+    if prior is None:
+        return Belief((Component(np.nan, FitResult(
+            mu=mu0, nu=nu0, loglik=0.0, iterations=0, converged=True, estimator="prior",
+            likelihood=settings.likelihood, cov=np.diag(nu0 ** 2)), nu0, 0.0, 1.0),),
+            block, mu0, settings.temperature, settings.likelihood)
+    return prior_belief(prior, mu0, nu0, block, settings.temperature, settings.likelihood)
+
+
+def update_belief(data: Transitions, settings: Inference, rng: np.random.Generator,
+                  last: Belief | None, progress=None) -> Belief:
+    """robot1's belief given ``data``, warm-started from ``last`` (the previous batch's;
+    None before the first fit): the mixture posterior (inference.belief) or, for the
+    Gaussian prior, one component holding :func:`fit`'s result."""
+    W = data.F.shape[1] * data.F.shape[2]
+    mu0, nu0 = prior_means(settings, W), prior_widths(settings, W)
+    block = interaction_block(settings, W)
+    prior = reaction_prior(settings)
+    fitted = last is not None and last.data is not None
+    if prior is not None:
+        return fit_belief(data, prior, mu0, nu0, block, settings.temperature,
+                          settings.likelihood, last if fitted else None,
+                          prior_start=settings.prior_start)
+    prev = last.top.fit if fitted else None
+    res = fit(data, settings, rng, mu=None if prev is None else prev.mu,
+              nu=None if prev is None else prev.nu, progress=progress,
+              nu0=None if prev is None else prev.info.get("nu0"))
+    width = np.broadcast_to(res.info.get("nu0", nu0), (W,)).astype(float)
+    return Belief((Component(np.nan, res, width, 0.0, 1.0),), block, mu0,
+                  settings.temperature, settings.likelihood, data)

@@ -76,19 +76,20 @@ def _map(data: Transitions, start: np.ndarray, kappa: float, kind: str, mu0: np.
 
 def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, nu0,
                 starts: list[np.ndarray] | None = None, max_iterations: int = 500,
-                tol: float = 1e-6, progress=None) -> FitResult:
+                tol: float = 1e-6, progress=None, outcome_start: bool = True) -> FitResult:
     """MAP + Laplace fit from each of ``starts`` (default: the prior mean mu0); the prior
     is N(mu0, diag(nu0^2)) with nu0 a number or one width per weight (W,).
 
-    For ``exact`` the candidates are the concave ``outcome`` fit (from mu0) and the
-    given starts (e.g. the last batch's posterior); theta = mu0 itself is not one, since
-    from there Newton on the mixture likelihood often ends in a poor mode.
+    For ``exact`` the candidates are the concave ``outcome`` fit (from mu0; not with
+    ``outcome_start`` false, for a fit warm-started where it was) and the given starts
+    (e.g. the last batch's posterior); theta = mu0 itself is not one, since from there
+    Newton on the mixture likelihood often ends in a poor mode.
     """
     t0 = time.perf_counter()
     W = data.F.shape[2] * data.F.shape[1]
     mu0 = np.broadcast_to(np.asarray(mu0, dtype=float), (W,)).copy()
     starts = [np.array(s, dtype=float) for s in (starts or [])]
-    if kind == "exact":
+    if kind == "exact" and (outcome_start or not starts):
         starts.insert(0, _map(data, mu0, kappa, "outcome", mu0, nu0, max_iterations, tol)[0])
     elif not starts:
         starts = [mu0]

@@ -32,7 +32,7 @@ def footprint(sc) -> dict[str, float]:
     parts = {"geodesic distances": 16.0 * n * n, "features": 40.0 * n * K}
     W = 5 * (K + int(bool(sc.inference.mobile_kernel)))
     parts["fit"] = 24.0 * W * W
-    if sc.robot2.policy in ("repulsive", "attracted"):
+    if sc.robot2.policy in ("repulsive", "attracted", "reactive"):
         K2 = n if sc.robot2.kernels == "all" else len(sc.robot2.kernels)
         parts["robot2's policy fit"] = 24.0 * (5 * K2) ** 2
     if sc.robot1 is not None:

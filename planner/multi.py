@@ -10,25 +10,20 @@ import time
 import numpy as np
 
 from proactive.inference.activity import omega
+from proactive.inference.belief import Belief
 from proactive.inference.bonus import (
     information_gain,
     outcome_scores,
     policy_jacobian_gram,
     variance_reduction,
 )
-from proactive.inference.data import Transitions, joint_transitions
-from proactive.inference.fit import fit, prior_means, prior_widths
+from proactive.inference.data import joint_transitions
+from proactive.inference.fit import fit, initial_belief, update_belief
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
-from proactive.planner.exploration import (
-    ExactPosterior,
-    looks_seen,
-    thompson_policy,
-    voi_plan,
-)
 from proactive.planner.loops import (
     RunOutput,
     _l1_path,
@@ -38,6 +33,15 @@ from proactive.planner.loops import (
     streams,
 )
 from proactive.planner.vi import sparse_value_iteration
+from proactive.planner.voi import (
+    PROBES,
+    SIMULATIONS,
+    Hypotheses,
+    Task,
+    look_plan,
+    probe_sizes,
+    value_of_information,
+)
 from proactive.planner.world import MultiWorld, multi_world
 from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import SwitchingPolicy, sample_starts
@@ -85,98 +89,79 @@ def make_bonus(world: MultiWorld, res, sc) -> np.ndarray:
     return np.where(world.joint.occupiable, b, 0.0)
 
 
-def prior_result(world: MultiWorld, inf) -> FitResult:
-    """The prior N(mu0, diag(nu0^2)) as a FitResult: the posterior before any data."""
-    W = world.F.shape[1] * world.F.shape[2]
-    nu = prior_widths(inf, W)
-    return FitResult(mu=prior_means(inf, W), nu=nu, loglik=0.0, iterations=0,
-                     converged=True, estimator="prior", likelihood=inf.likelihood,
-                     cov=np.diag(nu**2))
+def task_of(world: MultiWorld, sc) -> Task:
+    """robot1's task on the joint floor, for value of information."""
+    return Task(world.R, sc.robot1.gamma, np.append(world.starts, 0.0), world.goal_states,
+                sc.loop.length)
 
 
-def exact_posterior(sc, res: FitResult, data: Transitions) -> ExactPosterior:
-    """The exact posterior of robot2's weights that ``res`` was fitted to from ``data``:
-    the scenario's likelihood and temperature, and the fit's prior (its own widths,
-    res.info["nu0"], where it learnt them)."""
-    W = len(res.mu)
-    nu0 = res.info.get("nu0", prior_widths(sc.inference, W))
-    return ExactPosterior(data, sc.inference.likelihood, sc.inference.temperature,
-                          prior_means(sc.inference, W),
-                          np.broadcast_to(nu0, (W,)).astype(float))
+def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
+                  rng: np.random.Generator, normals: np.ndarray | None = None) -> Hypotheses:
+    """``count`` weighted hypotheses of robot2 from the belief (by the standard normals
+    ``normals`` where given, Belief.hypotheses), as outcome-slot policies."""
+    thetas, weights, keys = belief.hypotheses(count, rng, normals=normals)
+    q2 = np.stack([world.joint.robot2_slots(softmax_policy(world.F, th, kappa))
+                   for th in thetas])
+    return Hypotheses(q2, weights, keys)
 
 
-def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, res: FitResult | None,
+def probe_counts(loop, trajectories: int) -> list[int]:
+    """The numbers of a batch's trajectories that may probe: loop.probes ("auto": 1, 2,
+    4, ... and the whole batch), at most loop.exploit_share's cap."""
+    most = probe_cap(loop)
+    sizes = probe_sizes(trajectories) if loop.probes == "auto" else [
+        trajectories if loop.probes == 0 else min(loop.probes, trajectories)]
+    return [m for m in sizes if m <= most]
+
+
+def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Belief,
                 bonus: np.ndarray | None, rng: np.random.Generator,
-                trajectories: int | None = None, most: int | None = None,
-                ran: list | tuple = (), data: Transitions | None = None, looks: int = 0,
-                look: np.ndarray | None = None
+                normals: np.ndarray | None = None, known: dict | None = None
                 ) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
-    design recorded.  ``trajectories`` (default loop.trajectories) and ``most`` (voi: at
-    most this many probe; default loop.exploit_share's cap) plan what is left of a batch,
-    its value weighed as a share of the whole batch, ``ran`` [(plan, trajectories)] the
-    batch's plans already run (for loop.goal_floor), ``data`` what ``res`` was fitted
-    to (for loop.voi_posterior = "exact"; None before any data); ``looks`` the steps so
-    far at which robot1 watched robot2 from next to it (looks_seen) and ``look`` the whole
-    plan behind its last probe (design["look"]), for loop.voi_looks.
+    design recorded.
 
-    Passive, or active with loop.exploration = "bonus": the plan against pi2_hat with the
-    reward bonus (None for passive).  "thompson": the plan against robot2's policy at a
-    posterior draw.  "voi": the exploit plan, or a probe plan worth its information for
-    loop.probes of the trajectories (planner.exploration).  In the first loop.warmup
-    batches every design plans as passive does.  ``res`` is the last fit (None
-    before any data: the prior).
+    Passive, or active with loop.exploration = "bonus": the plan against pi2_hat (the
+    belief's predictive policy) with the reward bonus (None for passive).  "thompson":
+    the plan against robot2's policy at a draw from the belief.  "voi": the exploit plan,
+    or probes worth their information (planner.voi), its hypotheses drawn by ``normals``
+    and their optimal plans started where ``known`` {key: plan} has them (the last
+    batch's, which it updates).  In the first loop.warmup batches every design plans as
+    passive does.
     """
     loop, kappa = sc.loop, sc.inference.temperature
     design = loop.exploration if loop.active and b > loop.warmup else "passive"
-    D = loop.trajectories if trajectories is None else trajectories
+    D = loop.trajectories
     if design in ("passive", "bonus"):
         pi1, _, info = plan(world, pi2_hat, sc.robot1, bonus if design == "bonus" else None)
         return [(pi1, D)], {"planning": info, "explored": design == "bonus"}
-    post = res if res is not None else prior_result(world, sc.inference)
     if design == "thompson":
-        pi1, _, info = plan(world, thompson_policy(world, post, kappa, rng), sc.robot1)
+        theta = belief.sample(rng)
+        pi1, _, info = plan(world, softmax_policy(world.F, theta, kappa), sc.robot1)
         return [(pi1, D)], {"planning": info, "explored": True}
-    pi0, V0, info = plan(world, pi2_hat, sc.robot1)
-    exact = (exact_posterior(sc, res, data) if loop.voi_posterior == "exact" and
-             data is not None and res is not None else None)
-    choice = voi_plan(world, post, pi0, pi2_hat, sc.robot1, kappa, rng,
-                      hypotheses=loop.hypotheses, batches_left=loop.batches - b,
-                      trajectories=D, length=loop.length, tolerance=loop.voi_tolerance,
-                      probes=loop.probes,
-                      give_up="glance" if loop.probe == "glance" else loop.probe == "look",
-                      react=sc.inference.mobile_react,
-                      prior=(sc.inference.mu0 if sc.inference.mobile_mu0 is None
-                             else sc.inference.mobile_mu0,
-                             sc.inference.mobile_nu0 or sc.inference.nu0),
-                      most=probe_cap(loop) if most is None else most,
-                      exploit_value=V0 if sc.robot1.planner == "em" else None,
-                      simulations=loop.voi_simulations,
-                      batch=None if trajectories is None else loop.trajectories,
-                      goal_floor=loop.goal_floor, ran=ran, exact=exact,
-                      widen=loop.voi_widen, short=looks < loop.voi_looks, look=look)
+    pi0, _, info = plan(world, pi2_hat, sc.robot1)
+    if world.F.mobile is None:  # nothing robot1 could provoke
+        return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
+    hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng, normals)
+    known = {} if known is None else known
+    choice = value_of_information(
+        world, hyp, task_of(world, sc), pi0, batches_left=loop.batches - b, trajectories=D,
+        rng=rng, tolerance=loop.voi_tolerance, probe=PROBES[loop.probe],
+        sizes=probe_counts(loop, D), simulations=SIMULATIONS,
+        goal_floor=loop.goal_floor, look_plan=look_plan(world, pi2_hat, sc.robot1.gamma),
+        starts=[known.get(k) for k in hyp.keys])
+    if choice.optimal:
+        known.update(zip(hyp.keys, choice.optimal, strict=True))
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
-                          "probes": choice.plans[-1][1] if choice.explored else 0,
-                          "exploit": pi0, "look": choice.details.get("plan")}
+                          "probes": choice.option[1], "exploit": pi0}
 
 
 def probe_cap(loop) -> int:
     """voi: the most trajectories of a batch that may probe (loop.exploit_share's cap)."""
     D = loop.trajectories
     return D - math.ceil(loop.exploit_share * D - 1e-9)
-
-
-def join_rollouts(parts: list[JointRollout]) -> JointRollout:
-    """One batch's JointRollout from parts run one after the other (trajectories stacked)."""
-    if len(parts) == 1:
-        return parts[0]
-    poses = None if any(p.poses is None for p in parts) else np.concatenate(
-        [p.poses for p in parts])
-    return JointRollout(*(np.concatenate([getattr(p, k) for p in parts])
-                          for k in ("states", "actions1", "actions2", "collision_step")),
-                        poses=poses)
 
 
 def batch_policy(plans: list[tuple[np.ndarray | SwitchingPolicy, int]]
@@ -233,104 +218,54 @@ def _goal_reached(states: np.ndarray, collision_step: np.ndarray, goal: int) -> 
 
 
 class MultiSteps:
-    """Algorithm 4's batches: robot1's plans by the arm's design (choose_plan) against the
-    last estimate of robot2, both robots rolled out with the true pi2, a fit on every
-    batch so far warm-started from the last posterior, and the batch's task regret."""
+    """Algorithm 4's batches: robot1's plans by the arm's design (choose_plan) against its
+    belief over robot2, both robots rolled out with the true pi2, the belief refitted on
+    every batch so far (warm-started from the last), and the batch's task regret."""
 
     def __init__(self, sc, progress=None):
         self.sc = sc
         self.world = world = multi_world(sc, shows(progress))
         self.oracle = task_oracle(world, sc.robot1)
         self.r_roll, self.r_fit, self.r_explore = streams(sc.seed, 3)  # the first two as in
-        self.pi2_hat = np.full((world.floor.n ** 2, 5), 0.2)  # every loop; the prior's mean
-        if sc.inference.mobile_mu0 is not None:  # robot2 reacts to robot1 a priori
-            self.pi2_hat = softmax_policy(world.F, prior_result(world, sc.inference).mu,
-                                          sc.inference.temperature)
+        W = world.F.shape[1] * world.F.shape[2]                       # every loop
+        self.belief = initial_belief(sc.inference, W)
+        B = len(self.belief.block)  # voi's hypotheses: the same normals every batch
+        self.normals = self.r_explore.standard_normal(
+            (len(self.belief.components), sc.loop.hypotheses, B))
+        self.known: dict = {}  # voi: the last optimal plan of each hypothesis
+        mu0 = self.belief.mu0
+        self.pi2_hat = (np.full((world.floor.n ** 2, 5), 0.2) if not mu0.any()  # the prior's
+                        else self.belief.policy(world.F))  # mean: uniform for mu0 = 0
         self.bonus = None
         self.last = None
-        self.seen = None  # the data self.last was fitted to
-        self.look = None  # the whole plan behind voi's last probe (loop.voi_looks)
         self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
-        looks = 0 if b == 1 else looks_seen(self.world, self.states, self.hits)
-        chosen = choose_plan(self.world, self.sc, b, self.pi2_hat, self.last, self.bonus,
-                             self.r_explore, data=self.seen, looks=looks, look=self.look)
-        if chosen[1].get("look") is not None:
-            self.look = chosen[1]["look"]
-        return chosen
+        return choose_plan(self.world, self.sc, b, self.pi2_hat, self.belief, self.bonus,
+                           self.r_explore, self.normals, self.known)
 
     def roll(self, b: int, plan) -> JointRollout:
-        sc = self.sc
-        plans, design = plan
-        if sc.loop.replan == "probe" and design["explored"] and "evpi" in design:
-            return self._roll_probes(b, plans, design)
-        return self._rollout(batch_policy(plans), sc.loop.trajectories)
-
-    def _rollout(self, pi1, count: int) -> JointRollout:
-        sc, world = self.sc, self.world
-        return world.backend.rollout_joint(pi1, world.pi2, _starts(world, count, self.r_roll),
-                                           sc.loop.length, self.r_roll)
-
-    def _roll_probes(self, b: int, plans, design: dict) -> JointRollout:
-        """loop.replan = "probe": the batch's probes one trajectory at a time, each followed
-        by a fit on everything seen so far and voi's plans for the rest of the batch; once
-        those no longer probe, the rest of the batch follows their exploit plan.  Records
-        the plans executed in design["executed"] [(plan, trajectories)], the last exploit
-        plan in design["exploit"] and the probes run in design["probes"]."""
-        sc, world = self.sc, self.world
-        left, most, last = sc.loop.trajectories, probe_cap(sc.loop), self.last
-        if isinstance(sc.loop.probes, int) and sc.loop.probes > 0:  # a batch's probes
-            most = min(most, sc.loop.probes)
-        parts, executed, probes = [], [], 0
-        seen = [] if b == 1 else [(self.states, self.hits)]
-        explored, exploit = True, design["exploit"]
-        while left > 0:
-            if not explored:
-                parts.append(self._rollout(exploit, left))
-                executed.append((exploit, left))
-                break
-            part = self._rollout(plans[-1][0], 1)  # the probe plan is the last
-            parts.append(part)
-            executed.append((plans[-1][0], 1))
-            seen.append((part.states, part.collision_step))
-            left, most, probes = left - 1, most - 1, probes + 1
-            if left == 0:
-                break
-            states = np.concatenate([s for s, _ in seen])
-            hits = np.concatenate([h for _, h in seen])
-            last = self.fit(b, self._transitions(states, hits), last)
-            pi2_hat = softmax_policy(world.F, last.mu, sc.inference.temperature)
-            plans, again = choose_plan(world, sc, b, pi2_hat, last, None, self.r_explore,
-                                       trajectories=left, most=most, ran=executed,
-                                       data=self.seen, looks=looks_seen(world, states, hits),
-                                       look=self.look)
-            if again.get("look") is not None:
-                self.look = again["look"]
-            explored, exploit = again["explored"], again["exploit"]
-        design.update(executed=executed, exploit=exploit, probes=probes)
-        return join_rollouts(parts)
+        plans, _ = plan
+        world = self.world
+        return world.backend.rollout_joint(
+            batch_policy(plans), world.pi2, _starts(world, self.sc.loop.trajectories,
+                                                    self.r_roll),
+            self.sc.loop.length, self.r_roll)
 
     def data(self, rolls: list[JointRollout]):
         self.states = np.concatenate([r.states for r in rolls])
         self.hits = np.concatenate([r.collision_step for r in rolls])
-        return self._transitions(self.states, self.hits)
-
-    def _transitions(self, states: np.ndarray, hits: np.ndarray):
-        return joint_transitions(self.world.floor, self.world.F, states, hits)
+        return joint_transitions(self.world.floor, self.world.F, self.states, self.hits)
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
-        mu, nu = (None, None) if last is None else (last.mu, last.nu)
-        self.seen = data
-        self.last = fit(data, self.sc.inference, self.r_fit, mu=mu, nu=nu,
-                        nu0=None if last is None else last.info.get("nu0"))
+        self.belief = update_belief(data, self.sc.inference, self.r_fit, self.belief)
+        self.last = self.belief.top.fit
         return self.last
 
     def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
         sc, world = self.sc, self.world
         plans, design = plan
-        plans = design.get("executed", plans)
-        self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
+        self.pi2_hat = self.belief.policy(world.F)
         self.om = omega(world.F, res.nu, sc.inference.known_threshold)
         if world.floor.n ** 2 <= PER_BATCH_LIMIT:  # for the replay's per-batch overlays
             self.per_batch["pi_hat_batches"].append(self.pi2_hat.astype(np.float32))
@@ -340,13 +275,16 @@ class MultiSteps:
         self.pi1 = design.get("exploit", plans[0][0])  # the exploit plan
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(self.oracle, world, plans, self.pi2_hat, sc.loop.length)
+        weights = self.belief.weights
         return batch_record(
             b, world, self.pi2_hat, res, data, self.states.shape[0], int(reached.sum()),
             int((roll.collision_step >= 0).sum()),
             planner_iterations=design["planning"]["iterations"],
             bonus_max=float(self.bonus.max()) if self.bonus is not None else 0.0,
             explored=design["explored"], evpi=design.get("evpi"), probes=design.get("probes"),
-            prior_width=_widths(res), **task)
+            prior_width=_widths(res),
+            reaction_weights=[float(w) for w in weights] if len(weights) > 1 else None,
+            inference_seconds=self.belief.seconds, **task)
 
     def output(self, rolls: list[JointRollout], records: list[dict],
                res: FitResult) -> RunOutput:

@@ -78,12 +78,12 @@ def fixed_theta_for_goal(floor: Floor, goal: int, gamma: float, kernels, sigma: 
 
 
 def mobile_policy(floor: Floor, r2) -> np.ndarray:
-    """``repulsive`` / ``attracted`` (Table 3.1): pi2 over joint states (n*n, 5).
+    """``repulsive`` / ``attracted`` (Table 3.1) / ``reactive``: pi2 over joint states (n*n, 5).
 
     Q(s, a) = theta*_FIXED . phi_fixed(s2, a) + theta_mobile[a] phi_mobile(s1, s2, a),
     fixed kernels r2.kernels of width r2.sigma, mobile kernel of width
-    r2.mobile_sigma, theta_mobile = r2.mobile_theta (negated for attracted if it was
-    given as the repulsive default), softmax at r2.temperature.
+    r2.mobile_sigma, theta_mobile = r2.mobile_theta (-|.| for repulsive, +|.| for
+    attracted, as given for reactive), softmax at r2.temperature.
     """
     from proactive.inference.features import joint_features
 
@@ -101,6 +101,6 @@ def mobile_policy(floor: Floor, r2) -> np.ndarray:
 
 def joint_robot_policy(floor: Floor, r2) -> np.ndarray:
     """robot2's hidden policy over joint states (n*n, 5) for a two-robot scenario."""
-    if r2.policy in ("repulsive", "attracted"):
+    if r2.policy in ("repulsive", "attracted", "reactive"):
         return mobile_policy(floor, r2)
     return np.tile(single_robot_policy(floor, r2), (floor.n, 1))

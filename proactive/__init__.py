@@ -29,6 +29,7 @@ _API = {
     "Inference": "proactive.config", "Loop": "proactive.config",
     "Physics": "proactive.config", "Patch": "proactive.config",
     "builtin_scenarios": "proactive.api", "scenario_schema": "proactive.config",
+    "generate_floor": "proactive.generate", "generate_floors": "proactive.generate",
 }
 __all__ = sorted(_API)
 

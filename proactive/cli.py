@@ -103,6 +103,16 @@ def build_parser() -> argparse.ArgumentParser:
     vd.add_argument("--no-labels", action="store_true",
                     help="no caption band (batch, trajectory, step; the robots' colours)")
     vd.add_argument("--quiet", action="store_true", help="no progress bar")
+    gen = sub.add_parser("generate", help="write generated factory floors as scenario files: "
+                         "robot2 parked on a chokepoint of robot1's way, reacting to it or "
+                         "not (proactive.generate_floor)")
+    gen.add_argument("--out", required=True, help="folder to write FAMILY-SEED.toml files into")
+    gen.add_argument("--seed", type=int, default=0, help="the first floor's seed (default 0)")
+    gen.add_argument("--count", type=int, default=1, help="floors, one per seed (default 1)")
+    gen.add_argument("--family", default=None,
+                     help="corridor | doorway | aisles | chokepoint (default: the seed's)")
+    gen.add_argument("--force", action="store_true", help="replace an existing folder")
+    gen.add_argument("--quiet", action="store_true", help="print nothing on success")
     sc = sub.add_parser("schema", help="the JSON Schema of scenario files (every key's type, "
                         "bounds, default and doc), for editors that check TOML against one")
     sc.add_argument("--out", default=None, metavar="FILE.json",
@@ -253,10 +263,29 @@ def _video(args, sc: Scenario | None = None) -> Path:
     return out
 
 
+def _generate(args, sc: Scenario | None = None) -> Path:
+    from proactive.generate import generate_floor
+    from proactive.runs.folder import atomic_folder
+
+    if args.count < 1:
+        raise ScenarioError("generate", "--count", f"must be >= 1, got {args.count}")
+    floors = [generate_floor(s, args.family) for s in range(args.seed, args.seed + args.count)]
+    with atomic_folder(args.out, force=args.force) as tmp:
+        for g in floors:
+            (tmp / f"{g.scenario.name}.toml").write_text(g.toml)
+    if not args.quiet:
+        for g in floors:
+            print(f"{g.scenario.name}.toml  {g.split:4s}  {g.reaction:10s} "
+                  f"{g.strength:5.2f} logits  short way {g.short_way}, around {g.long_way}")
+        print(f"floors: {args.out}/ ({len(floors)} files)")
+    return Path(args.out)
+
+
 FLAGS = {"overrides": "--set", "out": "--out", "trials": "--trials", "workers": "--workers",
          "arms": "--arms", "executor": "--executor", "address": "--address",
          "width": "--width", "height": "--height", "fps": "--fps", "camera": "--camera",
-         "batches": "--batches", "stride": "--stride"}
+         "batches": "--batches", "stride": "--stride", "seed": "--seed",
+         "family": "--family", "generate": "generate"}
 """The library's names for arguments that the CLI takes as flags."""
 _FLAG_WORDS = {"force=True": "--force", "executor='ray'": "--executor ray"}
 
@@ -290,7 +319,7 @@ def _schema(args, sc: Scenario | None = None) -> Path | None:
     return Path(args.out)
 
 
-RUN_FOLDER_COMMANDS = ("replay", "video", "schema")
+RUN_FOLDER_COMMANDS = ("replay", "video", "schema", "generate")
 """Subcommands that read no scenario."""
 
 
@@ -300,7 +329,8 @@ def main(argv: list[str] | None = None) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # read once, when mujoco is first imported
     try:
         handlers = {"run": _run, "infer": _run, "plan": _plan, "calibrate": _calibrate,
-                    "sweep": _sweep, "replay": _replay, "video": _video, "schema": _schema}
+                    "sweep": _sweep, "replay": _replay, "video": _video, "schema": _schema,
+                    "generate": _generate}
         if args.command in RUN_FOLDER_COMMANDS:
             handlers[args.command](args, None)
         else:

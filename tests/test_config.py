@@ -72,8 +72,22 @@ def test_minimal_file_fills_every_default(tmp_path):
     assert s.robot2.policy == "goal" and s.robot2.start == "uniform"
     assert s.robot2.mobile_theta == (0.0, -0.9, -0.9, -0.9, -0.9)
     assert s.robot1 is None
-    assert s.inference == Inference() and s.inference.step == 1e-5
+    assert s.inference == Inference(mobile_kernel=False) and s.inference.step == 1e-5
     assert s.loop == Loop() and s.loop.algorithm == "batch"
+
+
+def test_two_robot_defaults_plan_by_value_iteration_and_learn_the_reaction(tmp_path):
+    s = load_scenario(write(tmp_path, MINIMAL + "[robot1]\n"))
+    assert s.robot1.planner == "vi" and s.inference.mobile_kernel is True
+    assert s.inference.reaction_prior == "mixture"
+    assert s.inference.reaction_widths == (0.0, 1.0, 3.0, 10.0, 30.0)
+    off = load_scenario(write(tmp_path, MINIMAL + "[robot1]\n[inference]\nmobile_kernel = false\n"))
+    assert off.inference.mobile_kernel is False
+    for bad, msg in (("reaction_widths = []", "non-empty"), ("reaction_widths = [1, 1]", "once"),
+                     ("reaction_widths = [-1]", ">= 0"), ('reaction_prior = "wide"', "mixture")):
+        with pytest.raises(ScenarioError, match="inference.reaction_") as err:
+            load_scenario(write(tmp_path, MINIMAL + f"[robot1]\n[inference]\n{bad}\n"))
+        assert msg in str(err.value)
 
 
 def test_floor_dependent_defaults(tmp_path):

@@ -35,8 +35,31 @@ def _one_line(text: str) -> str:
     return text if lines == [text] else " ".join(line.strip() for line in lines)
 
 
+RETIRED = {
+    "inference.mobile_nu0": "removed; robot1's prior of robot2's reaction is a scale mixture "
+                            "(inference.reaction_prior, its widths inference.reaction_widths "
+                            "in logits)",
+    "inference.mobile_mu0": "removed; the scale mixture of robot2's reaction "
+                            "(inference.reaction_prior) is centred on 0",
+    "inference.mobile_react": "removed; the scale mixture's spike (width 0 in "
+                              "inference.reaction_widths) is the robot2 that ignores robot1",
+    "loop.voi_widen": "removed; voi's hypotheses come from the scale mixture's posterior "
+                      "(inference.reaction_prior)",
+    "loop.voi_posterior": "removed; voi's hypotheses are drawn from each component of the "
+                          "scale mixture's exact posterior (inference.reaction_prior)",
+    "loop.voi_looks": "removed; a probe that only goes and looks at robot2 is one of voi's "
+                      "candidates, valued like the others",
+    "loop.voi_simulations": "removed; voi simulates a fixed number of batches per hypothesis",
+    "loop.replan": "removed; voi plans each batch once, before it",
+}
+"""Keys that scenarios once had, and what took their place."""
+
+
 def unknown_key(file: str, section: str, key: Any, known: Sequence[str]) -> ScenarioError:
-    """The error of a key no section has, with the closest known key as a hint."""
+    """The error of a key no section has: what replaced it where it was removed, else the
+    closest known key as a hint."""
+    if f"{section}.{key}" in RETIRED:
+        return ScenarioError(file, f"{section}.{key}", RETIRED[f"{section}.{key}"])
     close = difflib.get_close_matches(str(key), known, n=1)
     dotted = f"{section}.{key}" if section else str(key)
     hint = f" (did you mean {section + '.' if section else ''}{close[0]}?)" if close else ""

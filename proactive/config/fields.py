@@ -232,6 +232,18 @@ Widths = Annotated[Union[number(gt=0), Annotated[  # noqa: UP007
     Expect("a finite number > 0 or a non-empty array of numbers > 0")]
 """A number > 0, or an array of numbers > 0 (one per kernel; length checked later)."""
 
+def _distinct_widths(v: tuple[float, ...]) -> tuple[float, ...]:
+    if len(set(v)) != len(v):
+        raise ValueError(f"must list each width once, got {_show(v)}")
+    return v
+
+
+ScaleMixture = Annotated[tuple[number(ge=0), ...], BeforeValidator(_array), at.MinLen(1),
+                         AfterValidator(_distinct_widths),
+                         Expect("a non-empty array of distinct numbers >= 0")]
+"""The widths of a scale mixture's components, each >= 0 (0: a spike), each once."""
+
+
 def maybe(kind: Any) -> Any:
     """``kind`` or None (for defaults the Scenario fills in), with its markers."""
     markers = [m for m in typing.get_args(kind)[1:] if isinstance(m, (Expect, OnFloor))]

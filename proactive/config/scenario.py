@@ -88,6 +88,9 @@ class Scenario(_Section):
         if self.robot1 is not None and self.robot1.start is None:
             object.__setattr__(self, "robot1", replace(self.robot1, start=f.n - 1))
             filled.add("robot1.start")
+        if self.inference.mobile_kernel is None:
+            object.__setattr__(self, "inference", replace(
+                self.inference, mobile_kernel=self.robot1 is not None))
         for name in SECTIONS:
             obj = getattr(self, name)
             if obj is not None:
@@ -182,7 +185,7 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
     if r2.theta is not None and len(r2.theta) != k2 * N_ACTIONS:
         raise ScenarioError(file, "robot2.theta", f"must have {k2}*5 = {k2 * N_ACTIONS} weights "
                             f"({k2} robot2 kernels x 5 actions), got {len(r2.theta)}")
-    if r2.policy in ("repulsive", "attracted") and r1 is None:
+    if r2.policy in ("repulsive", "attracted", "reactive") and r1 is None:
         raise ScenarioError(file, "robot2.policy", f'policy "{r2.policy}" reacts to robot1 and '
                             "needs a [robot1] section")
     if r1 is not None:

@@ -16,6 +16,7 @@ from proactive.config.fields import (
     Cell,
     Expect,
     OnFloor,
+    ScaleMixture,
     Slope,
     Text,
     Theta,
@@ -36,7 +37,7 @@ from proactive.config.fields import (
     number_or,
 )
 
-POLICIES = ("goal", "repulsive", "attracted", "stuck", "theta")
+POLICIES = ("goal", "repulsive", "attracted", "reactive", "stuck", "theta")
 
 
 PLANNERS = ("em", "vi")
@@ -70,6 +71,9 @@ EXPLORATIONS = ("bonus", "thompson", "voi")
 
 
 PRIOR_WIDTHS = ("fixed", "evidence")
+
+
+REACTION_PRIORS = ("mixture", "gaussian")
 
 
 SECTIONS = ("floor", "robot2", "robot1", "inference", "loop", "physics")
@@ -176,7 +180,9 @@ class Robot2(_Section):
     SECTION = "robot2"
 
     policy: choice(*POLICIES) = "goal"
-    """Hidden policy: goal | repulsive | attracted | stuck | theta (DESIGN.md §4)."""
+    """Hidden policy: goal | repulsive | attracted | reactive | stuck | theta (DESIGN.md §4;
+    reactive: repulsive's goal-fitted fixed weights with ``mobile_theta`` taken as given,
+    each sign its own, so robot2 may step aside, flee or approach when robot1 comes close)."""
     goal: maybe(Cell) = None
     """robot2's goal cell; None (absent) is cols - 1, the north-east corner."""
     temperature: NONNEG = 0.0
@@ -189,7 +195,8 @@ class Robot2(_Section):
     stuck_cells: cells() = ()
     """Cells where robot2 Stays with probability 1 (policy "stuck", which needs them)."""
     kernels: cells_or("all") = "all"
-    """Centres of the fixed kernels of the theta/repulsive/attracted policies: "all" or cells."""
+    """Centres of the fixed kernels of the theta/repulsive/attracted/reactive policies: "all"
+    or cells."""
     sigma: POSITIVE = 2.0
     """Width of those kernels, > 0 (Table 3.1: 2.0)."""
     mobile_sigma: POSITIVE = 1.0
@@ -211,8 +218,9 @@ class Robot1(_Section):
     None (absent) is n - 1, the south-east corner."""
     goal: Cell = 0
     """Goal cell: reward 1 for Stay on it."""
-    planner: choice(*PLANNERS) = "em"
-    """Planner: em (Toussaint & Storkey) | vi (value iteration)."""
+    planner: choice(*PLANNERS) = "vi"
+    """Planner: vi (value iteration: exact on any floor) | em (Toussaint & Storkey, the
+    thesis's: a plan over ``horizon`` steps, which must reach the goal)."""
     gamma: UNIT_OPEN = 0.9
     """Discount, in (0, 1) (Table 3.2: 0.9)."""
     em_iterations: COUNT = 100
@@ -235,10 +243,13 @@ class Inference(_Section):
     sigma: Widths = 1.1
     """Kernel width sigma_l, > 0 (Table 2.2: 1.1): one number for every kernel, or one per
     kernel listed in ``kernels`` (kernels of several sizes, App. A.2)."""
-    mobile_kernel: Boolean = False
-    """Add the mobile kernel centred on robot1's cell (§3.2.1); needs [robot1]."""
-    mobile_sigma: POSITIVE = 2.0
-    """Width of the mobile kernel, > 0."""
+    mobile_kernel: maybe(Boolean) = None
+    """Add the mobile kernel centred on robot1's cell (§3.2.1), so that robot1 can learn
+    how robot2 reacts to it; needs [robot1].  None (absent): true where there is a
+    [robot1], false otherwise."""
+    mobile_sigma: Widths = 2.0
+    """Width of the mobile kernel, > 0; or several widths, one mobile kernel each (robot2
+    may react to robot1 only when it is next to it, or from further away)."""
     temperature: POSITIVE = 0.1
     """Temperature kappa of the inferred policy (Eq. 2.4), > 0."""
     likelihood: choice(*LIKELIHOODS) = "exact"
@@ -257,16 +268,17 @@ class Inference(_Section):
     """Prior / initial parameter mean."""
     nu0: POSITIVE = 1.0
     """Prior / initial parameter standard deviation, > 0."""
-    mobile_nu0: NONNEG = 0.0
-    """Prior width of the mobile kernel's weights (robot2's reaction to robot1), >= 0;
-    0 uses nu0.  Passive data says nothing about them until robot1 comes close to robot2,
-    so this width is how strongly robot1 believes, before it has looked, that robot2 may
-    react: a design choice of the active loop (see EXPERIMENTS.md)."""
-    mobile_mu0: maybe(number()) = None
-    """Prior mean of the mobile kernel's weights (unset: mu0).  Each weight multiplies the
-    kernel at robot2's destination, so a negative mean is the belief, before robot1 has
-    looked, that robot2 moves away from robot1 (robots avoid each other), and a positive
-    one that it comes closer."""
+    reaction_prior: choice(*REACTION_PRIORS) = "mixture"
+    """The prior of robot2's reaction to robot1 (the mobile kernel's weights): mixture (a
+    scale mixture of a spike at 0 -- robot2 ignores robot1 -- and Gaussians of the widths
+    ``reaction_widths``, weighed by their evidence: the default, so that robot1 believes
+    a strong reaction possible until it has looked; laplace only) | gaussian (the
+    thesis's: N(mu0, nu0^2), like every other weight)."""
+    reaction_widths: ScaleMixture = (0.0, 1.0, 3.0, 10.0, 30.0)
+    """reaction_prior = "mixture": the components' widths in logits -- how far robot2's
+    preference between staying next to robot1 and stepping away from it may shift --
+    whatever the temperature and mobile_sigma, each >= 0 (0: the spike); equally likely
+    before any data."""
     collision_penalty: NONNEG = 0.0
     """Robot1's knowledge that robot2 does not drive into it, >= 0 (two-robot scenarios):
     each of robot2's moves whose nominal cell is robot1's is scored -collision_penalty, a
@@ -274,16 +286,10 @@ class Inference(_Section):
     likelihood robot2 ending on robot1's cell reads as a slip of another move.  0: none
     (the thesis's model); 100: never (more than the weights' prior widths can outweigh);
     10: a soft belief.  Batch 1's point estimate stays the uniform policy."""
-    mobile_react: number(gt=0, le=1) = 1.0
-    """Prior probability that robot2 reacts to robot1 at all, in (0, 1]: the mobile
-    weights are N(mobile_mu0, mobile_nu0^2) with this probability and exactly 0 (robot2 ignores
-    robot1) otherwise; after each fit the two are weighed by their evidence (Savage-Dickey)
-    and voi counts the no-reaction hypothesis with that weight (the other designs and the
-    point estimate keep the Gaussian).  1: the Gaussian alone."""
     prior_width: choice(*PRIOR_WIDTHS) = "fixed"
     """fixed (the prior is N(mu0, nu0^2), the thesis's) | evidence (laplace: the width of
     the fixed kernels' weights is re-estimated from the data at every fit by empirical
-    Bayes, starting from nu0; the mobile kernel's keeps mobile_nu0)."""
+    Bayes, starting from nu0; the mobile kernels' keep their own prior)."""
     nu_min: NONNEG = 0.2
     """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
     history: COUNT = 60
@@ -330,26 +336,6 @@ class Loop(_Section):
     already seen robot2 about its work."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
-    voi_posterior: choice("laplace", "exact") = "exact"
-    """voi: the posterior its hypotheses come from: laplace (the fit's Gaussian, along
-    structured directions and in antithetic pairs) | exact (importance-resampled from the
-    exact posterior of robot2's interaction weights given the data: 256 proposals, half
-    from the Laplace posterior and half from the prior, each weighed by likelihood x prior;
-    no structured directions, so a look is valued as the posterior says, neither more nor
-    less; the default since the sixteenth session, with loop.goal_floor 0.6 and
-    loop.voi_looks 3: EXPERIMENTS.md)."""
-    voi_widen: number(ge=1) = 1.0
-    """voi, voi_posterior = "laplace": the hypotheses come from the Laplace posterior with
-    its covariance scaled by this squared, >= 1: optimism, robot1 treats a wider region of
-    robot2s as plausible than its posterior does (1: the posterior itself)."""
-    voi_looks: integer(ge=0) = 3
-    """voi: the steps robot1 must have watched robot2 from next to it (its reaction, over
-    all batches so far) before the value of information may stop a batch from probing,
-    >= 0: while fewer are seen, a batch that would not probe still sends one probe by the
-    plan behind its last probe, where that plan stands next to robot2 with probability 1/2
-    or more by robot1's belief (none before voi's first probe; loop.goal_floor still bounds
-    it), so that one misleading look cannot shut the gate for good (explore-then-commit's
-    forced looks; 0: none)."""
     probes: integer_or("auto", ge=0) = "auto"
     """voi: trajectories of a batch that follow the probe plan when the batch explores
     (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value
@@ -362,14 +348,6 @@ class Loop(_Section):
     there and back, not the trajectory) | glance (a look whose step next to robot2 is
     already the exploit plan's: robot2's reaction shows all the same, and robot1 never
     bets on it by stepping towards robot2)."""
-    replan: choice("batch", "probe") = "batch"
-    """voi: when robot1 revises an exploring batch's plans: batch (once, before the batch:
-    its trajectories run together, as in the thesis's batches) | probe (its probe
-    trajectories run one at a time, and after each robot1 refits robot2's policy on all
-    it has seen and plans the rest of the batch anew, exploit plan included: a look that
-    shows robot2 ignoring robot1 ends the batch's probing, one that shows it giving way is
-    acted on at once; a number of loop.probes and loop.exploit_share's cap still bound the
-    batch's probes)."""
     exploit_share: number(ge=0, le=1) = 0.6
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
@@ -381,11 +359,6 @@ class Loop(_Section):
     already run with loop.replan = "probe" included, at its plan's chance of the goal
     averaged over voi's hypotheses), or at the exploit plan's own share where that is
     lower; 0: no floor."""
-    voi_simulations: COUNT = 6
-    """voi, loop.probes = "auto": simulated batches per hypothesis and candidate plan in the
-    lookahead that weighs how many trajectories probe, >= 1; a misleading look (robot2
-    blocking where it would give way) is rare, and more simulations show it more often,
-    so they probe more (4: the default before the seventh session)."""
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""

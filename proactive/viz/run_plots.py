@@ -38,8 +38,7 @@ def _policy_plots(p: Path, sc: Scenario, out: RunOutput, geo: dict) -> None:
     w, fl = out.world, out.world.floor
     R, C, n = fl.grid.rows, fl.grid.cols, fl.n
     kern = tuple(int(c) for c in w.centres)
-    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck", "repulsive",
-                                                  "attracted") else None
+    goal = sc.robot2.goal if sc.robot2.policy != "theta" else None
     title = (f"inferred ({sc.inference.estimator}+{sc.inference.likelihood}, "
              f"L1 {out.batches[-1]['l1']:.3f})")
     if not isinstance(w, MultiWorld):

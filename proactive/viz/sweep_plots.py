@@ -81,8 +81,7 @@ def write_sweep_plots(folder: str | os.PathLike, sc: Scenario, doc: dict) -> Non
     if first is None:
         return
     pi_hat = np.asarray(first["arrays"]["pi_hat"])
-    goal = sc.robot2.goal if sc.robot2.policy in ("goal", "stuck", "repulsive",
-                                                  "attracted") else None
+    goal = sc.robot2.goal if sc.robot2.policy != "theta" else None
     title = f"inferred (trial 0, {om_arm} arm)"
     if multi:
         w = multi_world(sc)

@@ -132,7 +132,7 @@ def test_every_batch_records_its_task_value_and_regret():
 
 
 def test_a_switching_plan_is_valued_exactly_and_rolls_out_as_it_is_valued(world_and_oracle):
-    from proactive.planner.exploration import look_states
+    from proactive.planner.hypotheses import look_states
     from proactive.sim.rollout import SwitchingPolicy
 
     sc, w, oracle = world_and_oracle
@@ -175,7 +175,7 @@ def _rollout_goal_share(sc, w, pi1, rng, T: int, D: int = 40_000):
 
 
 def test_goal_reach_is_the_exact_share_of_rollouts_that_reach_the_goal(world_and_oracle):
-    from proactive.planner.exploration import look_states
+    from proactive.planner.hypotheses import look_states
     from proactive.sim.rollout import SwitchingPolicy
 
     sc, w, oracle = world_and_oracle

@@ -1,0 +1,78 @@
+"""One generated floor's run, batch by batch: what voi decided and what it cost.
+
+    python experiments/floor_trace.py SEED [--arm voi|passive] [--set key=value ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import tomllib
+
+import numpy as np
+
+from proactive.config import apply_overrides, scenario_from_dict
+from proactive.generate import generate_floor
+from proactive.planner.loops import run_loop
+from proactive.planner.multi import MultiSteps, plan
+
+
+def draw(sc, marks: dict[int, str]) -> str:
+    R, C = sc.floor.rows, sc.floor.cols
+    g = np.full(R * C, ".")
+    g[list(sc.floor.shelves)] = "#"
+    for c, m in marks.items():
+        g[c] = m
+    return "\n".join("".join(g[r * C:(r + 1) * C]) for r in range(R))
+
+
+def path(world, pi1, pi2, s1, s2, steps):
+    """The most likely joint path under pi1 and pi2 (argmax of each step's outcome)."""
+    n = world.floor.n
+    out = [(s1, s2)]
+    P = world.joint.slot_model(pi2)
+    from proactive.planner.em import policy_transitions
+    Ppi = policy_transitions(P, pi1)
+    s = s1 * n + s2
+    for _ in range(steps):
+        row = Ppi.getrow(s).toarray()[0]
+        s = int(np.argmax(row))
+        if s >= n * n:
+            out.append(("X", "X"))
+            break
+        out.append((s // n, s % n))
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("seed", type=int)
+    ap.add_argument("--arm", default="voi")
+    ap.add_argument("--set", action="append", default=[])
+    a = ap.parse_args(argv)
+    g = generate_floor(a.seed)
+    raw = apply_overrides(tomllib.loads(g.toml), a.set)
+    sc = scenario_from_dict(raw, "<trace>")
+    sc = dataclasses.replace(sc, loop=dataclasses.replace(sc.loop, active=a.arm != "passive"))
+    print(g.toml.splitlines()[0])
+    print(draw(sc, {g.chokepoint: "X", g.side: "y", sc.robot1.start: "S", sc.robot1.goal: "G"}))
+    print("robot2 mobile_theta", sc.robot2.mobile_theta, "T2", sc.robot2.temperature,
+          "sigma2", sc.robot2.mobile_sigma, "slip", sc.floor.slip)
+    steps = MultiSteps(sc)
+    w = steps.world
+    orc = steps.oracle
+    print("oracle value", round(orc.value, 4), "oracle path",
+          path(w, orc.pi, w.pi2, sc.robot1.start, sc.robot2.start, sc.loop.length))
+    out = run_loop(steps, sc.loop.batches)
+    for r in out.batches:
+        wts = r.get("reaction_weights")
+        print(f"b{r['batch']:2d} regret {r['regret']:.3f} goal {r['goal_probability']:.2f} "
+              f"explored {r['explored']!s:5s} probes {r.get('probes')} evpi "
+              f"{(r.get('evpi') or 0):.4f} w {np.round(wts, 2) if wts else ''}")
+    pi1 = plan(w, steps.pi2_hat, sc.robot1)[0]
+    print("final exploit path", path(w, pi1, w.pi2, sc.robot1.start, sc.robot2.start,
+                                     sc.loop.length))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,338 @@
+"""Value of information: when robot1 should go and look at how robot2 reacts, and how.
+
+Robot1's belief gives K weighted hypotheses theta_k of robot2 (inference.belief), each a
+robot2 policy q2_k over joint states.  For each, the exact value V_k(pi) of any plan pi of
+robot1 and the hypothesis's own optimal plan pi_k (policy iteration from the exploit plan).
+
+* **The gate.**  EVPI = sum_k w_k [V_k(pi_k) - V_k(pi_0)], pi_0 the exploit plan (the plan
+  against the predictive policy): what knowing robot2 exactly would gain in one batch.
+  Where ``batches_left`` x EVPI is at most ``tolerance`` x the exploit plan's value,
+  nothing robot1 could still learn would pay for itself, and the batch exploits.
+* **The candidates.**  The distinct plans pi_k whose gain under their own hypothesis,
+  over the batches left, passes the same test: every candidate is a task plan, optimal for
+  some plausible robot2, so a probe rides along the task.  A probe trajectory follows a
+  candidate in the manner of its ``Probe`` (by default a glance: to robot2 on the
+  candidate, robot1's step from next to robot2 the exploit plan's, the exploit plan after).
+* **The lookahead.**  Option (j, m): m of the batch's D trajectories probe by candidate j,
+  the rest exploit.  Its score is the batch's expected task value plus ``batches_left`` x
+  EVSI(j, m), the value of what the batch would show: simulated under each hypothesis
+  (``simulations`` batches each, common random numbers across options), the hypotheses
+  reweighed by the likelihood of robot2's simulated cells (all robot1 sees), robot1 picks
+  the whole candidate plan best under them, scored under the hypothesis that was true:
+
+      EVSI(j, m) = sum_k w_k mean_s T_k(pick_s) - max_i sum_k w_k T_k(i),
+
+  T_k(i) the value of candidate i's whole plan (what robot1 would follow once it knows).
+  Options that a filter refuses (the probe cap, the goal floor: ``filters``) are left out.
+
+A point-mass belief has EVPI = 0; where no hypothesis's plan differs from the exploit plan
+EVPI is 0 too, and the batch exploits.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from proactive.inference.policy import greedy_policy
+from proactive.planner.hypotheses import (
+    goal_reach_under,
+    look_states,
+    optimal_plan,
+    plan_value,
+    simulate_batch,
+    switching_value,
+)
+from proactive.sim.rollout import SwitchingPolicy
+
+SIMULATIONS = 6
+"""Simulated batches per hypothesis and option in the lookahead: a misleading look (a slip
+that shows robot2 stepping towards robot1) is a rare event that one batch seldom shows."""
+
+Plan = np.ndarray | SwitchingPolicy
+"""A robot1 plan: (S, 5), or a SwitchingPolicy of two (a probe that goes back)."""
+
+
+@dataclass(frozen=True)
+class Hypotheses:
+    """K weighted hypotheses of robot2: q2 (K, n*n, 5) its outcome-slot probabilities
+    per joint state (JointFloor.robot2_slots), weights (K,) summing to 1, and each one's
+    key (its component and draw: the same key, batch after batch, is the same draw of a
+    posterior that moved)."""
+
+    q2: np.ndarray
+    weights: np.ndarray
+    keys: list = field(default_factory=list)
+
+    @property
+    def logq(self) -> np.ndarray:
+        return np.log(np.clip(self.q2, 1e-300, None))
+
+
+class Probe:
+    """How a probe trajectory follows a candidate plan: ``plan`` its whole length."""
+
+    name = "plan"
+
+    def policy(self, candidate: np.ndarray, exploit: np.ndarray, look: np.ndarray) -> Plan:
+        return candidate
+
+
+class Look(Probe):
+    """The candidate until robot1 has taken a step from next to robot2 (``look``
+    states), then the exploit plan: a failed look costs the way there and back."""
+
+    name = "look"
+
+    def policy(self, candidate: np.ndarray, exploit: np.ndarray, look: np.ndarray) -> Plan:
+        return SwitchingPolicy(candidate, exploit, look)
+
+
+class Glance(Probe):
+    """A look whose step from next to robot2 is already the exploit plan's: robot2's
+    reaction shows all the same, and robot1 never bets on it by stepping towards it."""
+
+    name = "glance"
+
+    def policy(self, candidate: np.ndarray, exploit: np.ndarray, look: np.ndarray) -> Plan:
+        return SwitchingPolicy(np.where(look[:, None], exploit, candidate), exploit, look)
+
+
+PROBES = {p.name: p for p in (Probe(), Look(), Glance())}
+
+
+@dataclass
+class Decision:
+    """A batch's plans [(plan, trajectories)] (the exploit plan first, then the probe
+    plan when the batch explores), and why: the EVPI, the chosen option (candidate j,
+    probes m; (0, 0) exploits) and the scores of every option weighed."""
+
+    plans: list[tuple[Plan, int]]
+    explored: bool
+    evpi: float
+    option: tuple[int, int] = (0, 0)
+    scores: dict = field(default_factory=dict)
+    seconds: float = 0.0
+    plan: np.ndarray | None = None
+    """The whole candidate plan behind the probe (None: no probe)."""
+    optimal: list = field(default_factory=list)
+    """Each hypothesis's optimal plan (S, 5) (empty where none was computed)."""
+
+
+@dataclass(frozen=True)
+class Task:
+    """What robot1's task is on the joint floor: its reward R (S, 5), discount gamma, the
+    start distribution (S,), the goal's joint states (S,) bool and the trajectories'
+    length."""
+
+    R: np.ndarray
+    gamma: float
+    start: np.ndarray
+    goal: np.ndarray
+    length: int
+
+
+Filter = Callable[[int, int], bool]
+"""filter(j, m): may m trajectories of the batch probe by candidate j?"""
+
+
+def probe_sizes(trajectories: int) -> list[int]:
+    """The numbers of probe trajectories weighed: 1, 2, 4, ... and the whole batch."""
+    sizes = [m for m in (2 ** i for i in range(trajectories.bit_length())) if m < trajectories]
+    return sizes + [trajectories]
+
+
+@dataclass
+class Values:
+    """Every plan's value under every hypothesis: U (K, J) of the probe trajectories
+    (column 0 the exploit plan), T (K, I) of the whole plans robot1 may follow once it
+    knows more (column 0 the exploit plan, then the hypotheses' plans), the probes (J),
+    the whole plans (I) and, for each probe, the whole plan behind it (J,) (0 for a
+    look's)."""
+
+    U: np.ndarray
+    T: np.ndarray
+    probes: list[Plan]
+    wholes: list[np.ndarray]
+    behind: list[int]
+
+
+def hypothesis_plans(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
+                     starts: Sequence[np.ndarray | None] | None = None
+                     ) -> tuple[list[np.ndarray], np.ndarray, float]:
+    """(plans pi_k, gains (K,), v0): each hypothesis's optimal plan (policy iteration from
+    the exploit plan, or from ``starts[k]`` where given: the last batch's optimum of the
+    same draw, often still optimal), its gain at the start distribution over the exploit
+    plan, and the exploit plan's Bayes value."""
+    jk = world.joint.kernel
+    plans, gains, v0 = [], [], []
+    for k, q2 in enumerate(hyp.q2):
+        V = plan_value(jk, q2, exploit, task.R, task.gamma)
+        start = None if starts is None else starts[k]
+        if start is None or np.array_equal(start, exploit):
+            pi_k, g = optimal_plan(jk, q2, task.R, task.gamma, task.start, exploit, V)
+        else:
+            Vs = plan_value(jk, q2, start, task.R, task.gamma)
+            pi_k, g = optimal_plan(jk, q2, task.R, task.gamma, task.start, start, Vs)
+            g += float(task.start @ (Vs - V))
+            if g <= 0.0:  # the exploit plan is as good
+                pi_k, g = exploit, 0.0
+        plans.append(pi_k)
+        gains.append(max(g, 0.0))
+        v0.append(float(task.start @ V))
+    return plans, np.array(gains), float(hyp.weights @ np.array(v0))
+
+
+def candidate_values(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
+                     candidates: Sequence[np.ndarray], probe: Probe,
+                     look_plan: np.ndarray | None = None) -> Values:
+    """Values (U, T) of the exploit plan, of a probe by ``look_plan`` (one that only goes
+    and looks, when given) and of a probe by each candidate, and of the candidates
+    whole, under every hypothesis."""
+    jk, look = world.joint.kernel, look_states(world)
+    probes = [exploit] + ([] if look_plan is None else [probe.policy(look_plan, exploit, look)])
+    behind = [0] * len(probes)
+    probes += [probe.policy(c, exploit, look) for c in candidates]
+    behind += list(range(1, len(candidates) + 1))
+    U, T = [], []
+    for q2 in hyp.q2:
+        V0 = plan_value(jk, q2, exploit, task.R, task.gamma)
+        v0 = float(task.start @ V0)
+        whole = [v0] + [float(task.start @ plan_value(jk, q2, c, task.R, task.gamma))
+                        for c in candidates]
+        u = [v0]
+        for p, i in zip(probes[1:], behind[1:], strict=True):
+            u.append(whole[i] if not isinstance(p, SwitchingPolicy) else
+                     float(task.start @ switching_value(jk, q2, p, V0, task.R, task.gamma)))
+        U.append(u)
+        T.append(whole)
+    return Values(np.array(U), np.array(T), probes, [exploit, *candidates], behind)
+
+
+def _distinct(plans: Sequence[np.ndarray], keep: np.ndarray) -> list[int]:
+    """Indices of the kept plans, the first of each set of equal plans."""
+    out: list[int] = []
+    for k in np.flatnonzero(keep):
+        if not any(np.array_equal(plans[k], plans[i]) for i in out):
+            out.append(int(k))
+    return out
+
+
+def _loglik(logq: np.ndarray, sim: tuple, trajectories: int) -> np.ndarray:
+    """(K, D): each simulated trajectory's log-likelihood of robot2's moves under every
+    hypothesis."""
+    s, c2, traj = sim
+    return np.stack([np.bincount(traj, weights=lq[s, c2], minlength=trajectories)
+                     for lq in logq])
+
+
+def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: int,
+              batches_left: int, rng: np.random.Generator, simulations: int,
+              sizes: Sequence[int], allowed: Filter) -> tuple[tuple[int, int], dict]:
+    """The option (j, m) of the largest batch value + batches_left x EVSI (module doc),
+    with its scores {(j, m): (score, evsi)}; (0, 0), the exploit batch, is always one."""
+    D, w, T, U = trajectories, hyp.weights, vals.T, vals.U  # U (K, J), T (K, I)
+    dest, logq = world.joint.destinations, hyp.logq
+    base = float((w @ T).max())
+
+    def batches(plan: Plan) -> list[list[np.ndarray]]:
+        return [[_loglik(logq, simulate_batch(world, dest, plan, q2, D, length, rng), D)
+                 for _ in range(simulations)] for q2 in hyp.q2]
+
+    def evsi(lls: list[list[np.ndarray]]) -> float:
+        got = np.zeros(len(w))
+        for k, per_k in enumerate(lls):
+            for ll in per_k:
+                post = w * np.exp(ll - ll.max())
+                got[k] += T[k, int(np.argmax(post @ T))]
+        return float(w @ got) / simulations - base
+
+    exploit = batches(vals.probes[0])
+    scores = {(0, 0): (float(w @ U[:, 0]) + batches_left * (e := evsi(
+        [[x.sum(axis=1) for x in per_k] for per_k in exploit])), e)}
+    for j in range(1, U.shape[1]):
+        options = [m for m in sizes if allowed(j, m)]
+        if not options:
+            continue
+        probe = batches(vals.probes[j])
+        for m in options:
+            lls = [[p[:, :m].sum(axis=1) + e[:, m:].sum(axis=1) for p, e in zip(pk, ek,
+                                                                                 strict=True)]
+                   for pk, ek in zip(probe, exploit, strict=True)]
+            value = float(w @ (m * U[:, j] + (D - m) * U[:, 0])) / D
+            e = evsi(lls)
+            scores[(j, m)] = (value + batches_left * e, e)
+    best = max(scores, key=lambda o: (scores[o][0], -o[1], -o[0]))
+    return best, scores
+
+
+def goal_floor_filter(world, hyp: Hypotheses, task: Task, vals: Values, trajectories: int,
+                      floor: float) -> Filter:
+    """Option (j, m) keeps, by robot1's belief, at least ``floor`` of the batch's
+    trajectories reaching its goal within the length -- or the exploit plan's own share
+    where that is lower."""
+    jk = world.joint.kernel
+
+    def reach(p: Plan) -> float:
+        return float(hyp.weights @ np.array([goal_reach_under(jk, q2, p, task.start,
+                                                              task.goal, task.length)
+                                             for q2 in hyp.q2]))
+
+    G = [reach(p) for p in vals.probes]
+    least = min(floor, G[0]) - 1e-12
+
+    def allowed(j: int, m: int) -> bool:
+        return (m * G[j] + (trajectories - m) * G[0]) / trajectories >= least
+    return allowed
+
+
+def value_of_information(world, hyp: Hypotheses, task: Task, exploit: np.ndarray, *,
+                         batches_left: int, trajectories: int, rng: np.random.Generator,
+                         tolerance: float, probe: Probe, sizes: Sequence[int],
+                         simulations: int, goal_floor: float = 0.0,
+                         look_plan: np.ndarray | None = None,
+                         starts: Sequence[np.ndarray | None] | None = None) -> Decision:
+    """The batch's plans by value of information (module doc): the exploit plan for the
+    whole batch, or m trajectories probing, m among ``sizes``, by one hypothesis's plan
+    or by ``look_plan`` (one that goes to robot2 to look), in the manner of ``probe``."""
+    t0 = time.perf_counter()
+    whole = [(exploit, trajectories)]
+    if batches_left <= 0 or len(hyp.weights) == 0 or not sizes:
+        return Decision(whole, False, 0.0, seconds=time.perf_counter() - t0)
+    plans, gains, v0 = hypothesis_plans(world, hyp, task, exploit, starts)
+    evpi = float(hyp.weights @ gains)
+    tol = tolerance * max(v0, 1e-12)
+    if batches_left * evpi <= tol:
+        return Decision(whole, False, evpi, seconds=time.perf_counter() - t0, optimal=plans)
+    keep = _distinct(plans, batches_left * gains > tol)
+    looks = look_plan if probe.name != "plan" else None
+    vals = candidate_values(world, hyp, task, exploit, [plans[k] for k in keep], probe, looks)
+    allowed = goal_floor_filter(world, hyp, task, vals, trajectories, goal_floor) \
+        if goal_floor > 0 else (lambda j, m: True)
+    (j, m), scores = lookahead(world, hyp, vals, trajectories, task.length, batches_left,
+                               rng, simulations, sizes, allowed)
+    if j == 0:
+        return Decision(whole, False, evpi, (0, 0), scores, time.perf_counter() - t0,
+                        optimal=plans)
+    plans_out = [(p, c) for p, c in [(exploit, trajectories - m), (vals.probes[j], m)] if c > 0]
+    return Decision(plans_out, True, evpi, (j, m), scores, time.perf_counter() - t0,
+                    vals.wholes[vals.behind[j]] if vals.behind[j] else None, plans)
+
+
+def look_plan(world, pi2: np.ndarray, gamma: float, tol: float = 1e-8) -> np.ndarray:
+    """robot1's plan (S, 5) that goes to stand next to robot2 (a look state) as soon and as
+    surely as it can when robot2 follows pi2 (n*n, 5): value iteration on V(look) = 1, a
+    look ending the trip, and V = gamma max_a E[V(s')] elsewhere (the collision sink 0)."""
+    model = world.joint.slot_model(pi2)
+    look = look_states(world)
+    V = look.astype(float)
+    while True:
+        Q = gamma * model.expect(V)
+        new = np.where(look, 1.0, Q.max(axis=1))
+        new[-1] = 0.0
+        if np.abs(new - V).max() < tol:
+            return greedy_policy(Q)
+        V = new
