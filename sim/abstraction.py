@@ -1,19 +1,24 @@
 """The abstraction layer of the physics backend: poses -> cells, and physics sanity checks.
 
 A pose is read into the cell that contains it (``Grid.from_xy``, the one grid <-> world
-convention).  After a move has settled, a robot must be close to that cell's centre and
-upright; anything else is a physics blow-up and raises :class:`PhysicsBlowUp`.  Observed
-outcomes become nominal actions with ``Floor.nominal_action``.
+convention), and a move's outcome is always one of its *slots* (Table 2.1's support: the
+intended, left and right neighbours and the start cell): a robot that ends elsewhere is
+read as the nearest slot.  A pose that no cell explains -- NaN, off the floor -- or a
+robot lifted off the floor or tipped over without a collision to explain it is a
+numerical failure: :func:`read_poses` flags it, and the floors reset that simulation
+instead of reading it.  Observed outcomes become nominal actions with
+``Floor.nominal_action``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from proactive.sim.grid import Grid
+from proactive.sim.grid import LEFT, RIGHT, Grid
+from proactive.sim.motion import Floor
 
 CENTRE_TOLERANCE = 0.25
-"""A settled robot must be within this many cells of its cell's centre."""
+"""A settled robot farther than this many cells from its cell's centre is counted off centre."""
 MAX_TILT = 0.35
 """A robot whose up axis is tilted by more than this (radians) has tipped over."""
 MAX_LIFT = 0.25
@@ -21,48 +26,51 @@ MAX_LIFT = 0.25
 
 
 class PhysicsBlowUp(RuntimeError):
-    """The physics went wrong: NaN, a solver warning, a robot between cells, tipped
-    over, or off the floor.  ``str(err)`` is one line."""
+    """A physics state that cannot be stepped (NaN or infinite, given to a move).
+    ``str(err)`` is one line."""
 
 
-def read_cells(grid: Grid, xy: np.ndarray, *, check: np.ndarray | bool = True,
-               z: np.ndarray | None = None, z0: np.ndarray | None = None,
-               up: np.ndarray | None = None, what: str = "robot", centred: bool = True
-               ) -> np.ndarray:
-    """Cells (...,) of settled positions xy (..., 2), checked where ``check`` is true.
+def read_poses(grid: Grid, xy: np.ndarray, *, z: np.ndarray | None = None,
+               z0: np.ndarray | None = None, up: np.ndarray | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """Cells (...,) of settled positions xy (..., 2), and where the robot is not upright.
 
     z (...,) and z0 (...,) are the base heights now and at rest, up (..., 3) the base's up
-    axis in world coordinates; they are checked when given.  Raises PhysicsBlowUp naming
-    the first bad entry (index into the leading dimensions).  centred=False: a position
-    off its cell's centre is read as that cell (a wheeled robot on oil may not settle).
+    axis in world coordinates; they are checked when given.  Returns the cells (-1 for a
+    NaN or infinite position, or one off the floor) and ``upset`` (...,) bool: lifted or
+    sunk more than MAX_LIFT cells, or tilted more than MAX_TILT.
     """
     xy = np.asarray(xy, dtype=float)
-    check = np.broadcast_to(np.asarray(check, dtype=bool), xy.shape[:-1])
-    h = grid.cell_size
-
-    def fail(mask: np.ndarray, problem: str) -> None:
-        bad = mask & check
-        if bad.any():
-            idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            where = f"{what} {idx[-1] + 1}" if xy.ndim >= 2 else what
-            batch = f" (trajectory {idx[0]})" if len(idx) > 1 else ""
-            raise PhysicsBlowUp(f"physics blow-up: {where}{batch} {problem}")
-
     finite = np.isfinite(xy).all(axis=-1)
-    fail(~finite, "has a NaN or infinite position")
     cells = grid.from_xy(np.where(finite[..., None], xy, -1.0))
-    fail(cells < 0, "left the floor")
-    centre = grid.to_xy(np.maximum(cells, 0))
-    off = np.linalg.norm(xy - centre, axis=-1) / h
-    fail((off > CENTRE_TOLERANCE) & centred, f"ended between cells (more than "
-         f"{CENTRE_TOLERANCE} cell from any cell centre after settling)")
+    upset = np.zeros(cells.shape, dtype=bool)
     if z is not None and z0 is not None:
-        fail(~np.isfinite(z) | (np.abs(np.asarray(z) - z0) > MAX_LIFT * h), "left the floor "
-             "vertically")
+        z = np.asarray(z, dtype=float)
+        upset |= ~np.isfinite(z) | (np.abs(z - z0) > MAX_LIFT * grid.cell_size)
     if up is not None:
-        upz = np.clip(np.asarray(up)[..., 2], -1.0, 1.0)
-        fail(~np.isfinite(upz) | (np.arccos(upz) > MAX_TILT), "tipped over")
-    return cells
+        upz = np.asarray(up, dtype=float)[..., 2]
+        upset |= ~np.isfinite(upz) | (np.arccos(np.clip(upz, -1.0, 1.0)) > MAX_TILT)
+    return cells, upset
+
+
+def move_slots(floor: Floor, cells: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    """(..., 4) the cells a move by ``actions`` from ``cells`` may end in: the intended,
+    left and right neighbours and the start cell, in that order (a blocked one is the
+    start cell, as in ``Floor.neighbours``)."""
+    nb = floor.neighbours
+    return np.stack([nb[cells, actions], nb[cells, LEFT[actions]], nb[cells, RIGHT[actions]],
+                     np.asarray(cells)], axis=-1)
+
+
+def nearest_slot(floor: Floor, cells: np.ndarray, actions: np.ndarray, now: np.ndarray
+                 ) -> np.ndarray:
+    """(...,) the slot of each move (``move_slots``) nearest to the cell ``now`` (Manhattan
+    over rows and columns; ties to the earlier of intended, left, right, start)."""
+    slots = move_slots(floor, cells, actions)
+    r, c = floor.grid.to_rc(np.maximum(now, 0))
+    rs, cs = floor.grid.to_rc(slots)
+    dist = np.abs(rs - np.asarray(r)[..., None]) + np.abs(cs - np.asarray(c)[..., None])
+    return np.take_along_axis(slots, np.argmin(dist, axis=-1)[..., None], -1)[..., 0]
 
 
 class PhysicsModelError(ValueError):

@@ -39,10 +39,11 @@ import numpy as np
 
 from proactive.atomic import atomic_path
 from proactive.config.sections import ON_WHEELS
+from proactive.sim.abstraction import nearest_slot
 from proactive.sim.composition import ROBOT_MODELS
-from proactive.sim.grid import ACTIONS, EAST, N_ACTIONS, NORTH, SOUTH, STAY, WEST
+from proactive.sim.grid import ACTIONS, EAST, LEFT, N_ACTIONS, NORTH, RIGHT, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
-from proactive.sim.physics import LEFT, RIGHT, PhysicsParams, physics_params
+from proactive.sim.physics import PhysicsParams, physics_params
 from proactive.sim.wheeled import physics_floor
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")
@@ -115,18 +116,14 @@ def fold_to_slots(floor: Floor, counts: np.ndarray) -> np.ndarray:
     """Counts (n, 5, n) with every outcome outside a move's four slots (the intended,
     left and right neighbours and the start cell: an overshoot, a diagonal end) moved to
     the nearest slot (Manhattan distance; ties to the earlier of intended, left, right,
-    stay).  The gantry's moves never leave their slots, so its counts pass unchanged."""
-    nb, g = floor.neighbours, floor.grid
+    stay; sim.abstraction.nearest_slot).  The floors read every move onto a slot already,
+    so only counts from elsewhere change."""
     s, a, s2 = np.nonzero(counts)
     other = categorise(floor, s, a, s2) == len(OUTCOMES) - 1
     if not other.any():
         return counts
     s, a, s2 = s[other], a[other], s2[other]
-    slots = np.stack([nb[s, a], nb[s, LEFT[a]], nb[s, RIGHT[a]], s], axis=1)  # (m, 4)
-    r2, c2 = g.to_rc(s2)
-    rs, cs = g.to_rc(slots)
-    nearest = slots[np.arange(len(s)), np.argmin(np.abs(rs - r2[:, None])
-                                                 + np.abs(cs - c2[:, None]), axis=1)]
+    nearest = nearest_slot(floor, s, a, s2)
     out = counts.copy()
     moved = counts[s, a, s2]
     out[s, a, s2] = 0

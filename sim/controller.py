@@ -8,9 +8,12 @@ A grid move lasts ``move_time`` seconds and has three phases (fractions of move_
   exceeded ``ABORT`` cells (the robot was shoved, whether it crossed into the next cell
   or hit a wall, a shelf or the other robot), the move is *aborted*.
 * **drive** ``[0.2, 0.85)``: a minimum-jerk path from the start cell centre to the target
-  cell centre; an aborted robot instead targets the centre of the cell it is in.
-* **settle** ``[0.85, 1]``: every robot targets the centre of the cell it is in (so a
-  robot stopped short by a wall, shelf or robot returns to its cell).
+  cell centre; an aborted robot instead targets the centre of the cell it can stop in:
+  the slot of its move (the intended, left or right neighbour, or the start cell;
+  sim.abstraction.nearest_slot) nearest to where it comes to rest if it brakes with its
+  full force from where it is and how fast it moves.
+* **settle** ``[0.85, 1]``: every robot targets the slot it can stop in, found the same
+  way (so a robot stopped short by a wall, shelf or robot returns to its cell).
 
 The controls of a phase are computed for every physics step at once (reference position
 and velocity per axis, open loop inside the phase); Python runs only between phases.
@@ -18,6 +21,7 @@ and velocity per axis, open loop inside the phase); Python runs only between pha
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,8 +34,9 @@ DRIVE_END = 0.85
 """End of the path (start of settling), as a fraction of the move time."""
 ABORT = 0.15
 """Tracking error (cells) in the departure window above which a move is aborted."""
-SHOVE_REACH = 0.85
-"""Lateral displacement (cells) a nominal slip shove gives by the end of the departure."""
+SHOVE_REACH = 1.0
+"""Lateral displacement (cells) at which a nominal slip shove leaves the robot at rest:
+the centre of the perpendicular neighbour."""
 
 
 @dataclass(frozen=True)
@@ -78,14 +83,16 @@ def min_jerk(nstep: int, timestep: float) -> tuple[np.ndarray, np.ndarray]:
 def shove_force(mass: float, max_force: float, cell_size: float, tl: Timeline) -> float:
     """Force (N) of a nominal slip shove.
 
-    Sized on a 1-D model of the departure window: the shove acts for ``tl.push`` steps
-    against the controller's full force ``max_force``, after which the controller brakes
-    with ``max_force`` until the window ends; the shove is the force that leaves the robot
-    ``SHOVE_REACH`` cells sideways at the end of the window (past the cell boundary at 0.5,
-    and short of the next one at 1.5 once the controller has stopped it).
+    Sized on a 1-D model: the shove acts for ``tl.push`` steps against the controller's
+    full force ``max_force``, after which the controller brakes with ``max_force`` until
+    the robot stops; the shove is the force that brings it to rest ``SHOVE_REACH`` cells
+    sideways.  Sizing it on where the robot is at a fixed time instead would leave a speed
+    whose braking distance grows with its square, and carry a robot on large cells past
+    its neighbour.
     """
     tp = tl.push * tl.timestep
-    tb = max(0.0, (tl.depart - tl.push) * tl.timestep)
     brake = max_force / mass
-    accel = (SHOVE_REACH * cell_size + 0.5 * brake * tb**2) / (0.5 * tp**2 + tp * tb)
+    # rest distance = accel tp^2 / 2 + (accel tp)^2 / (2 brake), solved for accel
+    qa, qb = tp**2 / (2 * brake), tp**2 / 2
+    accel = (-qb + math.sqrt(qb * qb + 4 * qa * SHOVE_REACH * cell_size)) / (2 * qa)
     return mass * accel + max_force

@@ -29,6 +29,10 @@ PERPENDICULAR: dict[int, tuple[int, int]] = {
     EAST: (NORTH, SOUTH),
     WEST: (NORTH, SOUTH),
 }
+#: The action to the left of each action (facing the move); Stay for Stay.
+LEFT: np.ndarray = np.array([STAY, WEST, EAST, NORTH, SOUTH])
+#: The action to the right of each action; Stay for Stay.
+RIGHT: np.ndarray = np.array([STAY, EAST, WEST, SOUTH, NORTH])
 
 
 @dataclass(frozen=True)

@@ -7,15 +7,16 @@ A grid action becomes a target cell (``Floor.neighbours``: a move into a wall or
 targets the robot's own cell) and the controller of :mod:`sim.controller` drives the
 robot there within ``move_time`` and settles it at a cell centre.  Slips come from
 physics: with probability ``floor.slip`` a moving robot gets a lateral shove at
-break-away, to its left or right with equal chance, big enough to carry it into the
+break-away, to its left or right with equal chance, sized to bring it to rest in the
 perpendicular neighbour cell; walls, shelves and the other robot stop it physically, and
-the controller settles the robot in whatever cell it ends up in.  A small random force
-acts on every robot all the time.  Both robots move in the same physics steps.
+the controller settles the robot on the slot of its move it can stop in.  A small random
+force acts on every robot all the time.  Both robots move in the same physics steps.
 
-Outcomes are read by :mod:`sim.abstraction`: pose -> cell, checks that raise
-:class:`~sim.abstraction.PhysicsBlowUp`; a contact between robot1's and robot2's geoms at
-any physics step of a move (a MuJoCo contact sensor) is a collision; a robot that ends
-a move in a hazard cell is sunk and stays there.
+Outcomes are read by :mod:`sim.abstraction`: pose -> cell, always one of the move's
+slots; a contact between robot1's and robot2's geoms at any physics step of a move (a
+MuJoCo contact sensor) is a collision; a robot that ends a move in a hazard cell is sunk
+and stays there.  A simulation that fails numerically is reset to rest on its robots'
+last cells and counted (``counts``, sim.physics_rollouts.MoveCounts), never raised.
 
 Physics runs in ``mujoco.rollout`` (C, no Python per step, one MjData per thread, the
 GIL released) on batches of independent simulations: one rollout call per phase of a
@@ -32,7 +33,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, read_cells
+from proactive.sim.abstraction import PhysicsBlowUp, PhysicsModelError, nearest_slot
 from proactive.sim.composition import (
     MODELS,
     ROBOT1_RGB,
@@ -47,18 +48,13 @@ from proactive.sim.composition import (
     physics_params,
 )
 from proactive.sim.controller import ABORT, Timeline, min_jerk, shove_force, timeline
-from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, XY
+from proactive.sim.grid import LEFT, RIGHT, STAY, XY
 from proactive.sim.motion import Floor
-from proactive.sim.physics_rollouts import Rollouts, StepResult
+from proactive.sim.physics_rollouts import MoveCounts, Rollouts, StepResult
 
 __all__ = ["LEFT", "MODELS", "RIGHT", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_XML", "WHEELED_XML",
            "PhysicsBlowUp", "PhysicsFloor", "PhysicsModelError", "PhysicsParams", "StepResult",
            "compose", "home_cells", "load_robot", "physics_params"]
-
-LEFT = np.array([STAY, WEST, EAST, NORTH, SOUTH])
-"""The action to the left of each action (facing the move); Stay for Stay."""
-RIGHT = np.array([STAY, EAST, WEST, SOUTH, NORTH])
-"""The action to the right of each action; Stay for Stay."""
 
 _CONTROL_SPEC = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_XFRC_APPLIED
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -79,7 +75,8 @@ class PhysicsFloor(Rollouts):
     goals: cells to mark as goals.  robot_xml: overrides ``physics.robot_xml``.
 
     Attributes: ``model`` (MjModel), ``spec`` (MjSpec), ``robots`` (names), ``timeline``,
-    ``frame_rate`` (Hz of recorded poses), ``shove`` (N, the nominal slip shove).
+    ``frame_rate`` (Hz of recorded poses), ``shove`` (N, the nominal slip shove),
+    ``counts`` (sim.physics_rollouts.MoveCounts since construction).
     """
 
     def __init__(self, floor: Floor, physics=None, seed=None, *, n_robots: int = 2,
@@ -112,6 +109,8 @@ class PhysicsFloor(Rollouts):
                                     "x and y")
         self._qx = np.array([m.jnt_qposadr[i] for i in jid["x"]])
         self._qy = np.array([m.jnt_qposadr[i] for i in jid["y"]])
+        self._qxy = np.stack([self._qx, self._qy])  # (2, R)
+        self._vxy = np.array([[m.jnt_dofadr[i] for i in jid[k]] for k in ("x", "y")])
         yaw = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{r}/yaw")
                         for r in self.robots])
         self._has_yaw = yaw >= 0  # a custom robot may lack the yaw hinge
@@ -138,8 +137,10 @@ class PhysicsFloor(Rollouts):
         self.home = np.stack([d.sensordata[a:a + 2] for a in self._sens["pos"]])  # (R, 2)
         self._rest_z = np.array([d.sensordata[a + 2] for a in self._sens["pos"]])
         mass = float(m.body_subtreemass[bodies[0]])
+        self._brake = p.max_force / mass  # m/s^2: the most a drive axis can decelerate
         self.shove = p.disturbance * shove_force(mass, p.max_force, self.grid.cell_size,
                                                  self.timeline)
+        self.counts = MoveCounts()
         self._dirs = XY.copy()
         nthread = p.threads if p.threads > 0 else (os.cpu_count() or 1)
         self.nthread = max(1, nthread)
@@ -231,17 +232,6 @@ class PhysicsFloor(Rollouts):
         yaw = np.arctan2(sens[..., a + 1], sens[..., a])
         return np.concatenate([self._xy(sens), yaw[..., None]], axis=-1)
 
-    def _cell_of(self, xy: np.ndarray) -> np.ndarray:
-        """Cells of mid-move positions; a robot off the floor or NaN is a blow-up."""
-        finite = np.isfinite(xy).all(axis=-1)
-        cells = self.grid.from_xy(np.where(finite[..., None], xy, -1.0))
-        if (cells < 0).any():
-            bad = np.argwhere(cells < 0)[0]
-            what = "has a NaN position" if not finite[tuple(bad)] else "left the floor"
-            raise PhysicsBlowUp(f"physics blow-up: {self.robots[bad[-1]]} (trajectory "
-                                f"{bad[0]}) {what} during a move")
-        return cells
-
     def moves(self, state: np.ndarray, cells: np.ndarray, actions: np.ndarray,
               rng: np.random.Generator, *, held: np.ndarray | None = None,
               side: np.ndarray | None = None, force: np.ndarray | None = None,
@@ -255,7 +245,8 @@ class PhysicsFloor(Rollouts):
         global physics step count before the move (frames fall on multiples of
         ``frame_every``).  Returns ``state`` (B, nstate), ``cells`` (B, R), ``contact`` (B,)
         robot-robot contact during the move, ``aborted`` (B, R) slipped moves, and
-        ``frames`` (B, F, R, 3) the poses at this move's frame times.
+        ``frames`` (B, F, R, 3) the poses at this move's frame times.  A state given that
+        is not finite raises PhysicsBlowUp.
         """
         cells = np.asarray(cells, dtype=np.int64)
         actions = np.asarray(actions, dtype=np.int64)
@@ -279,6 +270,19 @@ class PhysicsFloor(Rollouts):
                 out[k].append(res[k])
         return {k: np.concatenate(v) for k, v in out.items()}
 
+    def _reachable(self, st: np.ndarray, cells: np.ndarray, actions: np.ndarray,
+                   held: np.ndarray) -> np.ndarray:
+        """(B, R) the slot of each robot's move nearest to where it comes to rest if its
+        drive brakes with full force from its pose and velocity in states ``st`` (B,
+        nstate) (sim.abstraction.nearest_slot); held robots keep their cells."""
+        q, v = st[:, self._qpos0 + self._qxy], st[:, self._qvel0 + self._vxy]  # (B, 2, R)
+        xy = np.moveaxis(q + self.home.T, 1, 2)
+        v = np.moveaxis(v, 1, 2)
+        rest = np.nan_to_num(xy + v * np.abs(v) / (2.0 * self._brake))
+        size = np.array([self.grid.cols, self.grid.rows]) * self.grid.cell_size
+        now = self.grid.from_xy(np.clip(rest, 0.0, size * (1 - 1e-9)))
+        return np.where(held, cells, nearest_slot(self.floor, cells, actions, now))
+
     def _moves(self, state, cells, target, actions, held, draws, force, step0):
         tl, h = self.timeline, self.grid.cell_size
         B, R = cells.shape
@@ -296,11 +300,11 @@ class PhysicsFloor(Rollouts):
         st, sens_d = self._rollout(state, self._control(B, tl.depart, p0, None, f))
         dev = np.linalg.norm(self._xy(sens_d) - p0[:, None], axis=-1).max(axis=1) / h
         aborted = dev > ABORT
-        here = self._cell_of(self._xy(sens_d[:, -1]))
 
-        # drive: the path to the target, or (aborted) to the centre of the cell it is in
+        # drive: the path to the target, or (aborted) to the slot where the robot can stop
         s, ds = min_jerk(tl.drive, tl.timestep)
-        goal = np.where(aborted[..., None], self.grid.to_xy(here), p1)
+        goal = np.where(aborted[..., None],
+                        self.grid.to_xy(self._reachable(st[:, -1], cells, actions, held)), p1)
         delta = np.where(aborted[..., None], 0.0, p1 - p0)
         start = np.where(aborted[..., None], goal, p0)
         ref = start[:, None] + s[None, :, None, None] * delta[:, None]
@@ -308,38 +312,22 @@ class PhysicsFloor(Rollouts):
         f = np.broadcast_to((noise[:, :, 1] + extra)[:, None], (B, tl.drive, R, 2))
         st, sens_r = self._rollout(st[:, -1], self._control(B, tl.drive, ref, vel, f))
 
-        # settle: every robot targets the centre of the cell it is in
-        here = self._cell_of(self._xy(sens_r[:, -1]))
+        # settle: every robot targets the slot where it can stop
+        rest = self.grid.to_xy(self._reachable(st[:, -1], cells, actions, held))
         f = np.broadcast_to((noise[:, :, 2] + extra)[:, None], (B, tl.settle, R, 2))
-        st, sens_s = self._rollout(st[:, -1], self._control(B, tl.settle, self.grid.to_xy(here),
-                                                            None, f))
-        final = st[:, -1]
+        st, sens_s = self._rollout(st[:, -1], self._control(B, tl.settle, rest, None, f))
         sens = np.concatenate([sens_d, sens_r, sens_s], axis=1)
         if self._contact is not None:
             contact = (sens[..., self._contact] > 0).any(axis=1)
         else:
             contact = np.zeros(B, bool)
-
-        # abstraction: NaN, solver warnings (the rollout stops a simulation at its first
-        # warning, and mj_step resets one that diverges), then pose -> cell checks
-        if not np.isfinite(final).all():
-            b = int(np.argwhere(~np.isfinite(final))[0, 0])
-            raise PhysicsBlowUp(f"physics blow-up: NaN or infinite state (trajectory {b})")
-        lag = np.abs(final[:, 0] - (t0 + tl.total * tl.timestep))
-        if (lag > 0.5 * tl.timestep).any():
-            b = int(np.argmax(lag))
-            raise PhysicsBlowUp(f"physics blow-up: the solver stopped (a MuJoCo warning: bad "
-                                f"accelerations or a full contact buffer; trajectory {b})")
-        last = sens[:, -1]
-        zaxis = np.stack([last[:, a:a + 3] for a in self._sens["zaxis"]], axis=1)
-        z = np.stack([last[:, a + 2] for a in self._sens["pos"]], axis=1)
-        new = read_cells(self.grid, self._xy(last), check=~contact[:, None], z=z,
-                         z0=self._rest_z, up=zaxis, what="robot")
-        new = np.where(held, cells, new)  # a sunk robot stays in its sink, even when hit
         steps = step0 + 1 + np.arange(tl.total)
-        frames = self._pose(sens[:, steps % self.frame_every == 0])
-        return {"state": final, "cells": new, "contact": contact, "aborted": aborted,
-                "frames": frames}
+        out = {"state": st[:, -1], "contact": contact, "aborted": aborted,
+               "frames": self._pose(sens[:, steps % self.frame_every == 0])}
+        last = sens[:, -1]
+        up = np.stack([last[:, a:a + 3] for a in self._sens["zaxis"]], axis=1)
+        z = np.stack([last[:, a + 2] for a in self._sens["pos"]], axis=1)
+        return self._outcome(out, cells, actions, held, t0, self._xy(last), z, self._rest_z, up)
 
     # ------------------------------------------------------------------ one robot team
 

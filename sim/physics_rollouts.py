@@ -1,12 +1,15 @@
 """Batched rollouts on the physics floor: every trajectory of a batch moves in the same
-``mujoco.rollout`` calls (sim.physics.PhysicsFloor.moves), one grid move at a time."""
+``mujoco.rollout`` calls (sim.physics.PhysicsFloor.moves), one grid move at a time, and
+the reading of a batch's end poses into cells that the floors share."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from proactive.sim.abstraction import CENTRE_TOLERANCE, nearest_slot, read_poses
 from proactive.sim.grid import N_ACTIONS
 from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import SingleRollout, policy_stepper, sample_categorical
@@ -26,12 +29,77 @@ class StepResult:
     """(R,) the nominal action that explains each robot's move (Floor.nominal_action)."""
 
 
+@dataclass
+class MoveCounts:
+    """What the abstraction made of the moves a floor simulated since it was built."""
+
+    moves: int = 0
+    """Robot moves simulated (a joint move of two robots counts two)."""
+    off_centre: int = 0
+    """Robot moves that ended more than CENTRE_TOLERANCE cell from their cell's centre
+    (moves in which the robots touched, a collision, are not counted)."""
+    folded: int = 0
+    """Robot moves that ended outside their slots and were read as the nearest slot (nor
+    are these)."""
+    faults: int = 0
+    """Simulations of one move that failed numerically (NaN, a solver warning, a robot off
+    the floor or tipped over) and were reset to rest on their robots' last cells."""
+
+    def __add__(self, other: MoveCounts) -> MoveCounts:
+        return MoveCounts(*(a + b for a, b in zip(dataclasses.astuple(self),
+                                                   dataclasses.astuple(other), strict=True)))
+
+
 class Rollouts:
     """The physics floors' rollouts: trajectories of one robot or both, the single moves of
     calibration, and one robot set stepped move by move (sim.pettingzoo_env).  Mixed into
     PhysicsFloor and WheeledFloor, whose ``moves`` they drive; these need ``floor``,
-    ``grid``, ``n_robots``, ``timeline``, ``frame_every``, ``initial_state``, ``single``
-    and (for ``step``) ``rng``."""
+    ``grid``, ``n_robots``, ``timeline``, ``frame_every``, ``initial_state``, ``single``,
+    ``counts`` (a MoveCounts) and (for ``step``) ``rng``."""
+
+    def records(self) -> dict[str, int]:
+        """MoveCounts of this floor and its single-robot floor together, as a dict."""
+        total = self.counts
+        if self.n_robots > 1 and self._single is not None:
+            total = total + self._single.counts
+        return dataclasses.asdict(total)
+
+    def _outcome(self, out: dict, cells: np.ndarray, actions: np.ndarray, held: np.ndarray,
+                 t0: np.ndarray, xy: np.ndarray, z: np.ndarray, z0: np.ndarray,
+                 up: np.ndarray) -> dict:
+        """Read the end of B simulated moves into cells, in place in ``out`` (its
+        ``state`` (B, nstate), ``contact`` (B,), ``frames`` (B, F, R, 3)) and with
+        ``cells`` (B, R) added.
+
+        cells, actions, held: (B, R) the moves; t0: (B,) the simulation times before them;
+        xy (B, R, 2), z (B, R), up (B, R, 3): the robots' end poses (z0 their rest heights).
+        Each robot is read as the slot of its move nearest to the cell it ended in (held
+        robots keep theirs).  A simulation whose state is not finite, whose solver stopped
+        early (mujoco.rollout stops one at its first warning), whose robot left the floor,
+        or whose robot was upset (tipped over, lifted) without touching the other is reset
+        to rest on its robots' last cells, with no contact.
+        """
+        tl = self.timeline
+        state, contact = out["state"], out["contact"]
+        end, upset = read_poses(self.grid, xy, z=z, z0=z0, up=up)
+        lag = np.abs(state[:, 0] - (t0 + tl.total * tl.timestep))
+        fault = ((end < 0).any(axis=-1) | (upset.any(axis=-1) & ~contact)
+                 | ~np.isfinite(state).all(axis=-1) | (lag > 0.5 * tl.timestep))
+        slot = np.where(held, cells, nearest_slot(self.floor, cells, actions, end))
+        ok = (~fault & ~contact)[:, None]  # robots that touched end where they did
+        off = np.linalg.norm(xy - self.grid.to_xy(slot), axis=-1) / self.grid.cell_size
+        c = self.counts
+        c.moves += int((~fault).sum()) * cells.shape[1]
+        c.folded += int(((slot != end) & ok).sum())
+        c.off_centre += int(((off > CENTRE_TOLERANCE) & ok).sum())
+        c.faults += int(fault.sum())
+        if fault.any():
+            slot[fault] = cells[fault]
+            state[fault] = self.initial_state(cells[fault])
+            contact[fault] = False
+            out["frames"][fault] = self._still_pose(cells[fault])[:, None]
+        out["cells"] = slot
+        return out
 
     def reset(self, cells) -> None:
         """Put every robot at rest on the centre of its cell; clears poses and collisions."""

@@ -26,11 +26,12 @@ hold against it, on oil they cannot, so a move may end short, beside or past its
 
 Physics runs in ``mujoco.rollout`` in 20 ms chunks between the controller's updates; the
 same generator gives the same variants, forces, cells and poses bit for bit with any
-number of threads.  The end pose is read by :func:`sim.abstraction.read_cells` (the cell
-under the chassis centre; a robot that left the floor, fell through it or tipped over is
-a PhysicsBlowUp; one that ended off a cell centre is counted, not refused: on oil it
-happens; one that still ended outside its slots is read as the nearest slot and counted
-in ``folded``).
+number of threads.  The end pose is read by :func:`sim.abstraction.read_poses` (the cell
+under the chassis centre; one that ended off a cell centre is counted, not refused: on
+oil it happens; one that still ended outside its slots is read as the nearest slot and
+counted; a simulation whose robot left the floor, fell through it or tipped over, or
+that failed numerically, is reset to its robots' last cells and counted:
+sim.physics_rollouts.Rollouts._outcome).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from proactive.sim.abstraction import PhysicsModelError, read_cells
+from proactive.sim.abstraction import PhysicsModelError, nearest_slot
 from proactive.sim.composition import (
     PhysicsParams,
     _first_line,
@@ -54,8 +55,7 @@ from proactive.sim.composition import (
 )
 from proactive.sim.controller import timeline
 from proactive.sim.motion import Floor
-from proactive.sim.physics import LEFT, RIGHT
-from proactive.sim.physics_rollouts import Rollouts
+from proactive.sim.physics_rollouts import MoveCounts, Rollouts
 
 __all__ = ["CONTROL_PERIOD", "WheeledFloor"]
 
@@ -88,9 +88,8 @@ class WheeledFloor(Rollouts):
     physics: a scenario's [physics] section (None: defaults; its robot is taken to be
     ``ROBOT``); seed: the generator of ``step`` (the rollouts take theirs as an argument).
     Attributes: ``models`` (the variants' MjModels), ``model`` (the first), ``robots``
-    (names), ``timeline``, ``off_centre`` (moves that ended more than 0.2 cell from a
-    centre, and moves simulated, since construction), ``folded`` (moves that ended
-    outside their four slots and were read as the nearest slot, and moves simulated).
+    (names), ``timeline``, ``counts`` (sim.physics_rollouts.MoveCounts since construction:
+    moves that ended off a centre, outside their four slots, or failed numerically).
     """
 
     ROBOT = "wheeled"
@@ -119,8 +118,7 @@ class WheeledFloor(Rollouts):
         self.nthread = p.threads or (os.cpu_count() or 1)
         self._datas = [mujoco.MjData(m) for _ in range(self.nthread)]
         self._roll = mujoco.rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
-        self.off_centre = [0, 0]
-        self.folded = [0, 0]
+        self.counts = MoveCounts()
         self.rng = np.random.default_rng(seed)  # for step(); the rollouts take their own
         self.reset(np.array(home_cells(floor, n_robots)))
 
@@ -249,8 +247,10 @@ class WheeledFloor(Rollouts):
         """(B, R, 2): the centre of the nearest of the move's slots, fixed when the settle
         phase begins."""
         if move["settle"] is None:
-            move["settle"] = self.grid.to_xy(self._nearest_slot(
-                move["cells"], move["actions"], move["held"], self.grid.from_xy(xy)))
+            slot = nearest_slot(self.floor, move["cells"], move["actions"],
+                                self.grid.from_xy(xy))
+            held = move["held"] if move["held"] is not None else False
+            move["settle"] = self.grid.to_xy(np.where(held, move["cells"], slot))
         return move["settle"]
 
     def _control(self, ctrl: np.ndarray, k0: int, xy: np.ndarray, yaw: np.ndarray,
@@ -271,19 +271,6 @@ class WheeledFloor(Rollouts):
         ctrl[:, self.steer.ravel()] = steer.reshape(B, -1)
         ctrl[:, self.drive.ravel()] = rate.reshape(B, -1)
 
-    def _nearest_slot(self, cells, actions, held, now) -> np.ndarray:
-        """(B, R) of the cells a move from ``cells`` by ``actions`` may end in (the intended,
-        left and right neighbours and the start: Table 2.1's support), the one nearest
-        (Manhattan; ties in that order) to the cells ``now``; a held robot's own cell."""
-        nb, g = self.floor.neighbours, self.grid
-        slots = np.stack([nb[cells, actions], nb[cells, LEFT[actions]],
-                          nb[cells, RIGHT[actions]], cells], axis=-1)  # (B, R, 4)
-        r, c = g.to_rc(np.maximum(now, 0))
-        rs, cs = g.to_rc(slots)
-        dist = np.abs(rs - r[..., None]) + np.abs(cs - c[..., None])
-        best = np.take_along_axis(slots, np.argmin(dist, axis=-1)[..., None], -1)[..., 0]
-        return np.where(held if held is not None else False, cells, best)
-
     def single(self) -> WheeledFloor:
         """The same floor with one robot (robot2), for single-robot rollouts."""
         if self.n_robots == 1:
@@ -300,13 +287,14 @@ class WheeledFloor(Rollouts):
 
         state (B, nstate), cells and actions (B, R); held (B, R): robots that do not move
         (sunk); step0: physics steps before this move (the frame clock).  Returns
-        ``state``, ``cells`` (B, R) after settling, ``contact`` (B,) (the robots touched
-        at some step), ``off`` (B, R) (distance from the cell centre, in cells) and
-        ``frames`` (B, F, R, 3) the poses at this move's frame times.
+        ``state``, ``cells`` (B, R) after settling (Rollouts._outcome), ``contact`` (B,)
+        (the robots touched at some step) and ``frames`` (B, F, R, 3) the poses at this
+        move's frame times.
         """
         B, R = cells.shape
         tl, K = self.timeline, self.chunk
         dt = self.params.timestep
+        t0 = state[:, 0].copy()
         variant = rng.integers(0, len(self.models), B)
         models = [self.models[v] for v in variant]
         m = self.model
@@ -338,16 +326,10 @@ class WheeledFloor(Rollouts):
                 contact |= (sens[:, :, self.contact_adr] > 0).any(axis=1)
         xy, yaw, z = self._pose(state)
         up = sens[:, -1][:, self.zaxis_adr[:, None] + np.arange(3)]
-        end = read_cells(self.grid, xy, z=z, z0=self.z0, up=up, centred=False)
-        slot = self._nearest_slot(cells, actions, held, end)
-        self.folded[0] += int((slot != end).sum())
-        self.folded[1] += end.size
-        end = slot
-        off = np.linalg.norm(xy - self.grid.to_xy(end), axis=-1) / self.grid.cell_size
-        self.off_centre[0] += int((off > 0.2).sum())
-        self.off_centre[1] += off.size
         frames = np.stack(frames, axis=1) if frames else np.zeros((B, 0, R, 3))
-        return {"state": state, "cells": end, "contact": contact, "off": off, "frames": frames}
+        out = {"state": state, "contact": contact, "frames": frames}
+        held = np.zeros((B, R), bool) if held is None else held
+        return self._outcome(out, cells, actions, held, t0, xy, z, self.z0, up)
 
 
 def physics_floor(floor: Floor, physics: PhysicsParams | None = None, **kw):

@@ -1,5 +1,6 @@
 """The MuJoCo floor: models compile and step cleanly, grid moves land where the discrete
-model says, robot contacts are collisions, runs are deterministic, blow-ups are caught."""
+model says, slips on cells of any size land in the neighbour, robot contacts are
+collisions, runs are deterministic, numerical failures are reset and counted."""
 
 import os
 
@@ -12,7 +13,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from proactive.config import Physics, scenario_from_dict  # noqa: E402
-from proactive.sim.abstraction import read_cells  # noqa: E402
+from proactive.sim.abstraction import move_slots, nearest_slot, read_poses  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
 from proactive.sim.joint import JointFloor, joint_rollout  # noqa: E402
 from proactive.sim.motion import Floor  # noqa: E402
@@ -136,6 +137,25 @@ def test_a_slip_shove_ends_in_the_perpendicular_cell_or_is_stopped(cell, action,
     assert (LEFT[action] if side > 0 else RIGHT[action]) in range(1, 5)
     r = pf.step([action], slip=[side])
     assert r.cells.tolist() == [expected]
+
+
+@pytest.mark.parametrize("cell_size", [0.3, 0.5, 1.0, 1.5])
+def test_a_slip_shove_comes_to_rest_in_the_neighbour_on_cells_of_any_size(cell_size):
+    """The shove is sized to stop the robot in the neighbour cell: one sized on where
+    the robot is at the end of the departure window carried it past the neighbour on
+    cells of 1 m (its braking distance grows with the square of the speed left)."""
+    floor = Floor(Grid(3, 3, cell_size), slip=0.2)
+    pf = PhysicsFloor(floor, FAST, n_robots=1)
+    B = 60
+    for action, side, expected in ((EAST, +1, 1), (EAST, -1, 7), (NORTH, +1, 3),
+                                   (NORTH, -1, 5), (SOUTH, +1, 5)):
+        res = pf.moves(pf.initial_state(np.full((B, 1), 4)), np.full((B, 1), 4),
+                       np.full((B, 1), action), np.random.default_rng(0),
+                       side=np.full((B, 1), side))
+        assert (res["cells"] == expected).all() and res["aborted"].all()
+        off = np.linalg.norm(res["frames"][:, -1, 0, :2] - floor.grid.to_xy(expected), axis=-1)
+        assert (off < 0.1 * cell_size).all()
+    assert pf.counts.off_centre == 0 and pf.counts.folded == 0 and pf.counts.faults == 0
 
 
 def test_slip_rate_comes_from_the_floor():
@@ -272,39 +292,66 @@ def quiet_mujoco():
 # hold 1e5 N, MuJoCo 3.17's do not); 1e12 N stops the solver
 @pytest.mark.parametrize("force", [1e7, 1e12])
 @pytest.mark.usefixtures("quiet_mujoco")
-def test_a_huge_force_is_a_physics_blow_up(force):
+def test_a_huge_force_resets_the_simulation_to_the_last_cells_and_is_counted(force):
     pf = PhysicsFloor(SMALL, FAST, seed=0)
     pf.reset([4, 15])
-    with pytest.raises(PhysicsBlowUp, match="physics blow-up") as err:
-        pf.step([STAY, STAY], force=[[-force, 0.0], [0.0, 0.0]])
-    assert isinstance(err.value, RuntimeError) and "\n" not in str(err.value)
+    r = pf.step([STAY, STAY], force=[[-force, 0.0], [0.0, 0.0]])
+    assert r.cells.tolist() == [4, 15] and not r.collided
+    assert pf.counts.faults == 1 and pf.counts.moves == 0
+    np.testing.assert_array_equal(pf.state, pf.initial_state(np.array([4, 15])))
+    np.testing.assert_array_equal(pf.poses[-1, :, :2], SMALL.grid.to_xy(np.array([4, 15])))
+    assert pf.step([NORTH, WEST]).cells.tolist() == [0, 14]  # and the floor goes on
+    assert pf.counts.faults == 1 and pf.counts.moves == 2
+
+
+def test_a_fault_in_one_simulation_leaves_the_others_of_its_batch_alone():
+    pf = PhysicsFloor(SMALL, FAST, n_robots=1)
+    cells = np.array([[4], [13]])
+    force = np.array([[[-1e7, 0.0]], [[0.0, 0.0]]])
+    actions = np.array([[STAY], [EAST]])
+    with_fault = pf.moves(pf.initial_state(cells), cells, actions, np.random.default_rng(0),
+                          force=force)
+    calm = pf.moves(pf.initial_state(cells), cells, actions, np.random.default_rng(0),
+                    force=0 * force)
+    assert with_fault["cells"].tolist() == [[4], [14]] and pf.counts.faults == 1
+    np.testing.assert_array_equal(with_fault["state"][1], calm["state"][1])
+    np.testing.assert_array_equal(with_fault["frames"][1], calm["frames"][1])
 
 
 @pytest.mark.usefixtures("quiet_mujoco")
-def test_nan_in_the_state_is_a_physics_blow_up():
+def test_nan_in_the_state_given_to_a_move_is_a_physics_blow_up():
     pf = PhysicsFloor(SMALL, FAST, seed=0)
     pf.reset([4, 15])
     pf.state[pf.qpos.start] = np.nan
-    with pytest.raises(PhysicsBlowUp, match="NaN"):
+    with pytest.raises(PhysicsBlowUp, match="NaN") as err:
         pf.step([EAST, STAY])
+    assert isinstance(err.value, RuntimeError) and "\n" not in str(err.value)
 
 
-@pytest.mark.parametrize("xy, z, up, problem", [
-    ([0.5, 0.5], None, None, "between cells"),
-    ([0.25, 2.5], None, None, "left the floor"),
-    ([np.nan, 0.25], None, None, "NaN"),
-    ([0.26, 0.24], 0.5, None, "left the floor vertically"),
-    ([0.26, 0.24], None, [0.0, 1.0, 0.0], "tipped over"),
+@pytest.mark.parametrize("xy, z, up, cell, upset", [
+    ([0.5, 0.5], None, None, 9, False),          # between cells: still the cell it is in
+    ([0.25, 2.5], None, None, -1, False),        # off the floor
+    ([np.nan, 0.25], None, None, -1, False),
+    ([0.26, 0.24], 0.5, None, 12, True),         # lifted
+    ([0.26, 0.24], None, [0.0, 1.0, 0.0], 12, True),  # tipped over
+    ([0.26, 0.24], 0.21, [0.0, 0.0, 1.0], 12, False),
 ])
-def test_the_abstraction_layer_refuses_bad_poses(xy, z, up, problem):
+def test_the_abstraction_layer_flags_poses_no_cell_explains(xy, z, up, cell, upset):
     grid = Grid(4, 4, 0.5)
     kw = {} if z is None else {"z": np.array([z]), "z0": np.array([0.2])}
     if up is not None:
         kw["up"] = np.array([up])
-    with pytest.raises(PhysicsBlowUp, match=problem):
-        read_cells(grid, np.array([xy]), **kw)
-    assert read_cells(grid, np.array([[0.26, 0.24]]), z=np.array([0.21]), z0=np.array([0.2]),
-                      up=np.array([[0.0, 0.0, 1.0]])).tolist() == [12]
+    cells, bad = read_poses(grid, np.array([xy]), **kw)
+    assert cells.tolist() == [cell] and bad.tolist() == [upset]
+
+
+def test_a_move_is_read_as_its_nearest_slot():
+    cells, actions = np.array([13, 13, 1, 9]), np.array([NORTH, NORTH, EAST, NORTH])
+    slots = move_slots(SMALL, cells, actions)
+    assert slots[0].tolist() == [9, 12, 14, 13]
+    assert slots[2].tolist() == [2, 1, 1, 1]  # the wall and the shelf 5 block both slips
+    now = np.array([8, 15, 6, 10])  # 8: diagonal, a tie (intended first); 15: two cells off
+    assert nearest_slot(SMALL, cells, actions, now).tolist() == [9, 14, 2, 10]
 
 
 def test_an_mjcf_that_fails_to_load_or_compile_names_the_setting(tmp_path):
