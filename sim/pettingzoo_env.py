@@ -42,9 +42,16 @@ drawn uniformly at each reset among the floor's free cells (neither shelves nor 
 distinct from the other robot's.
 
 One simulation runs at a time, so the physics runs on one thread whatever
-``physics.threads`` says.  A physics blow-up raises :class:`~sim.physics.PhysicsBlowUp`.
-Only ``render_mode=None`` is supported; ``poses`` gives the recorded (x, y, yaw) poses
-of the episode for replays.
+``physics.threads`` says.  Every move ends on a cell: a move whose simulation fails
+numerically is reset to rest on the robots' cells before it (both robots Stay) and
+counted in ``physics.counts`` (sim.physics_rollouts.MoveCounts); nothing is raised.
+
+Rendering: ``render_mode="rgb_array"`` makes ``render()`` return the floor as it is now,
+(height, width, 3) uint8 from above, drawn by MuJoCo's offscreen renderer as the videos
+are (sim.render); it needs ``MUJOCO_GL=egl`` set before mujoco is first imported, and
+the constructor says so when no offscreen context can be made.  ``render_mode=None``
+(the default) renders nothing; ``poses`` gives the recorded (x, y, yaw) poses of the
+episode for replays either way.
 
 pettingzoo and gymnasium are optional: ``pip install .[pettingzoo]``.  This module
 imports without them; building an environment raises ImportError saying so.
@@ -102,18 +109,22 @@ class FloorParallelEnv(ParallelEnv):
     goals: (robot1's goal, robot2's goal), default (0, n - 1); starts: None (both
     uniform) or (robot1's start, robot2's start), each a cell or None / "uniform";
     max_steps: moves before truncation; seed: seeds the generators until a
-    ``reset(seed=...)``; render_mode: None only.
+    ``reset(seed=...)``; render_mode: None or "rgb_array"; render_size: (height, width)
+    of rendered frames in pixels, at most (720, 1280).
     """
 
-    metadata = {"name": "proactive_floor_v0", "render_modes": [], "is_parallelizable": True}
+    metadata = {"name": "proactive_floor_v0", "render_modes": ["rgb_array"],
+                "is_parallelizable": True}
 
     def __init__(self, floor: Floor, physics=None, goals: Sequence[int] | None = None,
                  starts: Sequence[int | str | None] | None = None, max_steps: int = 50,
-                 seed: int | None = None, render_mode: str | None = None):
+                 seed: int | None = None, render_mode: str | None = None,
+                 render_size: tuple[int, int] = (480, 640)):
         _require()
-        if render_mode is not None:
-            raise ValueError(f"render_mode must be None (no rendering), got {render_mode!r}")
-        self.render_mode = None
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self._renderer = None
         n = floor.n
         self.floor = floor
         goals = (0, n - 1) if goals is None else tuple(int(g) for g in goals)
@@ -143,6 +154,9 @@ class FloorParallelEnv(ParallelEnv):
             raise ValueError("the two robots cannot start on the same cell")
         params = dataclasses.replace(physics_params(physics), threads=1)
         self.physics = physics_floor(floor, params, seed=None, n_robots=2, goals=goals)
+        self.metadata = {**type(self).metadata, "render_fps": 1.0 / params.move_time}
+        if render_mode == "rgb_array":
+            self._open_renderer(render_size)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         obs_space = gymnasium.spaces.MultiDiscrete(np.array([n, n]), dtype=np.int64)
@@ -264,9 +278,41 @@ class FloorParallelEnv(ParallelEnv):
         """(frames, 2, 3) the robots' (x, y, yaw) since the last reset, at physics.frame_rate."""
         return self.physics.poses
 
-    def render(self) -> None:
-        """No rendering (render_mode is None); use ``poses`` for replays."""
-        return None
+    def _open_renderer(self, size: tuple[int, int]) -> None:
+        import mujoco
+
+        from proactive.sim.render import floor_camera, offscreen_problem
+
+        height, width = (int(v) for v in size)
+        model = self.physics.model
+        g = model.vis.global_
+        if not (0 < height <= g.offheight and 0 < width <= g.offwidth):
+            raise ValueError(f"render_size must be (height, width) within "
+                             f"({g.offheight}, {g.offwidth}), got {tuple(size)}")
+        problem = offscreen_problem()
+        if problem is not None:
+            raise RuntimeError(f"render_mode='rgb_array': {problem}")
+        self._data = mujoco.MjData(model)
+        self._renderer = mujoco.Renderer(model, height, width)
+        g.offheight, g.offwidth = height, width  # the camera frames the floor at this aspect
+        self._camera = floor_camera("top", model, self.floor.grid)
+
+    def render(self) -> np.ndarray | None:
+        """The floor now, (height, width, 3) uint8 (render_mode "rgb_array"); None
+        without a render_mode."""
+        if self._renderer is None:
+            return None
+        import mujoco
+
+        model = self.physics.model
+        mujoco.mj_setState(model, self._data, self.physics.state,
+                           mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        mujoco.mj_forward(model, self._data)
+        self._renderer.update_scene(self._data, camera=self._camera)
+        return self._renderer.render()
 
     def close(self) -> None:
-        pass
+        """Release the renderer (if any)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

@@ -18,6 +18,20 @@ def proactive(*args, cwd=None, env=None, timeout=300, **kw) -> subprocess.Comple
                           env={**os.environ, **(env or {})}, **kw)
 
 
+def offscreen_problem() -> str | None:
+    """Why MuJoCo's offscreen rendering cannot run here with MUJOCO_GL=egl (None when it
+    can), probed in a process of its own; any other failure of the probe (an import
+    error, say) fails the calling test instead of skipping it."""
+    r = subprocess.run([sys.executable, "-c", "from proactive.viz.video import check_rendering; "
+                        "check_rendering()"], capture_output=True, text=True, cwd=ROOT,
+                       env={**os.environ, "MUJOCO_GL": "egl"}, timeout=120)
+    if r.returncode == 0:
+        return None
+    last = (r.stderr.strip().splitlines() or ["?"])[-1]
+    assert "RenderUnavailable" in last, r.stderr[-2000:]
+    return last
+
+
 OIL = 12
 """The centre of the 5x5 floor of :func:`wheeled_scenario`."""
 

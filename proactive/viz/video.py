@@ -22,9 +22,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import math  # noqa: E402
 import sys  # noqa: E402
-import warnings  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -41,23 +39,10 @@ except Exception as _err:  # the EGL (or OSMesa) library is missing: the import 
 else:
     _IMPORT_ERROR = None
 
-__all__ = ["CAMERAS", "RenderUnavailable", "caption", "check_rendering", "write_video"]
-
-CAMERAS = ("top", "oblique", "track")
-"""top: straight down on the whole floor, north up; oblique: the whole floor from the
-south, 55 degrees up; track: follows robot2 from the south-east."""
-
+__all__ = ["RenderUnavailable", "caption", "check_rendering", "write_video"]
 
 class RenderUnavailable(ScenarioError):
     """No offscreen OpenGL context (MuJoCo's Renderer cannot run here)."""
-
-
-def _backend() -> str:
-    """The GL backend mujoco chose when it was first imported (egl, osmesa, glfw, ...)."""
-    from mujoco import gl_context
-
-    cls = getattr(gl_context, "GLContext", None)
-    return "none (MUJOCO_GL=disable)" if cls is None else cls.__module__.rsplit(".", 1)[-1]
 
 
 def check_rendering(where: str = "video") -> None:
@@ -66,15 +51,11 @@ def check_rendering(where: str = "video") -> None:
     if mujoco is None:
         raise RenderUnavailable(where, "MUJOCO_GL", "cannot import mujoco with MUJOCO_GL="
                                 f"{os.environ.get('MUJOCO_GL')}: {_IMPORT_ERROR}; {hint}")
-    try:
-        with warnings.catch_warnings():  # GLFW warns on stderr before it fails
-            warnings.simplefilter("ignore")
-            model = mujoco.MjModel.from_xml_string("<mujoco/>")
-            mujoco.Renderer(model, 16, 16).close()
-    except Exception as err:
-        raise RenderUnavailable(where, "MUJOCO_GL", f"no offscreen OpenGL context with "
-                                f"mujoco's GL backend {_backend()} ({type(err).__name__}: "
-                                f"{err}); {hint}") from None
+    from proactive.sim.render import offscreen_problem
+
+    problem = offscreen_problem()
+    if problem is not None:
+        raise RenderUnavailable(where, "MUJOCO_GL", problem)
 
 
 def caption(run, traj: int, frame: int) -> str:
@@ -127,40 +108,6 @@ class _Labeller:
         return np.asarray(img)
 
 
-def _camera(kind: str, model, run) -> mujoco.MjvCamera:
-    """A free camera on the floor's centre (track: on robot2); sets the model's
-    projection (nearly orthographic for top) and tones its headlight down, since the floor's
-    own light already shines straight down."""
-    grid = run.physics.grid
-    h = grid.cell_size
-    width, depth = grid.cols * h, grid.rows * h
-    cam = mujoco.MjvCamera()
-    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = [width / 2, depth / 2, 0.0]
-    cam.azimuth = 90.0  # looking north: north is up in the frame
-    model.vis.headlight.ambient[:] = 0.25
-    model.vis.headlight.diffuse[:] = 0.1
-    model.vis.headlight.specular[:] = 0.05
-    aspect = model.vis.global_.offwidth / model.vis.global_.offheight  # set by the caller
-    half = 1.04 * max(depth / 2 + 0.4 * h, (width / 2 + 0.4 * h) / aspect)  # walls included
-    if kind == "top":
-        # nearly orthographic: a 10-degree perspective from far above (MuJoCo 3 and 4 read
-        # an orthographic free camera's fovy differently; a perspective fovy means the same)
-        model.vis.global_.orthographic = 0
-        model.vis.global_.fovy = 10.0
-        cam.elevation, cam.distance = -90.0, half / math.tan(math.radians(5.0))
-        model.vis.map.zfar = max(float(model.vis.map.zfar), 2.0 * cam.distance / model.stat.extent)
-        return cam
-    model.vis.global_.orthographic = 0
-    model.vis.global_.fovy = 45.0
-    fovy = math.radians(45.0)
-    if kind == "oblique":
-        cam.elevation, cam.distance = -55.0, 1.15 * half / math.tan(fovy / 2)
-    else:  # track
-        cam.azimuth, cam.elevation, cam.distance = 120.0, -40.0, 5.0 * h
-    return cam
-
-
 def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None = None, *,
                 width: int = 640, height: int = 480, fps: float | None = None,
                 camera: str = "top", batches: Sequence[int] | None = None,
@@ -177,6 +124,7 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     import imageio.v2 as imageio
     from tqdm import tqdm
 
+    from proactive.sim.render import CAMERAS, floor_camera
     from proactive.viz.replay import load_run
 
     for key, v in (("width", width), ("height", height)):
@@ -202,7 +150,7 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     # a 4096-pixel shadow map costs 3x the frame on a software GL; 2048 looks the same here
     model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), 2048)
     data = mujoco.MjData(model)
-    cam = _camera(camera, model, run)
+    cam = floor_camera(camera, model, run.physics.grid)
     poses = run.poses[trajs]  # (D', F, R, 3)
     if stride < 1:
         raise ScenarioError(str(run_dir), "stride", f"must be >= 1, got {stride}")

@@ -1,8 +1,12 @@
-"""The PettingZoo ParallelEnv over the physics floor: PettingZoo's API test, seeded
-episodes, collisions and sinks terminate, rewards, truncation, scenarios."""
+"""The PettingZoo ParallelEnv over the physics floor: PettingZoo's API, seed and
+max_cycles tests for every robot, seeded episodes, collisions and sinks terminate,
+rewards, truncation, scenarios, rgb_array frames."""
 
 import importlib.util
 import os
+import subprocess
+import sys
+import types
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
@@ -15,6 +19,7 @@ from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E40
 from proactive.sim.motion import Floor  # noqa: E402
 from proactive.sim.pettingzoo_env import FloorParallelEnv  # noqa: E402
 from proactive.sim.physics import PhysicsParams  # noqa: E402
+from tests.helpers import ROOT, offscreen_problem  # noqa: E402
 
 HAVE_PETTINGZOO = all(importlib.util.find_spec(m) for m in ("pettingzoo", "gymnasium"))
 needs_pettingzoo = pytest.mark.skipif(
@@ -30,18 +35,83 @@ OPEN = Floor(Grid(3, 3, 0.5), slip=0.2)
 FAST = PhysicsParams(threads=1)
 
 
+ROBOTS = {"gantry": FAST, "wheeled": PhysicsParams(threads=1, robot="wheeled", move_time=2.0),
+          "diffdrive": PhysicsParams(threads=1, robot="diffdrive", move_time=3.0)}
+"""Each robot with the least move time it allows on 0.5 m cells."""
+
+
 @needs_pettingzoo
-@pytest.mark.parametrize("floor, max_steps", [(SLIPPY, 50), (OPEN, 6)])
-def test_passes_pettingzoos_parallel_api_test(floor, max_steps):
+@pytest.mark.parametrize("robot", list(ROBOTS))
+@pytest.mark.parametrize("floor, max_steps", [
+    (SLIPPY, 40),                               # shelf, hazard, slip 0.3
+    (Floor(Grid(4, 4), slip=0.2), 20),          # Grid's 1 m cells: slips by walls everywhere
+])
+def test_passes_pettingzoos_parallel_api_and_seed_tests(robot, floor, max_steps):
     from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-    env = FloorParallelEnv(floor, FAST, max_steps=max_steps, seed=0)
+    env = FloorParallelEnv(floor, ROBOTS[robot], max_steps=max_steps, seed=0)
     assert env.metadata["name"] == "proactive_floor_v0"
     assert env.possible_agents == ["robot1", "robot2"]
     assert env.observation_space("robot1").nvec.tolist() == [floor.n, floor.n]
     assert env.action_space("robot2").n == 5
-    parallel_api_test(env, num_cycles=40)
-    parallel_seed_test(lambda: FloorParallelEnv(floor, FAST, max_steps=max_steps), num_cycles=40)
+    parallel_api_test(env, num_cycles=max_steps)
+    parallel_seed_test(lambda: FloorParallelEnv(floor, ROBOTS[robot], max_steps=max_steps),
+                       num_cycles=max_steps)
+    assert env.physics.counts.faults == 0 and env.physics.counts.moves > 0
+
+
+@needs_pettingzoo
+@pytest.mark.parametrize("robot", list(ROBOTS))
+def test_pettingzoos_max_cycles_test_truncates_at_max_steps(robot):
+    from pettingzoo.test.max_cycles_test import max_cycles_test
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    floor = Floor(Grid(5, 5, 0.5), slip=0.2)
+
+    def parallel_env(max_cycles):  # robots 8 cells apart cannot meet in its 4 cycles
+        return FloorParallelEnv(floor, ROBOTS[robot], starts=(0, 24), max_steps=max_cycles,
+                                seed=3)
+
+    max_cycles_test(types.SimpleNamespace(
+        parallel_env=parallel_env,
+        env=lambda max_cycles: parallel_to_aec(parallel_env(max_cycles))))
+
+
+_RENDER = """
+import numpy as np
+from proactive.sim.grid import Grid
+from proactive.sim.motion import Floor
+from proactive.sim.pettingzoo_env import FloorParallelEnv
+from proactive.sim.physics import PhysicsParams
+
+env = FloorParallelEnv(Floor(Grid(3, 4, 0.5), slip=0.0), PhysicsParams(threads=1),
+                       starts=(4, 7), render_mode="rgb_array", render_size=(96, 128), seed=0)
+env.reset(seed=0)
+first = env.render()
+env.step({"robot1": 1, "robot2": 2})  # robot1 North, robot2 South
+second = env.render()
+env.close()
+orange = ((second[..., 0] > 200) & (second[..., 1] > 100) & (second[..., 2] < 80))
+rows, cols = np.nonzero(orange)
+print(first.shape, first.dtype, int((first != second).any(axis=-1).sum()),
+      round(rows.mean() / 96, 2), round(cols.mean() / 128, 2))
+"""
+
+
+@needs_pettingzoo
+def test_rgb_array_frames_show_the_floor_as_it_is_now():
+    """In a process of its own: MUJOCO_GL must be egl before mujoco is first imported."""
+    why = offscreen_problem()
+    if why is not None:
+        pytest.skip(f"no offscreen OpenGL here: {why}")
+    r = subprocess.run([sys.executable, "-c", _RENDER], capture_output=True, text=True,
+                       cwd=ROOT, env={**os.environ, "MUJOCO_GL": "egl"}, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    *_, changed, row, col = r.stdout.split()
+    assert r.stdout.startswith("(96, 128, 3) uint8")
+    assert int(changed) > 50  # both robots moved a cell
+    # robot2 (orange) went from cell 7 (row 1, east) to 11 (row 2, east): lower right
+    assert float(row) > 0.55 and float(col) > 0.6
 
 
 @needs_pettingzoo
@@ -137,6 +207,9 @@ def test_from_scenario_uses_goals_starts_and_draws_uniform_starts():
 def test_bad_arguments_are_refused():
     with pytest.raises(ValueError, match="render_mode"):
         FloorParallelEnv(SMALL, FAST, render_mode="human")
+    with pytest.raises(ValueError, match="render_size"):
+        FloorParallelEnv(SMALL, FAST, render_mode="rgb_array", render_size=(4000, 64))
+    assert FloorParallelEnv(SMALL, FAST).render() is None
     with pytest.raises(ValueError, match="shelf"):
         FloorParallelEnv(SMALL, FAST, goals=(5, 0))
     with pytest.raises(ValueError, match="same cell"):
@@ -156,16 +229,11 @@ def test_without_pettingzoo_the_error_says_how_to_install(monkeypatch):
 @needs_pettingzoo
 @pytest.mark.parametrize("robot, move_time", [("wheeled", 2.0), ("diffdrive", 3.0)])
 def test_the_robots_on_wheels_play_too(robot, move_time):
-    from pettingzoo.test import parallel_api_test
-
     from proactive.sim.wheeled import WheeledFloor
 
     params = PhysicsParams(threads=1, robot=robot, move_time=move_time)
-    env = FloorParallelEnv(OPEN, params, goals=(0, 8), max_steps=4, seed=0)
-    assert isinstance(env.physics, WheeledFloor) and env.physics.ROBOT == robot
-    parallel_api_test(env, num_cycles=6)
-
     env = FloorParallelEnv(OPEN, params, starts=(6, 2), max_steps=4)
+    assert isinstance(env.physics, WheeledFloor) and env.physics.ROBOT == robot
     nb = OPEN.neighbours
 
     def episode(seed):

@@ -3,35 +3,18 @@ an MP4 that reads back with one frame per recorded pose; no GL and bad input exi
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 
-from tests.helpers import ROOT, proactive
+from tests.helpers import offscreen_problem, proactive
 from tests.viz.test_replay import make_physics_run
 
 EGL = {"MUJOCO_GL": "egl"}  # the CLI sets it too; explicit, as pytest's process may differ
 
 
-def _probe() -> str | None:
-    """Why offscreen rendering cannot run here (None when it can); any other failure of the
-    probe (an import error, say) fails the test instead of skipping it."""
-    r = subprocess.run([sys.executable, "-c", "from proactive.viz.video import check_rendering; "
-                        "check_rendering()"], capture_output=True, text=True, cwd=ROOT,
-                       env={**os.environ, **EGL}, timeout=120)
-    if r.returncode == 0:
-        return None
-    last = (r.stderr.strip().splitlines() or ["?"])[-1]
-    assert "RenderUnavailable" in last, r.stderr[-2000:]
-    return last
-
-
 @pytest.fixture(scope="module")
 def gl():
-    why = _probe()
+    why = offscreen_problem()
     if why is not None:
         pytest.skip(f"no offscreen OpenGL here: {why}")
 
