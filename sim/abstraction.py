@@ -26,8 +26,8 @@ MAX_LIFT = 0.25
 
 
 class PhysicsBlowUp(RuntimeError):
-    """A physics state that cannot be stepped (NaN or infinite, given to a move).
-    ``str(err)`` is one line."""
+    """Physics that cannot go on: a state given to a move that is NaN or infinite, or
+    settings under which calibration moves fail numerically.  ``str(err)`` is one line."""
 
 
 def read_poses(grid: Grid, xy: np.ndarray, *, z: np.ndarray | None = None,

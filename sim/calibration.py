@@ -39,7 +39,7 @@ import numpy as np
 
 from proactive.atomic import atomic_path
 from proactive.config.sections import ON_WHEELS
-from proactive.sim.abstraction import nearest_slot
+from proactive.sim.abstraction import PhysicsBlowUp, nearest_slot
 from proactive.sim.composition import ROBOT_MODELS
 from proactive.sim.grid import ACTIONS, EAST, LEFT, N_ACTIONS, NORTH, RIGHT, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
@@ -50,6 +50,9 @@ OUTCOMES = ("intended", "left", "right", "stay", "other")
 """Relative outcome categories, in column order."""
 VERSION = 1
 """Bumped when the physics or the calibration procedure changes (invalidates caches)."""
+MAX_FAULT_SHARE = 0.01
+"""Calibration moves may fail numerically (and are left out of the counts) up to this
+share; more means the physics settings are unstable, and calibrate raises PhysicsBlowUp."""
 _DIRS = ((NORTH, "N"), (SOUTH, "S"), (EAST, "E"), (WEST, "W"))
 
 
@@ -234,7 +237,8 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
     physics: PhysicsParams or a [physics] section (None: defaults); samples: moves per
     (cell class, action) (default ``physics.calibration_samples``); rng: seed or Generator
     (None: derived from the cache key, and the result is cached); cache: folder overriding
-    ``physics.cache`` ("" disables caching).
+    ``physics.cache`` ("" disables caching).  Moves that fail numerically are left out of
+    the counts; more than MAX_FAULT_SHARE of them raise PhysicsBlowUp.
     """
     params = physics_params(physics)
     samples = params.calibration_samples if samples is None else int(samples)
@@ -275,8 +279,14 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
             bar.update(len(cells[sl]))
     if bar is not None:
         bar.close()
+    failed = end < 0  # reset after a numerical failure: not an outcome
+    if failed.mean() > MAX_FAULT_SHARE:
+        raise PhysicsBlowUp(f"physics blow-up: {int(failed.sum())} of {len(end)} calibration "
+                            "moves failed numerically (NaN, a solver warning, a robot through "
+                            "a wall): the physics is unstable with these settings (try a "
+                            "smaller physics.noise, disturbance, max_force or timestep)")
     counts = np.zeros((floor.n, N_ACTIONS, floor.n), dtype=np.int64)
-    np.add.at(counts, (cells, actions, end), 1)
+    np.add.at(counts, (cells[~failed], actions[~failed], end[~failed]), 1)
     T = spread(floor, class_counts(floor, fold_to_slots(floor, counts))[0])
     if use_cache:
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -244,9 +244,10 @@ class PhysicsFloor(Rollouts):
         it; force: (B, R, 2) an extra force (N) for the whole move (tests).  step0: the
         global physics step count before the move (frames fall on multiples of
         ``frame_every``).  Returns ``state`` (B, nstate), ``cells`` (B, R), ``contact`` (B,)
-        robot-robot contact during the move, ``aborted`` (B, R) slipped moves, and
-        ``frames`` (B, F, R, 3) the poses at this move's frame times.  A state given that
-        is not finite raises PhysicsBlowUp.
+        robot-robot contact during the move, ``aborted`` (B, R) slipped moves,
+        ``frames`` (B, F, R, 3) the poses at this move's frame times and ``fault`` (B,)
+        the simulations reset after a numerical failure (Rollouts._outcome).  A state
+        given that is not finite raises PhysicsBlowUp.
         """
         cells = np.asarray(cells, dtype=np.int64)
         actions = np.asarray(actions, dtype=np.int64)
@@ -260,7 +261,7 @@ class PhysicsFloor(Rollouts):
         if side is not None:
             draws["side"] = np.where(held, 0, np.asarray(side, dtype=np.int64))
         target = np.where(held, cells, self.floor.neighbours[cells, np.where(held, 0, actions)])
-        out = {k: [] for k in ("state", "cells", "contact", "aborted", "frames")}
+        out = {k: [] for k in ("state", "cells", "contact", "aborted", "frames", "fault")}
         for lo in range(0, B, _SLICE):
             sl = slice(lo, min(B, lo + _SLICE))
             res = self._moves(state[sl], cells[sl], target[sl], actions[sl], held[sl],

@@ -69,7 +69,7 @@ class Rollouts:
                  up: np.ndarray) -> dict:
         """Read the end of B simulated moves into cells, in place in ``out`` (its
         ``state`` (B, nstate), ``contact`` (B,), ``frames`` (B, F, R, 3)) and with
-        ``cells`` (B, R) added.
+        ``cells`` (B, R) and ``fault`` (B,) (the simulation was reset) added.
 
         cells, actions, held: (B, R) the moves; t0: (B,) the simulation times before them;
         xy (B, R, 2), z (B, R), up (B, R, 3): the robots' end poses (z0 their rest heights).
@@ -98,7 +98,7 @@ class Rollouts:
             state[fault] = self.initial_state(cells[fault])
             contact[fault] = False
             out["frames"][fault] = self._still_pose(cells[fault])[:, None]
-        out["cells"] = slot
+        out["cells"], out["fault"] = slot, fault
         return out
 
     def reset(self, cells) -> None:
@@ -265,12 +265,13 @@ class Rollouts:
                      ) -> tuple[np.ndarray, np.ndarray]:
         """One move from rest in each of B fresh simulations (calibration).
 
-        cells, actions: (B, R).  Returns the end cells (B, R) and contact (B,).
+        cells, actions: (B, R).  Returns the end cells (B, R), -1 for the robots of a
+        simulation that failed numerically (Rollouts._outcome), and contact (B,).
         """
         cells = np.asarray(cells, dtype=np.int64).reshape(-1, self.n_robots)
         res = self.moves(self.initial_state(cells), cells, actions.reshape(cells.shape), rng,
                          held=self.floor.sink[cells])
-        return res["cells"], res["contact"]
+        return np.where(res["fault"][:, None], -1, res["cells"]), res["contact"]
 
 
 def _same_or_swap(before: np.ndarray, after: np.ndarray) -> np.ndarray | bool:

@@ -287,9 +287,9 @@ class WheeledFloor(Rollouts):
 
         state (B, nstate), cells and actions (B, R); held (B, R): robots that do not move
         (sunk); step0: physics steps before this move (the frame clock).  Returns
-        ``state``, ``cells`` (B, R) after settling (Rollouts._outcome), ``contact`` (B,)
-        (the robots touched at some step) and ``frames`` (B, F, R, 3) the poses at this
-        move's frame times.
+        ``state``, ``cells`` (B, R) after settling and ``fault`` (B,) (Rollouts._outcome),
+        ``contact`` (B,) (the robots touched at some step) and ``frames`` (B, F, R, 3) the
+        poses at this move's frame times.
         """
         B, R = cells.shape
         tl, K = self.timeline, self.chunk

@@ -17,3 +17,14 @@ def ch2_floor() -> Floor:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(1234)
+
+
+@pytest.fixture
+def quiet_mujoco():
+    """MuJoCo's own warning text (printed, and appended to MUJOCO_LOG.TXT) muted."""
+    import mujoco
+
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda text: None)
+    yield
+    mujoco.set_mju_user_warning(previous)

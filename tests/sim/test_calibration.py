@@ -121,3 +121,14 @@ def test_default_sample_count_pins_interior_rates_to_three_hundredths():
         lo, hi = wilson(c[:3], np.full(3, n))
         assert (hi - lo).max() < 0.06
         assert (np.abs(c[:3] / n - [0.8, 0.1, 0.1]) < 0.05).all()
+
+
+@pytest.mark.usefixtures("quiet_mujoco")
+def test_settings_under_which_the_physics_fails_are_refused_before_a_run():
+    from proactive.sim.physics import PhysicsBlowUp
+
+    floor = Floor(Grid(2, 2, 0.5), (), (), 0.2)
+    with pytest.raises(PhysicsBlowUp, match="calibration moves failed numerically") as err:
+        calibrate(floor, PhysicsParams(threads=1, noise=1e5), samples=4, cache="")
+    assert "physics.noise" in str(err.value) and "\n" not in str(err.value)
+

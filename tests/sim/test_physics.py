@@ -279,15 +279,6 @@ def test_single_robot_rollout():
 # ----------------------------------------------------------------------------- bad input
 
 
-@pytest.fixture
-def quiet_mujoco():
-    """MuJoCo's own warning text (printed, and appended to MUJOCO_LOG.TXT) muted."""
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(lambda text: None)
-    yield
-    mujoco.set_mju_user_warning(previous)
-
-
 # 1e7 N drives a robot through the border wall on MuJoCo 3 and 4 alike (MuJoCo 4's walls
 # hold 1e5 N, MuJoCo 3.17's do not); 1e12 N stops the solver
 @pytest.mark.parametrize("force", [1e7, 1e12])
