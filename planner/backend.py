@@ -36,6 +36,10 @@ class Backend(Protocol):
         """Both robots (poses on the physics backend)."""
         ...
 
+    def records(self) -> dict[str, int] | None:
+        """What the physics made of the moves rolled out (None: no physics)."""
+        ...
+
 
 @dataclass
 class DiscreteBackend:
@@ -55,6 +59,10 @@ class DiscreteBackend:
                       rng: np.random.Generator) -> JointRollout:
         """Both robots (sim.joint.joint_rollout)."""
         return joint_rollout(JointFloor(self.floor, self.floor), pi1, pi2, starts, length, rng)
+
+    def records(self) -> None:
+        """Nothing simulated."""
+        return None
 
 
 class PhysicsBackend:
@@ -79,6 +87,11 @@ class PhysicsBackend:
 
     def rollout_joint(self, pi1, pi2, starts, length, rng) -> JointRollout:
         return self.pf.rollout_joint(pi1, pi2, starts, length, rng)
+
+    def records(self) -> dict[str, int]:
+        """The floors' sim.physics_rollouts.MoveCounts: robot moves, those that ended off
+        a centre or outside their slots, and simulations reset after a numerical failure."""
+        return self.pf.records()
 
 
 def shows(bar) -> bool:

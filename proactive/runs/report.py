@@ -39,6 +39,7 @@ def summary_of(sc: Scenario, out: RunOutput) -> dict:
         "converged": out.fit.converged,
         "batches": out.batches,
         "timings": out.timings,
+        "physics": out.world.backend.records(),
         "versions": versions(),
     }
 

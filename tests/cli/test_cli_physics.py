@@ -45,6 +45,9 @@ def test_two_robot_run_on_physics_records_poses(tmp_path):
         assert float(t["frame_rate"]) > 0
         # poses agree with the recorded cells at the end of every move
         assert np.isfinite(t["poses"]).all()
+        hit = t["collision_step"]
+    simulated = np.where(hit < 0, 3, hit + 1).sum()  # a collision ends a trajectory's moves
+    assert s["physics"] == {"moves": 2 * simulated, "off_centre": 0, "folded": 0, "faults": 0}
 
 
 @pytest.mark.parametrize("extra, key", [
@@ -60,6 +63,17 @@ def test_bad_physics_input_exits_2(tmp_path, extra, key):
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and key in lines[0] and "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_settings_under_which_the_physics_fails_exit_2_before_the_run(tmp_path):
+    physics = '[physics]\ncalibration_samples = 30\ncache = ""\n'
+    sc = _write(tmp_path, TWO.replace(physics, physics + "noise = 100000.0\n"))
+    r = proactive("run", sc, "--out", tmp_path / "out")
+    assert r.returncode == 2, r.stderr
+    last = r.stderr.strip().splitlines()[-1]  # after the calibration's progress bar
+    assert "physics: physics blow-up" in last and "failed numerically" in last
+    assert "physics.noise" in last and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
 
 
