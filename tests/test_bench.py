@@ -62,3 +62,33 @@ def test_solves_bench_compares_lu_and_bicgstab_on_each_floor():
     assert rows["corridor-bay"][1] == "785" and rows["corridor-bay"][-1].startswith("LU")
     assert rows["chaser"][1] == "1297" and rows["chaser"][-1].startswith("BiCGSTAB")
     assert all(float(r[6]) <= 1e-10 for r in rows.values())  # the two agree
+
+
+def _rows(out: str, section: str) -> dict[str, list[str]]:
+    """The table rows of one section of bench/fuzz.py's output, by robot."""
+    part = out[out.index(f"### {section}"):]
+    part = part[:part.index("###", 4)] if "###" in part[4:] else part
+    rows = [line.strip("|").split(" | ") for line in part.splitlines()
+            if line.startswith("| ") and not line.startswith("| robot")]
+    return {r[0].strip(): [c.strip() for c in r[1:]] for r in rows}
+
+
+def test_fuzz_bench_reports_no_abort_and_runs_the_loop_with_random_robots():
+    out = bench("fuzz.py", "--moves", "40", "--fuzz-batch", "2", "--batches", "3",
+                "--trajectories", "2", "--length", "4", "--calibration-samples", "5")
+    fuzzed, looped = _rows(out, "(a)"), _rows(out, "(b)")
+    assert set(fuzzed) == set(looped) == {"gantry", "wheeled", "diffdrive"}
+    for robot, cols in fuzzed.items():
+        moves, aborts, off_slot = int(cols[1]), int(cols[2]), int(cols[6])
+        assert moves >= 40 and aborts == 0 and off_slot == 0, (robot, cols)
+    for robot, cols in looped.items():
+        assert cols[0] == "3 / 3" and int(cols[3]) > 0 and int(cols[4]) == 0, (robot, cols)
+
+
+@pytest.mark.slow
+def test_the_loop_with_random_robots_completes_30_batches_on_every_robot():
+    out = bench("fuzz.py", "--skip-fuzz", timeout=1800)
+    looped = _rows(out, "(b)")
+    assert set(looped) == {"gantry", "wheeled", "diffdrive"}
+    for robot, cols in looped.items():
+        assert cols[0] == "30 / 30" and int(cols[4]) == 0, (robot, cols)
