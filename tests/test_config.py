@@ -79,7 +79,8 @@ def test_minimal_file_fills_every_default(tmp_path):
 def test_floor_dependent_defaults(tmp_path):
     s = load_scenario(write(tmp_path, "[floor]\nrows = 3\ncols = 4\n[robot1]\n"))
     assert s.robot2.goal == 3  # north-east corner of a 3x4 floor
-    assert s.robot1 == Robot1(start=11, goal=0)  # south-east corner to north-west corner
+    # south-east corner to north-west corner, 5 moves: EM's horizon 5 + 1 + 2 + 2 (slip 0.2)
+    assert s.robot1 == Robot1(start=11, goal=0, horizon=10, em_iterations=100)
 
 
 def test_dict_entry_point():
@@ -280,7 +281,7 @@ def test_later_override_wins_and_seed_argument_wins(tmp_path):
 
 def test_override_can_add_an_optional_section(tmp_path):
     s = load_scenario(write(tmp_path, MINIMAL), ["robot1.goal=6"])
-    assert s.robot1 == Robot1(start=24, goal=6)
+    assert (s.robot1.start, s.robot1.goal, s.robot1.planner) == (24, 6, Robot1().planner)
 
 
 def test_override_into_a_section_that_is_not_a_table(tmp_path):

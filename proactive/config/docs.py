@@ -12,7 +12,9 @@ from proactive.config.sections import _SECTION_TYPES
 _SPECIAL_DEFAULTS = {("floor", "rows"): "required", ("floor", "cols"): "required",
                      ("robot2", "goal"): "cols - 1", ("robot1", "start"): "rows * cols - 1",
                      ("robot2", "theta"): "—", ("", "name"): "file name",
-                     ("inference", "mobile_mu0"): "mu0"}
+                     ("inference", "mobile_mu0"): "mu0",
+                     ("robot1", "horizon"): "from the floor",
+                     ("robot1", "em_iterations"): "max(100, 2 * horizon)"}
 
 
 def _inline(v: Any) -> str:

@@ -20,6 +20,7 @@ from proactive.config.fields import (
     integer,
     keys,
 )
+from proactive.config.reach import default_em_iterations, default_horizon, farthest_start
 from proactive.config.sections import (
     _SECTION_TYPES,
     N_ACTIONS,
@@ -88,11 +89,27 @@ class Scenario(_Section):
         if self.robot1 is not None and self.robot1.start is None:
             object.__setattr__(self, "robot1", replace(self.robot1, start=f.n - 1))
             filled.add("robot1.start")
+        if self.robot1 is not None:
+            object.__setattr__(self, "robot1", _em_defaults(self.robot1, f))
         for name in SECTIONS:
             obj = getattr(self, name)
             if obj is not None:
                 _on_floor(obj, f, file)
         _cross_checks(self, file, filled)
+
+
+def _em_defaults(r1: Robot1, floor: Floor) -> Robot1:
+    """robot1 with its EM horizon and iterations filled in where absent (from the floor:
+    proactive/config/reach.py); cells are not checked yet, so a start or goal off the
+    floor gets the least horizon and is refused later."""
+    if r1.horizon is None:
+        way = None
+        if 0 <= r1.goal < floor.n and (r1.start == "uniform" or 0 <= r1.start < floor.n):
+            way = farthest_start(floor, r1.start, r1.goal)
+        r1 = replace(r1, horizon=default_horizon(way[0] if way else 0, floor.slip))
+    if r1.em_iterations is None:
+        r1 = replace(r1, em_iterations=default_em_iterations(r1.horizon))
+    return r1
 
 
 def resolve_kernels(kernels: str | Sequence[int], n: int) -> tuple[int, ...]:
@@ -192,6 +209,13 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
         if isinstance(r1.start, int) and r1.start == r2.start:
             raise ScenarioError(file, "robot1.start", f"cell {r1.start} is robot2's start "
                                 "(robot1 starts on robot2's cell)")
+        way = farthest_start(f, r1.start, r1.goal)
+        if r1.planner == "em" and way is not None and r1.horizon <= way[0]:
+            moves, cell = way
+            raise ScenarioError(file, "robot1.horizon", f"must be at least {moves + 1} "
+                                f"(robot1's {moves} moves from cell {cell} to its goal "
+                                f"{r1.goal}, and the Stay there: EM sees no reward beyond "
+                                f"its horizon), got {r1.horizon}")
     k_inf = f.n if inf.kernels == "all" else len(inf.kernels)
     if isinstance(inf.sigma, tuple) and len(inf.sigma) != k_inf:
         raise ScenarioError(file, "inference.sigma", f"must have one width per kernel "

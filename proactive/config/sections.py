@@ -215,10 +215,14 @@ class Robot1(_Section):
     """Planner: em (Toussaint & Storkey) | vi (value iteration)."""
     gamma: UNIT_OPEN = 0.9
     """Discount, in (0, 1) (Table 3.2: 0.9)."""
-    em_iterations: COUNT = 100
-    """EM iterations Z, >= 1 (Table 3.2: 100)."""
-    horizon: COUNT = 15
-    """EM planning horizon H, >= 1 (Table 3.2: 15)."""
+    em_iterations: maybe(COUNT) = None
+    """EM iterations Z, >= 1 (Table 3.2: 100); None (absent) is max(100, 2 * horizon)
+    (proactive/config/reach.py)."""
+    horizon: maybe(COUNT) = None
+    """EM planning horizon H, >= 1 (Table 3.2: 15), at least robot1's moves from its
+    farthest start to its goal plus one (the Stay there; planner "em"); None (absent) is
+    those moves + 1 + 2 (waiting on robot2) + ceil(2 * floor.slip * moves) (two moves a
+    slip; proactive/config/reach.py)."""
     em_tolerance: NONNEG = 1e-3
     """EM stops early once an iteration raises the reward likelihood by less than this
     fraction of it, >= 0 (0: always Z iterations, as the thesis; its scenarios set 0)."""
