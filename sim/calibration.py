@@ -207,6 +207,7 @@ LATER = ("cone", "integrator")
 def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
     """Hex digest identifying a calibration: floor, physics parameters, robot MJCF bytes,
     MuJoCo version and the calibration code version (threads and cache do not count)."""
+    params = physics_params(params, floor.grid.cell_size)
     wheeled = params.robot in ON_WHEELS
     xml = Path(params.robot_xml) if params.robot_xml else ROBOT_MODELS[params.robot]
     try:
@@ -239,7 +240,7 @@ def calibrate(floor: Floor, physics=None, samples: int | None = None, rng=None, 
     (None: derived from the cache key, and the result is cached); cache: folder overriding
     ``physics.cache`` ("" disables caching).
     """
-    params = physics_params(physics)
+    params = physics_params(physics, floor.grid.cell_size)
     samples = params.calibration_samples if samples is None else int(samples)
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples}")

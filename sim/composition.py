@@ -19,6 +19,7 @@ import numpy as np
 
 from proactive.config import Physics as PhysicsParams
 from proactive.config.sections import ON_WHEELS
+from proactive.config.timing import with_robot_timing
 from proactive.sim.abstraction import PhysicsModelError
 from proactive.sim.motion import Floor
 
@@ -44,10 +45,12 @@ ROBOT1_RGB = (0.15, 0.45, 0.95)
 """Robot1's shell colour (blue) on a two-robot floor."""
 
 
-def physics_params(cfg: PhysicsParams | None = None) -> PhysicsParams:
+def physics_params(cfg: PhysicsParams | None, cell_size: float) -> PhysicsParams:
     """The physics settings: a scenario's ``[physics]`` section (proactive.config.Physics,
-    which documents and validates them), or its defaults for None."""
-    return PhysicsParams() if cfg is None else cfg
+    which documents and validates them), or its defaults for None, with the timing it
+    leaves to the robot filled in for cells of ``cell_size`` m (a scenario's section has
+    it filled in already, and comes back as it is)."""
+    return with_robot_timing(PhysicsParams() if cfg is None else cfg, cell_size)
 
 
 def _first_line(err: BaseException, limit: int = 300) -> str:
@@ -143,8 +146,8 @@ def compose(floor: Floor, params: PhysicsParams | None = None, *, n_robots: int 
 
     Raises PhysicsModelError when the robot cannot be loaded or does not fit the floor.
     """
-    p = physics_params(params)
     grid, h = floor.grid, floor.grid.cell_size
+    p = physics_params(params, h)
     width, depth = grid.cols * h, grid.rows * h
     xml = robot_xml if robot_xml else p.robot_xml
     wheeled = p.robot in ON_WHEELS

@@ -141,7 +141,8 @@ class FloorParallelEnv(ParallelEnv):
                                  f"(0..{n - 1}) that is not a shelf")
         if None not in self.starts and self.starts[0] == self.starts[1]:
             raise ValueError("the two robots cannot start on the same cell")
-        params = dataclasses.replace(physics_params(physics), threads=1)
+        params = dataclasses.replace(physics_params(physics, floor.grid.cell_size),
+                                     threads=1)
         self.physics = physics_floor(floor, params, seed=None, n_robots=2, goals=goals)
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []

@@ -85,7 +85,7 @@ class PhysicsFloor(Rollouts):
     def __init__(self, floor: Floor, physics=None, seed=None, *, n_robots: int = 2,
                  goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None):
         self.floor, self.grid = floor, floor.grid
-        self.params = p = physics_params(physics)
+        self.params = p = physics_params(physics, floor.grid.cell_size)
         self.n_robots = n_robots
         self.rng = np.random.default_rng(seed)
         self._goals, self._robot_xml = tuple(goals), robot_xml

@@ -99,7 +99,7 @@ class WheeledFloor(Rollouts):
     def __init__(self, floor: Floor, physics=None, *, n_robots: int = 2,
                  goals: Sequence[int] = (), robot_xml: str | os.PathLike | None = None,
                  seed=None):
-        p = physics_params(physics)
+        p = physics_params(physics, floor.grid.cell_size)
         if p.robot != self.ROBOT:
             p = replace(p, robot=self.ROBOT)
         self.floor, self.grid, self.params, self.n_robots = floor, floor.grid, p, n_robots
@@ -355,7 +355,7 @@ def physics_floor(floor: Floor, physics: PhysicsParams | None = None, **kw):
     a DiffDriveFloor."""
     from proactive.sim.physics import PhysicsFloor
 
-    robot = physics_params(physics).robot
+    robot = physics_params(physics, floor.grid.cell_size).robot
     if robot == "wheeled":
         return WheeledFloor(floor, physics, **kw)
     if robot == "diffdrive":

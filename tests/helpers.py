@@ -24,13 +24,11 @@ OIL = 12
 
 def wheeled_scenario(robot: str = "wheeled", **floor):
     """A 5x5 floor (slip 0, ``floor`` keys added) for a robot on wheels: one thread, no
-    calibration cache, the least move time the robot allows (rounded up)."""
+    calibration cache, the robot's own move time (its least, rounded up)."""
     from proactive.config import scenario_from_dict
 
-    move_time = {"wheeled": 2.0, "diffdrive": 3.0}[robot]
     return scenario_from_dict({"floor": {"rows": 5, "cols": 5, "slip": 0.0, **floor},
-                               "physics": {"robot": robot, "move_time": move_time,
-                                           "threads": 1, "cache": ""}})
+                               "physics": {"robot": robot, "threads": 1, "cache": ""}})
 
 
 def end_cells(pf, cell: int, action: int, count: int = 100, seed: int = 0):

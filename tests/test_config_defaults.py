@@ -13,6 +13,7 @@ from proactive.config import (
     scenario_to_toml,
 )
 from proactive.config.reach import farthest_start, moves_from
+from proactive.config.timing import least_move_time
 from tests.helpers import SCENARIOS
 
 
@@ -84,3 +85,31 @@ def test_the_thesis_files_keep_their_em_settings(name):
     sc = load_scenario(SCENARIOS / f"{name}.toml")
     if sc.robot1 is not None:
         assert (sc.robot1.planner, sc.robot1.horizon, sc.robot1.em_iterations) == ("em", 15, 100)
+
+
+@pytest.mark.parametrize("robot, cell_size, move_time", [
+    ("gantry", 0.5, 1.0), ("gantry", 2.0, 1.0), ("wheeled", 0.5, 2.0), ("wheeled", 1.0, 3.0),
+    ("wheeled", 0.25, 1.5), ("diffdrive", 0.5, 3.0), ("diffdrive", 1.0, 4.5)])
+def test_the_move_time_defaults_to_the_robots_own(robot, cell_size, move_time):
+    sc = scenario_from_dict({"floor": {"rows": 3, "cols": 3, "cell_size": cell_size},
+                             "physics": {"robot": robot}})
+    assert sc.physics.move_time == move_time and sc.physics.timestep == 0.005
+    if robot != "gantry":  # its least move time, rounded up to a half second
+        assert 0 <= move_time - least_move_time(robot, cell_size) < 0.5
+
+
+def test_a_move_time_below_the_robots_least_is_still_refused():
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3},
+                            "physics": {"robot": "wheeled", "move_time": 1.8}})
+    assert str(info.value) == ("<dict>: physics.move_time: the wheeled robot needs at least "
+                               "1.85 s per move on cells of 0.5 m (its wheels' peak "
+                               "acceleration is at most 2 m/s^2), got 1.8")
+
+
+def test_the_timestep_follows_a_short_move_time():
+    sc = scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "physics": {"move_time": 0.05}})
+    assert sc.physics.timestep == 0.0025  # a move still takes 20 steps
+    with pytest.raises(ScenarioError, match="physics.timestep: must be at most move_time / 20"):
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3},
+                            "physics": {"move_time": 0.05, "timestep": 0.005}})

@@ -14,7 +14,9 @@ _SPECIAL_DEFAULTS = {("floor", "rows"): "required", ("floor", "cols"): "required
                      ("robot2", "theta"): "—", ("", "name"): "file name",
                      ("inference", "mobile_mu0"): "mu0",
                      ("robot1", "horizon"): "from the floor",
-                     ("robot1", "em_iterations"): "max(100, 2 * horizon)"}
+                     ("robot1", "em_iterations"): "max(100, 2 * horizon)",
+                     ("physics", "move_time"): "from the robot",
+                     ("physics", "timestep"): "min(0.005, move_time / 20)"}
 
 
 def _inline(v: Any) -> str:

@@ -3,7 +3,6 @@ order; built from a dict (a parsed TOML file) with one-line errors and "did you 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import field, replace
 from pathlib import Path
@@ -34,23 +33,12 @@ from proactive.config.sections import (
     Robot1,
     Robot2,
 )
-
-MAX_ACCELERATION = 2.0
-"""m/s^2: the most a wheeled move's reference path asks of the base."""
-MIN_JERK_PEAK = 10 / math.sqrt(3)
-"""Peak acceleration of a minimum-jerk path of length d in time T, in units of d / T^2."""
-WHEELED_MAX_TIMESTEP = 0.005
-"""s: the robots on wheels' outcome rates on oil are 0.037 below a 1.25 ms step's at 5 ms
-(the implicitfast integrator) and 0.056 below at 10 ms (experiments/wheeled_floor.py)."""
-DRIVE_FRACTION = 0.65
-"""The drive phase's share of a move (sim.controller: DRIVE_END - DEPART)."""
-TURN_SHARE = 0.22
-"""diffdrive: the share of a move each turn on the spot takes (to North or South, and
-back to East after); sim/diffdrive.py."""
-DIFF_DRIVE_SHARE = 0.42
-"""diffdrive: the drive phase's share of a move, between the two turns."""
-HALF_TRACK = 0.18
-"""diffdrive: half the distance between its wheels, in cells (models/diffdrive.xml)."""
+from proactive.config.timing import (
+    MAX_ACCELERATION,
+    WHEELED_MAX_TIMESTEP,
+    least_move_time,
+    with_robot_timing,
+)
 
 
 @checked_dataclass
@@ -91,6 +79,7 @@ class Scenario(_Section):
             filled.add("robot1.start")
         if self.robot1 is not None:
             object.__setattr__(self, "robot1", _em_defaults(self.robot1, f))
+        object.__setattr__(self, "physics", with_robot_timing(self.physics, f.cell_size))
         for name in SECTIONS:
             obj = getattr(self, name)
             if obj is not None:
@@ -239,7 +228,7 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
                                 "rates on a slippery patch drift further from a fine step's: "
                                 "0.056 at 10 ms; experiments/wheeled_floor.py), "
                                 f"got {ph.timestep!r}")
-        need = _least_move_time(ph.robot, f.cell_size)
+        need = least_move_time(ph.robot, f.cell_size)
         if ph.move_time < need:
             raise ScenarioError(file, "physics.move_time", f"the {ph.robot} robot needs at "
                                 f"least {need:.3g} s per move on cells of {f.cell_size:g} m "
@@ -249,17 +238,6 @@ def _cross_checks(s: Scenario, file: str, filled: set[str]) -> None:
         raise ScenarioError(file, "physics.frame_rate", f"must be at most 1 / timestep = "
                             f"{1 / ph.timestep!r} Hz (one frame per physics step), "
                             f"got {ph.frame_rate!r}")
-
-
-def _least_move_time(robot: str, cell_size: float) -> float:
-    """Seconds a move of ``robot`` needs on cells of ``cell_size`` m for its minimum-jerk
-    paths to stay within MAX_ACCELERATION (diffdrive: a quarter turn on the spot, where
-    the wheels run on a circle of HALF_TRACK cells, in each turn phase)."""
-    drive = math.sqrt(MIN_JERK_PEAK * cell_size / MAX_ACCELERATION)
-    if robot != "diffdrive":
-        return drive / DRIVE_FRACTION
-    turn = math.sqrt(MIN_JERK_PEAK * (math.pi / 2) * HALF_TRACK * cell_size / MAX_ACCELERATION)
-    return max(drive / DIFF_DRIVE_SHARE, turn / TURN_SHARE)
 
 
 def scenario_from_dict(raw: Mapping[str, Any], file: str = "<dict>") -> Scenario:

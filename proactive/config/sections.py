@@ -411,10 +411,15 @@ class Physics(_Section):
 
     SECTION = "physics"
 
-    move_time: POSITIVE = 1.0
-    """Seconds one grid move takes (departure, drive, settling), > 0."""
-    timestep: POSITIVE = 0.005
-    """Physics step in seconds, > 0 and at most move_time / 20."""
+    move_time: maybe(POSITIVE) = None
+    """Seconds one grid move takes (departure, drive, settling), > 0; robots on wheels need
+    at least their least move time (its wheels' peak acceleration at most 2 m/s^2); None
+    (absent) is the robot's own: 1.0 for the gantry, the least move time rounded up to a
+    half second for the robots on wheels (2.0 wheeled, 3.0 diffdrive on 0.5 m cells;
+    proactive/config/timing.py)."""
+    timestep: maybe(POSITIVE) = None
+    """Physics step in seconds, > 0 and at most move_time / 20 (robots on wheels: at most
+    0.005); None (absent) is min(0.005, move_time / 20)."""
     frame_rate: POSITIVE = 20.0
     """Rate (Hz) at which robot poses are recorded for replays, > 0 and at most 1 / timestep."""
     max_force: POSITIVE = 100.0
@@ -442,7 +447,7 @@ class Physics(_Section):
     friction and a slowly varying disturbance, and floor.slip and disturbance are
     ignored; it needs move_time of about 1.85 s or more on 0.5 m cells) | diffdrive
     (models/diffdrive.xml: the same, on two driven wheels and two casters: it turns on
-    the spot to go North or South and back after; move_time of about 3 s or more)."""
+    the spot to go North or South and back after; move_time of about 2.9 s or more)."""
     payload: NONNEG = 2.0
     """wheeled, diffdrive: the most payload (kg) a move carries; each of the ``variants``
     models carries an even share of 0 .. payload, >= 0."""

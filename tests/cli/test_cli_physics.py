@@ -81,3 +81,19 @@ def test_calibrate_the_wheeled_robot_on_an_oil_patch(tmp_path):
     assert "interior, mu 0.05" in r.stdout  # the oil cell is a class of its own
     with np.load(tmp_path / "cal" / "calibration.npz") as z:
         assert z["T"].shape == (9, 5, 9) and np.allclose(z["T"].sum(axis=2), 1)
+
+
+def test_a_wheeled_floor_with_no_move_time_calibrates_and_runs(tmp_path):
+    # no physics.move_time: the wheeled robot's own (its least, 1.85 s, rounded up)
+    sc = _write(tmp_path, "[floor]\nrows = 2\ncols = 3\n[physics]\nrobot = \"wheeled\"\n"
+                "calibration_samples = 3\ncache = \"\"\nvariants = 2\n"
+                "[loop]\ntrajectories = 2\nlength = 2\nbackend = \"physics\"\n"
+                "[inference]\nkernels = [0, 5]\n", "wheeled.toml")
+    r = proactive("run", sc, "--out", tmp_path / "run")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert s["backend"] == "physics" and s["timings"]["calibration"] > 0
+    written = (tmp_path / "run" / "scenario.toml").read_text()
+    assert "move_time = 2.0\n" in written and "timestep = 0.005\n" in written
+    with np.load(tmp_path / "run" / "trajectories.npz") as t:
+        assert t["poses"].shape[:2] == (2, 2 * 2 * 20 + 1)  # 2 moves of 2 s at 20 Hz

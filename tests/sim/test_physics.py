@@ -88,9 +88,10 @@ def test_physics_takes_the_scenario_section_itself():
     from proactive.config import ScenarioError
     from proactive.sim.physics import physics_params
 
-    assert PhysicsParams is Physics and physics_params(None) == Physics()
+    assert PhysicsParams is Physics
+    assert physics_params(None, 0.5) == Physics(move_time=1.0, timestep=0.005)
     sc = scenario_from_dict({"floor": {"rows": 2, "cols": 2}, "physics": {"move_time": 2}})
-    assert physics_params(sc.physics) is sc.physics and sc.physics.move_time == 2.0
+    assert physics_params(sc.physics, 0.5) is sc.physics and sc.physics.move_time == 2.0
     with pytest.raises(ScenarioError, match="physics.threads"):
         PhysicsParams(threads=-1)
 

@@ -105,7 +105,8 @@ def test_outcomes_off_the_slots_fold_to_the_nearest_one():
 def test_the_wheeled_robot_needs_moves_slow_enough_for_2_m_s2():
     with pytest.raises(ScenarioError, match="physics.move_time: the wheeled robot needs at "
                                             "least 1.85 s"):
-        scenario_from_dict({"floor": {"rows": 3, "cols": 3}, "physics": {"robot": "wheeled"}})
+        scenario_from_dict({"floor": {"rows": 3, "cols": 3},
+                            "physics": {"robot": "wheeled", "move_time": 1.8}})
     scenario_from_dict({"floor": {"rows": 3, "cols": 3, "cell_size": 0.25},
                         "physics": {"robot": "wheeled", "move_time": 1.4}})
     for integrator in ("implicitfast", "rk4"):

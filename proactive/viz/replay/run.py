@@ -140,8 +140,8 @@ def load_run(run_dir: str | os.PathLike) -> Run:
     goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)
                   if g is not None)
     try:
-        pf = physics_floor(floor, replace(physics_params(sc.physics), threads=1),
-                          n_robots=R, goals=goals)
+        params = replace(physics_params(sc.physics, sc.floor.cell_size), threads=1)
+        pf = physics_floor(floor, params, n_robots=R, goals=goals)
     except PhysicsModelError as err:
         raise ScenarioError(str(folder / "scenario.toml"), err.key, err.problem) from None
     return Run(folder, sc, poses, rate, tuple(pf.robots), bounds, batches, cstep, policy,
