@@ -91,5 +91,8 @@ def rollout(floor: Floor, pi: np.ndarray, starts: np.ndarray, length: int,
 
 
 def sample_starts(dist: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` start cells drawn from a distribution over cells (n,)."""
-    return sample_categorical(np.broadcast_to(dist, (count, len(dist))), rng)
+    """``count`` start cells drawn from a distribution over cells (n,): the draws of
+    sample_categorical on ``count`` copies of ``dist``, without its (count, n) arrays."""
+    c = np.cumsum(dist)
+    u = rng.random(count) * c[-1]
+    return np.minimum(np.searchsorted(c, u, side="right"), len(dist) - 1)

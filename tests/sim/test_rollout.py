@@ -2,7 +2,7 @@ import numpy as np
 
 from proactive.sim.grid import Grid
 from proactive.sim.motion import Floor
-from proactive.sim.rollout import rollout, sample_starts
+from proactive.sim.rollout import rollout, sample_categorical, sample_starts
 
 
 def test_rollout_is_deterministic_per_seed(ch2_floor):
@@ -29,3 +29,15 @@ def test_sample_starts_follows_the_distribution():
     s = sample_starts(w, 10000, np.random.default_rng(1))
     assert set(np.unique(s)) == {1, 3}
     assert abs((s == 1).mean() - 0.5) < 0.02
+
+
+def test_sample_starts_draws_as_the_per_row_inverse_cdf_does():
+    # the seeded runs' start cells stay what the (count, n) form drew
+    for seed in range(50):
+        g = np.random.default_rng(seed)
+        n = int(g.integers(1, 40))
+        w = g.random(n) * (g.random(n) < 0.6)
+        w[g.integers(n)] += 0.1
+        rows = np.broadcast_to(w, (200, n))
+        assert np.array_equal(sample_starts(w, 200, np.random.default_rng(seed)),
+                              sample_categorical(rows, np.random.default_rng(seed)))
