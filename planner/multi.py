@@ -29,6 +29,7 @@ from proactive.planner.exploration import (
     thompson_policy,
     voi_plan,
 )
+from proactive.planner.footprint import PER_BATCH_LIMIT
 from proactive.planner.loops import (
     RunOutput,
     _l1_path,
@@ -63,10 +64,6 @@ def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
                       start=start, tolerance=r1.em_tolerance)
         pi1, V, it = res.pi, res.V, res.iterations
     return pi1, V, {"planner": r1.planner, "iterations": it, "seconds": time.perf_counter() - t0}
-
-
-PER_BATCH_LIMIT = 10_000
-"""Joint floors up to this many states keep each batch's pi2_hat and Omega (float32)."""
 
 
 def make_bonus(world: MultiWorld, res, sc) -> np.ndarray:

@@ -75,31 +75,75 @@ def load_scenario(source: str | os.PathLike | Mapping[str, Any],
     return _load_file(_scenario_path(source), overrides, seed)
 
 
-def _as_scenario(scenario: Scenario | str | os.PathLike) -> Scenario:
+def _as_scenario(scenario: Scenario | str | os.PathLike, task: str = "run") -> Scenario:
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    check_size(sc)
+    check_size(sc, task)
     return sc
 
 
-def check_size(sc: Scenario) -> None:
-    """Refuse a scenario whose estimated memory (planner.footprint) exceeds the limit, in
-    one line with the estimate, the limit and what to change, before anything is built."""
+_BLAME = {
+    "geodesic distances": ("floor", "fewer cells"),
+    "features": ("floor", "fewer kernels (inference.kernels)"),
+    "fit": ("floor", "fewer kernels (inference.kernels)"),
+    "robot2's policy fit": ("floor", "fewer kernels for robot2 (robot2.kernels)"),
+    "joint model and planner": ("floor", "fewer cells (two robots: the joint model grows "
+                                "with the fourth power of the floor's side)"),
+    "mobile kernel": ("floor", "fewer cells"),
+    "trajectories": ("loop.trajectories", "fewer batches, trajectories or steps "
+                     "(loop.batches, loop.trajectories, loop.length)"),
+    "poses": ("loop.trajectories", "fewer batches, trajectories or steps, or a lower "
+              "physics.frame_rate"),
+    "batch records": ("loop.batches", "fewer batches (loop.batches)"),
+    "calibration moves": ("physics.calibration_samples", "fewer calibration samples "
+                          "(physics.calibration_samples)"),
+    "calibrated model": ("floor", "fewer cells"),
+    "sweep records": ("trials", "fewer trials, arms or batches"),
+}
+"""Each part of the estimate (planner.footprint): the key a refusal names, what to change."""
+
+
+def _sizes(sc: Scenario, part: str, trials: int, arms: int) -> str:
+    """What a refusal says is too big: the floor, or the sizes behind ``part``."""
+    loop = sc.loop
+    batches = loop.batches if loop.algorithm != "batch" else 1
+    if part in ("trajectories", "poses"):
+        return (f"{batches} batches x {loop.trajectories} trajectories x {loop.length} steps"
+                if loop.algorithm != "batch" else
+                f"{loop.trajectories} trajectories x {loop.length} steps")
+    if part == "batch records":
+        return f"{batches} batches"
+    if part == "calibration moves":
+        return f"{sc.physics.calibration_samples} calibration samples"
+    if part == "sweep records":
+        return f"{trials} trials x {arms} arms x {batches} batches"
+    n = sc.floor.rows * sc.floor.cols
+    return f"a {sc.floor.rows}x{sc.floor.cols} floor ({n} cells)"
+
+
+def check_size(sc: Scenario, task: str = "run", *, trials: int = 0, arms: int = 1,
+               workers: int = 1) -> None:
+    """Refuse a scenario whose estimated memory (planner.footprint) for ``task`` (run,
+    plan, infer, calibrate; ``trials`` > 0: a sweep) exceeds the limit, in one line with
+    the estimate, the limit and what to change, before anything is built."""
     from proactive.planner.footprint import footprint, memory_limit
 
-    parts = footprint(sc)
+    parts = footprint(sc, task, trials=trials, arms=arms, workers=workers)
     need, limit = sum(parts.values()), memory_limit()
     if need <= limit:
         return
     big = max(parts, key=parts.get)
-    n = sc.floor.rows * sc.floor.cols
-    hint = {"joint model and planner": "fewer cells (two robots: the joint model grows with "
-            "the fourth power of the floor's side)", "geodesic distances": "fewer cells",
-            "robot2's policy fit": "fewer kernels for robot2 (robot2.kernels)"}.get(
-        big, "fewer kernels (inference.kernels)")
-    raise ScenarioError(sc.source or sc.name, "floor", f"a {sc.floor.rows}x{sc.floor.cols} "
-                        f"floor ({n} cells) needs about {need / 2**30:.1f} GiB ({big} "
-                        f"{parts[big] / 2**30:.1f} GiB), more than the limit of "
-                        f"{limit / 2**30:.1f} GiB (PROACTIVE_MEMORY_LIMIT); use {hint}")
+    key, hint = _BLAME[big]
+    verb = "needs" if _sizes(sc, big, trials, arms).startswith("a ") else "need"
+    raise ScenarioError(sc.source or sc.name, key, f"{_sizes(sc, big, trials, arms)} {verb} "
+                        f"about {_gib(need)} GiB ({big} {_gib(parts[big])} GiB), more than "
+                        f"the limit of {limit / 2**30:.1f} GiB (PROACTIVE_MEMORY_LIMIT); "
+                        f"use {hint}")
+
+
+def _gib(nbytes: float) -> str:
+    """Bytes as GiB for a message: one decimal, or in e-notation when huge."""
+    g = nbytes / 2**30
+    return f"{g:.1f}" if g < 1e6 else f"{g:.2g}"
 
 
 # ----------------------------------------------------------------------------- run folders
@@ -269,7 +313,7 @@ def infer(scenario: Scenario | str | os.PathLike, data: str | os.PathLike | np.n
     from proactive.planner.world import make_floor
     from proactive.runs.trajectories import check_states, load_trajectories
 
-    sc = _as_scenario(scenario)
+    sc = _as_scenario(scenario, "infer")
     if sc.robot1 is not None:
         raise ScenarioError(sc.source or sc.name, "robot1", "infer fits single-robot data; "
                             "remove the [robot1] section")
@@ -314,7 +358,7 @@ def plan(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None =
     from proactive.planner.world import multi_world
     from proactive.runs.folder import atomic_folder, write_summary
 
-    sc = _as_scenario(scenario)
+    sc = _as_scenario(scenario, "plan")
     if sc.robot1 is None:
         raise ScenarioError(sc.source or sc.name, "robot1", "plan needs a [robot1] section")
     world = multi_world(sc)
@@ -350,7 +394,7 @@ def sweep(scenario: Scenario | str | os.PathLike, out: str | os.PathLike,
     from proactive.runs.sweep import ARMS, check_arms, make_executor, run_sweep
     from proactive.viz.sweep_plots import write_sweep_plots
 
-    sc = _as_scenario(scenario)
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     trials = sc.loop.trials if trials is None else trials
     if not isinstance(trials, int) or trials < 1:
         raise ScenarioError(sc.source or sc.name, "trials", f"must be >= 1, got {trials}")
@@ -362,6 +406,7 @@ def sweep(scenario: Scenario | str | os.PathLike, out: str | os.PathLike,
         arms = check_arms(ARMS if arms is None else arms)
     except (TypeError, ValueError) as err:
         raise ScenarioError(sc.source or sc.name, "arms", str(err)) from None
+    check_size(sc, trials=trials, arms=len(arms), workers=workers)
     doc = run_sweep(sc, trials, Path(out), arms=arms,
                     executor=make_executor(executor, workers, address), progress=progress,
                     force=force)

@@ -156,10 +156,12 @@ def _run(args, sc: Scenario) -> Path:
 def _calibrate(args, sc: Scenario) -> Path:
     import numpy as np
 
+    from proactive import api
     from proactive.planner.world import make_floor
     from proactive.runs.folder import atomic_folder
     from proactive.sim.calibration import calibrate, calibration_table
 
+    api.check_size(sc, "calibrate")
     floor = make_floor(sc.floor)
     t0 = time.perf_counter()
     T, counts = calibrate(floor, sc.physics, progress=not args.quiet)
