@@ -25,8 +25,7 @@ demo: $(STAMP)
 	$(BIN)/proactive sweep corridor-bay --trials 4 --arms passive,voi --workers 2 \
 	  --out $(DEMO_OUT)-sweep --force
 	$(BIN)/proactive run corridor-bay --out $(DEMO_OUT) --force --set 'loop.backend="physics"'
-	@$(BIN)/proactive video $(DEMO_OUT) --batches 30 --stride 3 --camera oblique \
-	  --width 480 --height 368 --quiet \
+	@$(BIN)/proactive video $(DEMO_OUT) --camera oblique --width 480 --height 368 --quiet \
 	  || echo "no video.mp4: offscreen rendering (MUJOCO_GL=egl) is not available here"
 	@echo "demo done: voi vs passive $(DEMO_OUT)-sweep/sweep.json (plots $(DEMO_OUT)-sweep/plots/),"
 	@echo "           physics run: summary $(DEMO_OUT)/summary.json, plots $(DEMO_OUT)/plots/,"

@@ -217,8 +217,10 @@ class Run:
         """Render the recorded poses to an MP4 (default ``path/video.mp4``); physics runs.
 
         options: width, height (multiples of 16), fps, camera ("top", "oblique",
-        "track"), batches (1-based), stride, labels (the caption band: batch, trajectory,
-        step, the robots' colours), quiet (see proactive.viz.video.write_video).
+        "track"), batches ("last", the default; "all"; or 1-based numbers), stride ("auto",
+        the default: a preview that renders in under a minute; or a number), labels (the
+        caption band: batch, trajectory, step, the robots' colours), quiet (see
+        proactive.viz.video.write_video).
         """
         from proactive.viz.video import write_video
 

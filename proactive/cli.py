@@ -96,10 +96,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="frames per second (default the poses' frame rate: real time)")
     vd.add_argument("--camera", choices=["top", "oblique", "track"], default="top",
                     help="top: the floor from above; oblique: from the south; track: robot2")
-    vd.add_argument("--batches", type=int, nargs="+", default=None, metavar="B",
-                    help="only these batches (1-based; default all)")
-    vd.add_argument("--stride", type=int, default=1, metavar="K",
-                    help="render every K-th recorded frame (still real time; K=4: 4x faster)")
+    vd.add_argument("--batches", nargs="+", default=["last"], metavar="B",
+                    help="last (default: the last batch, a preview that starts fast), all, "
+                    "or batch numbers (1-based)")
+    vd.add_argument("--stride", default="auto", metavar="K",
+                    help="render every K-th recorded frame (still real time; K=4: 4x faster); "
+                    "auto (default): few enough frames to render in well under a minute, "
+                    "but at least 4 a move")
     vd.add_argument("--no-labels", action="store_true",
                     help="no caption band (batch, trajectory, step; the robots' colours)")
     vd.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -244,12 +247,26 @@ def _replay(args, sc: Scenario | None = None) -> Path:
     return out
 
 
+def _number_or_word(text: str) -> int | str:
+    """A flag's value as an integer where it is one, else the word (the library refuses
+    a word it does not know, in one line)."""
+    return int(text) if text.lstrip("-").isdigit() else text
+
+
+def _batches(values: list[str]) -> list[int | str] | str:
+    """--batches: one word (last, all) as it is, else the batch numbers."""
+    if len(values) == 1 and not values[0].lstrip("-").isdigit():
+        return values[0]
+    return [_number_or_word(v) for v in values]
+
+
 def _video(args, sc: Scenario | None = None) -> Path:
     from proactive.viz.video import write_video
 
     out = write_video(args.run_dir, args.out, width=args.width, height=args.height,
-                      fps=args.fps, camera=args.camera, batches=args.batches,
-                      stride=args.stride, labels=not args.no_labels, quiet=args.quiet)
+                      fps=args.fps, camera=args.camera, batches=_batches(args.batches),
+                      stride=_number_or_word(args.stride), labels=not args.no_labels,
+                      quiet=args.quiet)
     if not args.quiet:
         print(f"video: {out}")
     return out

@@ -9,6 +9,13 @@ default fps (the frame rate of the poses).  A caption band on top says which bat
 trajectory and step a frame shows and which colour is which robot (``labels=False``
 leaves it out).
 
+By default a video is a preview that starts fast: the last batch only, every ``stride``-th
+frame with the stride chosen ("auto") so that at most FRAME_BUDGET frames are rendered
+(about 45 s of software rendering at 640 x 480 on two cores), but never fewer than
+LEAST_FRAMES_PER_MOVE frames a move; where even that is too many, the batch's first
+trajectories that fit.  ``batches="all"`` (or a list) renders every trajectory of those
+batches, at the automatic stride unless one is given.
+
 ``MUJOCO_GL`` is read once, when mujoco is imported: this module sets it to ``egl``
 unless it is set already, so import it (or set ``MUJOCO_GL=egl``) before anything else
 imports mujoco.  Where no offscreen context can be made (no EGL, or mujoco imported
@@ -26,6 +33,7 @@ import math  # noqa: E402
 import sys  # noqa: E402
 import warnings  # noqa: E402
 from collections.abc import Sequence  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -41,7 +49,15 @@ except Exception as _err:  # the EGL (or OSMesa) library is missing: the import 
 else:
     _IMPORT_ERROR = None
 
-__all__ = ["CAMERAS", "RenderUnavailable", "caption", "check_rendering", "write_video"]
+__all__ = ["CAMERAS", "FRAME_BUDGET", "RenderUnavailable", "Selection", "caption",
+           "check_rendering", "select_frames", "write_video"]
+
+FRAME_BUDGET = 400
+"""Frames the automatic stride renders at most: 0.11 s a frame at 640 x 480 with MuJoCo's
+software (EGL) renderer on this project's 2-core machine under load, so about 45 s, plus
+about 3 s to start."""
+LEAST_FRAMES_PER_MOVE = 4
+"""The automatic stride keeps at least this many frames of each grid move."""
 
 CAMERAS = ("top", "oblique", "track")
 """top: straight down on the whole floor, north up; oblique: the whole floor from the
@@ -75,6 +91,79 @@ def check_rendering(where: str = "video") -> None:
         raise RenderUnavailable(where, "MUJOCO_GL", f"no offscreen OpenGL context with "
                                 f"mujoco's GL backend {_backend()} ({type(err).__name__}: "
                                 f"{err}); {hint}") from None
+
+
+@dataclass(frozen=True)
+class Selection:
+    """What a video shows: trajectories ``trajs`` (indices over the run) at every
+    ``stride``-th recorded frame, and ``what`` says so in words (for the progress bar)."""
+
+    trajs: np.ndarray
+    stride: int
+    what: str
+
+    def frames(self, per_trajectory: int) -> int:
+        """Frames rendered, with ``per_trajectory`` recorded frames a trajectory."""
+        return len(range(0, len(self.trajs) * per_trajectory, self.stride))
+
+
+def _batch_numbers(batches: Sequence[int] | str, nb: int, where: str) -> list[int]:
+    """1-based batch numbers from "last", "all" or a list of them."""
+    if batches == "last":
+        return [nb]
+    if batches == "all":
+        return list(range(1, nb + 1))
+    if isinstance(batches, str) or not isinstance(batches, Sequence) or not all(
+            isinstance(b, int) and not isinstance(b, bool) for b in batches):
+        raise ScenarioError(where, "batches", f'must be "last", "all" or batch numbers, '
+                            f"got {batches!r}")
+    bad = [b for b in batches if not 1 <= b <= nb]
+    if bad or not batches:
+        raise ScenarioError(where, "batches", f"batches are 1..{nb}, got {bad or 'none'}")
+    return list(batches)
+
+
+def _batch_words(chosen: list[int], nb: int) -> str:
+    if len(chosen) == 1:
+        return f"batch {chosen[0]}/{nb}"
+    if chosen == list(range(chosen[0], chosen[-1] + 1)):
+        return f"batches {chosen[0]}-{chosen[-1]}/{nb}"
+    return f"{len(chosen)} of {nb} batches"
+
+
+def select_frames(run, batches: Sequence[int] | str = "last", stride: int | str = "auto",
+                  budget: int = FRAME_BUDGET) -> Selection:
+    """The trajectories and stride of a video of ``run`` (proactive.viz.replay.load_run).
+
+    batches: "last" (the default), "all", or 1-based batch numbers.  stride: a number
+    >= 1, or "auto": the least stride that renders at most ``budget`` frames, but at most
+    a quarter of a move's frames (LEAST_FRAMES_PER_MOVE); for batches="last" the batch's
+    first trajectories are kept where that stride still renders more than ``budget``.
+    """
+    where = str(run.folder)
+    nb = len(run.bounds) - 1
+    chosen = _batch_numbers(batches, nb, where)
+    trajs = np.concatenate([np.arange(run.bounds[b - 1], run.bounds[b]) for b in chosen])
+    F = run.poses.shape[1]
+    if stride != "auto" and not (isinstance(stride, int) and not isinstance(stride, bool)
+                                 and stride >= 1):
+        raise ScenarioError(where, "stride", f'must be >= 1 or "auto", got {stride!r}')
+    if stride == "auto":
+        per_move = (F - 1) / max(run.scenario.loop.length, 1)
+        most = max(1, int(per_move // LEAST_FRAMES_PER_MOVE))
+        stride = min(most, max(1, math.ceil(len(trajs) * F / budget)))
+        if batches == "last" and len(trajs) * F > budget * stride:
+            trajs = trajs[:max(1, budget * stride // F)]
+    count = int(run.bounds[chosen[0]] - run.bounds[chosen[0] - 1])
+    kept = (f"trajectories 1-{len(trajs)} of {count}" if len(chosen) == 1 and len(trajs) < count
+            else f"{len(trajs)} trajectories")
+    step = "every frame" if stride == 1 else f"every {_ordinal(stride)} frame"
+    return Selection(trajs, stride, f"{_batch_words(chosen, nb)}, {kept}, {step}")
+
+
+def _ordinal(k: int) -> str:
+    tail = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{tail}"
 
 
 def caption(run, traj: int, frame: int) -> str:
@@ -163,14 +252,16 @@ def _camera(kind: str, model, run) -> mujoco.MjvCamera:
 
 def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None = None, *,
                 width: int = 640, height: int = 480, fps: float | None = None,
-                camera: str = "top", batches: Sequence[int] | None = None,
-                stride: int = 1, labels: bool = True, quiet: bool = False) -> Path:
+                camera: str = "top", batches: Sequence[int] | str = "last",
+                stride: int | str = "auto", labels: bool = True, quiet: bool = False) -> Path:
     """Render a physics run folder's recorded poses to an MP4 (default RUN_DIR/video.mp4).
 
     width, height: frame sides in pixels, positive multiples of 16 (imageio-ffmpeg's macro
-    block; other sizes would be rescaled).  fps: default the poses' frame rate (real time).
-    camera: one of CAMERAS.  batches: 1-based batch numbers to include (default all).
-    labels: draw the caption band (batch, trajectory, step; the robots' colours).
+    block; other sizes would be rescaled).  fps: default the poses' frame rate over the
+    stride (real time).  camera: one of CAMERAS.  batches, stride: what is rendered
+    (:func:`select_frames`: by default the last batch, at most FRAME_BUDGET frames).
+    labels: draw the caption band (batch, trajectory, step; the robots' colours); the
+    progress bar names what is rendered.
     Bad input raises ScenarioError; no offscreen GL raises RenderUnavailable.  The file is
     written under a temporary name and renamed when complete.
     """
@@ -188,12 +279,8 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     if fps is not None and not fps > 0:
         raise ScenarioError(str(run_dir), "fps", f"must be > 0, got {fps}")
     run = load_run(run_dir)
-    nb = len(run.bounds) - 1
-    chosen = list(range(1, nb + 1)) if batches is None else list(batches)
-    bad = [b for b in chosen if not 1 <= b <= nb]
-    if bad or not chosen:
-        raise ScenarioError(str(run_dir), "batches", f"batches are 1..{nb}, got {bad or 'none'}")
-    trajs = np.concatenate([np.arange(run.bounds[b - 1], run.bounds[b]) for b in chosen])
+    pick = select_frames(run, batches, stride)
+    trajs, stride = pick.trajs, pick.stride
     out = Path(mp4_path) if mp4_path is not None else run.folder / "video.mp4"
     check_rendering(str(run.folder))
 
@@ -204,8 +291,6 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
     data = mujoco.MjData(model)
     cam = _camera(camera, model, run)
     poses = run.poses[trajs]  # (D', F, R, 3)
-    if stride < 1:
-        raise ScenarioError(str(run_dir), "stride", f"must be >= 1, got {stride}")
     frames = poses.reshape(-1, *poses.shape[2:])[::stride]  # every stride-th recorded frame
     index = np.arange(len(trajs) * poses.shape[1])[::stride]  # their (trajectory, frame)
     label = _Labeller(width, height, run.robots) if labels else None
@@ -218,8 +303,8 @@ def write_video(run_dir: str | os.PathLike, mp4_path: str | os.PathLike | None =
                                     fps=fps or run.frame_rate / stride, macro_block_size=16,
                                     quality=7)
         try:
-            bar = tqdm(frames, desc="video frames", unit="frame", disable=quiet,
-                       file=sys.stderr, leave=False, delay=1.0)
+            bar = tqdm(frames, desc=f"video: {pick.what}", unit="frame", disable=quiet,
+                       file=sys.stderr, leave=False)  # at once: it names what is rendered
             for i, pose in zip(index, bar, strict=True):
                 data.qpos[:] = model.qpos0
                 pf.pose_qpos(data.qpos, pose)

@@ -148,3 +148,74 @@ def test_frames_carry_the_caption_band(gl, physics_run, tmp_path):
     assert np.abs(labelled[-1][band].astype(int) - labelled[0][band].astype(int)).max() > 100
     below = slice(240 // 30 + 8, None)
     assert np.abs(labelled[0][below].astype(int) - bare[0][below].astype(int)).mean() < 3
+
+
+def _run_like(batches: int, trajectories: int, length: int, per_move: int = 20):
+    """What select_frames reads of a run: its batches' bounds, poses, loop length."""
+    from types import SimpleNamespace
+
+    F = length * per_move + 1
+    return SimpleNamespace(folder="run", bounds=np.arange(batches + 1) * trajectories,
+                           poses=np.zeros((batches * trajectories, F, 2, 3)),
+                           scenario=SimpleNamespace(loop=SimpleNamespace(length=length)))
+
+
+def test_the_default_video_is_the_last_batch_within_the_frame_budget():
+    from proactive.viz.video import FRAME_BUDGET, select_frames
+
+    demo = _run_like(30, 5, 12)  # make demo's physics run: 150 trajectories of 241 frames
+    pick = select_frames(demo)
+    assert pick.trajs.tolist() == list(range(145, 150)) and pick.stride == 4
+    assert pick.frames(241) <= FRAME_BUDGET < select_frames(demo, stride=3).frames(241)
+    assert pick.what == "batch 30/30, 5 trajectories, every 4th frame"
+    # all batches: every trajectory, the stride at most a quarter of a move's 20 frames
+    every = select_frames(demo, "all")
+    assert len(every.trajs) == 150 and every.stride == 5
+    assert every.what == "batches 1-30/30, 150 trajectories, every 5th frame"
+    assert select_frames(demo, [2, 7], 1).what == "2 of 30 batches, 10 trajectories, every frame"
+    # a small run renders every frame
+    assert select_frames(_run_like(2, 2, 3)).stride == 1
+
+
+def test_a_huge_last_batch_is_previewed_by_its_first_trajectories():
+    from proactive.viz.video import FRAME_BUDGET, select_frames
+
+    pick = select_frames(_run_like(1, 5000, 10))  # the defaults: 5000 trajectories of 10 steps
+    assert pick.stride == 5 and pick.trajs.tolist() == list(range(9))
+    assert pick.frames(201) <= FRAME_BUDGET
+    assert pick.what == "batch 1/1, trajectories 1-9 of 5000, every 5th frame"
+    assert len(select_frames(_run_like(1, 5000, 10), "all").trajs) == 5000
+
+
+@pytest.mark.parametrize("batches, stride, key", [("first", "auto", "batches"),
+                                                  ([0], "auto", "batches"),
+                                                  ("last", "fast", "stride"),
+                                                  ("last", 0, "stride")])
+def test_bad_selections_are_one_line(batches, stride, key):
+    from proactive.config import ScenarioError
+    from proactive.viz.video import select_frames
+
+    with pytest.raises(ScenarioError) as info:
+        select_frames(_run_like(2, 2, 3), batches, stride)
+    assert info.value.key == key and "\n" not in str(info.value)
+
+
+def test_the_progress_bar_names_what_is_rendered(gl, physics_run, tmp_path):
+    import imageio.v2 as imageio
+
+    with np.load(physics_run / "trajectories.npz") as z:
+        F = z["poses"].shape[1]
+    out = tmp_path / "d.mp4"
+    r = proactive("video", physics_run, "--out", out, "--width", "160", "--height", "128",
+                  env=EGL)
+    assert r.returncode == 0, r.stderr
+    assert "video: batch 2/2, 2 trajectories, every frame" in r.stderr
+    reader = imageio.get_reader(out)
+    try:
+        assert reader.count_frames() == 2 * F  # the last batch's two trajectories
+    finally:
+        reader.close()
+    r = proactive("video", physics_run, "--out", out, "--width", "160", "--height", "128",
+                  "--batches", "all", "--stride", "2", env=EGL)
+    assert r.returncode == 0 and "video: batches 1-2/2, 4 trajectories, every 2nd frame" \
+        in r.stderr, r.stderr
