@@ -113,3 +113,13 @@ def test_the_timestep_follows_a_short_move_time():
     with pytest.raises(ScenarioError, match="physics.timestep: must be at most move_time / 20"):
         scenario_from_dict({"floor": {"rows": 3, "cols": 3},
                             "physics": {"move_time": 0.05, "timestep": 0.005}})
+
+
+def test_a_floor_too_big_to_search_still_loads_at_once():
+    import time
+
+    t0 = time.perf_counter()
+    sc = two_robots(100_000, 100_000)
+    assert sc.robot1.horizon == 2 * 99_999 + 3 and time.perf_counter() - t0 < 1
+    big = Floor(rows=1000, cols=1000)
+    assert farthest_start(big, "uniform", 0) == (1998, 999_999)
