@@ -28,7 +28,8 @@ LEAST_EM_ITERATIONS: on open deterministic floors (gamma 0.9, tolerance 0, robot
 to corner) EM came within 0.1% of VI's value by 50 iterations at 5x5 (H 10) and by 75 at
 12x12 (H 25), 16x16 (H 33), 20x20 (H 41) and 24x24 (H 49), so 100 covers the default
 horizons of floors up to 25x25 and the need grows slowly past them; slips slow EM at
-every horizon alike (12x12, slip 0.1: 0.98 of VI's value after 100 to 200)."""
+every horizon alike (12x12, slip 0.1, H 23 to 50: 0.97 to 0.98 of VI's value after
+100 iterations, 0.98 to 0.99 after 200)."""
 
 
 def moves_from(rows: int, cols: int, blocked: set[int], goal: int) -> dict[int, int]:
