@@ -12,7 +12,11 @@ from proactive.config.sections import _SECTION_TYPES
 _SPECIAL_DEFAULTS = {("floor", "rows"): "required", ("floor", "cols"): "required",
                      ("robot2", "goal"): "cols - 1", ("robot1", "start"): "rows * cols - 1",
                      ("robot2", "theta"): "—", ("", "name"): "file name",
-                     ("inference", "mobile_kernel"): "true with [robot1]"}
+                     ("inference", "mobile_kernel"): "true with [robot1]",
+                     ("robot1", "horizon"): "from the floor",
+                     ("robot1", "em_iterations"): "max(100, 2 * horizon)",
+                     ("physics", "move_time"): "from the robot",
+                     ("physics", "timestep"): "min(0.005, move_time / 20)"}
 
 
 def _inline(v: Any) -> str:
