@@ -126,6 +126,45 @@ def simulate_batch(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy,
     return np.concatenate(states), np.concatenate(slots), np.concatenate(trajs)
 
 
+def simulated_logliks(world, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
+                      reps: int, trajectories: int, length: int, rng: np.random.Generator
+                      ) -> np.ndarray:
+    """(K, reps, K, D): batches of ``trajectories`` simulated ``reps`` times with robot1 on
+    pi1 (S, 5) or a SwitchingPolicy and robot2 moving by each hypothesis k of q2
+    (K, n*n, 5) in turn; entry [k, r, k', d] is the log-likelihood under hypothesis k' of
+    robot2's cells in trajectory d of repetition r under k (steps after a collision
+    dropped): what robot1 would see, weighed by every hypothesis, all at once."""
+    K = len(q2)
+    n = world.floor.n
+    C = n * n
+    dest = world.joint.destinations
+    slots1 = world.joint.floor1.outcome_slots
+    logq = np.log(np.clip(q2, 1e-300, None))
+    N = K * reps * trajectories
+    h = np.repeat(np.arange(K), reps * trajectories)  # the true hypothesis of each one
+    s = sample_categorical(np.broadcast_to(world.starts, (N, C)), rng)
+    switch = isinstance(pi1, SwitchingPolicy)
+    done = np.zeros(N, dtype=bool)
+    ll = np.zeros((K, N))
+    for _ in range(length):
+        alive = np.flatnonzero(s < C)
+        if len(alive) == 0:
+            break
+        sa = s[alive]
+        if switch:
+            rows = np.where(done[alive, None], pi1.after[sa], pi1.first[sa])
+            done[alive] |= pi1.trigger[sa]
+        else:
+            rows = pi1[sa]
+        a1 = sample_categorical(rows, rng)
+        c1 = sample_categorical(slots1[sa // n, a1], rng)
+        c2 = sample_categorical(q2[h[alive], sa], rng)
+        ll[:, alive] += logq[:, sa, c2]
+        s = s.copy()
+        s[alive] = dest[sa, c1, c2]
+    return ll.reshape(K, K, reps, trajectories).transpose(1, 2, 0, 3)
+
+
 def optimal_plan(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
                  start: np.ndarray, pi: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, float]:
     """(pi_k*, gain at start) of hypothesis q2 over the plan pi with value V under q2: when

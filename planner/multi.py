@@ -93,10 +93,10 @@ def task_of(world: MultiWorld, sc) -> Task:
 
 
 def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
-                  rng: np.random.Generator, normals: np.ndarray | None = None) -> Hypotheses:
-    """``count`` weighted hypotheses of robot2 from the belief (by the standard normals
-    ``normals`` where given, Belief.hypotheses), as outcome-slot policies."""
-    thetas, weights, keys = belief.hypotheses(count, rng, normals=normals)
+                  rng: np.random.Generator) -> Hypotheses:
+    """``count`` weighted hypotheses of robot2 from the belief (Belief.hypotheses), as
+    outcome-slot policies."""
+    thetas, weights, keys = belief.hypotheses(count, rng)
     q2 = np.stack([world.joint.robot2_slots(softmax_policy(world.F, th, kappa))
                    for th in thetas])
     return Hypotheses(q2, weights, keys)
@@ -112,8 +112,7 @@ def probe_counts(loop, trajectories: int) -> list[int]:
 
 
 def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Belief,
-                bonus: np.ndarray | None, rng: np.random.Generator,
-                normals: np.ndarray | None = None, known: dict | None = None
+                bonus: np.ndarray | None, rng: np.random.Generator
                 ) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
@@ -122,10 +121,8 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Beli
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat (the
     belief's predictive policy) with the reward bonus (None for passive).  "thompson":
     the plan against robot2's policy at a draw from the belief.  "voi": the exploit plan,
-    or probes worth their information (planner.voi), its hypotheses drawn by ``normals``
-    and their optimal plans started where ``known`` {key: plan} has them (the last
-    batch's, which it updates).  In the first loop.warmup batches every design plans as
-    passive does.
+    or probes worth their information (planner.voi).  In the first loop.warmup batches
+    every design plans as passive does.
     """
     loop, kappa = sc.loop, sc.inference.temperature
     design = loop.exploration if loop.active and b > loop.warmup else "passive"
@@ -140,16 +137,12 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Beli
     pi0, _, info = plan(world, pi2_hat, sc.robot1)
     if world.F.mobile is None:  # nothing robot1 could provoke
         return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
-    hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng, normals)
-    known = {} if known is None else known
+    hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng)
     choice = value_of_information(
         world, hyp, task_of(world, sc), pi0, batches_left=loop.batches - b, trajectories=D,
         rng=rng, tolerance=loop.voi_tolerance, probe=PROBES[loop.probe],
         sizes=probe_counts(loop, D), simulations=SIMULATIONS,
-        goal_floor=loop.goal_floor, look_plan=look_plan(world, pi2_hat, sc.robot1.gamma),
-        starts=[known.get(k) for k in hyp.keys])
-    if choice.optimal:
-        known.update(zip(hyp.keys, choice.optimal, strict=True))
+        goal_floor=loop.goal_floor, look_plan=look_plan(world, pi2_hat, sc.robot1.gamma))
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.option[1], "exploit": pi0}
@@ -226,10 +219,6 @@ class MultiSteps:
         self.r_roll, self.r_fit, self.r_explore = streams(sc.seed, 3)  # the first two as in
         W = world.F.shape[1] * world.F.shape[2]                       # every loop
         self.belief = initial_belief(sc.inference, W)
-        B = len(self.belief.block)  # voi's hypotheses: the same normals every batch
-        self.normals = self.r_explore.standard_normal(
-            (len(self.belief.components), sc.loop.hypotheses, B))
-        self.known: dict = {}  # voi: the last optimal plan of each hypothesis
         mu0 = self.belief.mu0
         self.pi2_hat = (np.full((world.floor.n ** 2, 5), 0.2) if not mu0.any()  # the prior's
                         else self.belief.policy(world.F))  # mean: uniform for mu0 = 0
@@ -239,7 +228,7 @@ class MultiSteps:
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
         return choose_plan(self.world, self.sc, b, self.pi2_hat, self.belief, self.bonus,
-                           self.r_explore, self.normals, self.known)
+                           self.r_explore)
 
     def roll(self, b: int, plan) -> JointRollout:
         plans, _ = plan

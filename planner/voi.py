@@ -43,7 +43,7 @@ from proactive.planner.hypotheses import (
     look_states,
     optimal_plan,
     plan_value,
-    simulate_batch,
+    simulated_logliks,
     switching_value,
 )
 from proactive.sim.rollout import SwitchingPolicy
@@ -212,21 +212,26 @@ def candidate_values(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
     return Values(np.array(U), np.array(T), probes, [exploit, *candidates], behind)
 
 
-def _distinct(plans: Sequence[np.ndarray], keep: np.ndarray) -> list[int]:
-    """Indices of the kept plans, the first of each set of equal plans."""
-    out: list[int] = []
+CANDIDATES = 3
+"""The most hypotheses' plans voi weighs as probes and picks: those of the largest expected
+gain (each plan's gain under the hypotheses it is optimal for, weighted)."""
+
+
+def candidates(plans: Sequence[np.ndarray], gains: np.ndarray, weights: np.ndarray,
+               keep: np.ndarray, most: int = CANDIDATES) -> list[int]:
+    """Indices of the kept plans, one of each set of equal plans, the ``most`` of largest
+    weighted gain summed over the hypotheses that share the plan."""
+    groups: list[list[int]] = []
     for k in np.flatnonzero(keep):
-        if not any(np.array_equal(plans[k], plans[i]) for i in out):
-            out.append(int(k))
-    return out
-
-
-def _loglik(logq: np.ndarray, sim: tuple, trajectories: int) -> np.ndarray:
-    """(K, D): each simulated trajectory's log-likelihood of robot2's moves under every
-    hypothesis."""
-    s, c2, traj = sim
-    return np.stack([np.bincount(traj, weights=lq[s, c2], minlength=trajectories)
-                     for lq in logq])
+        for g in groups:
+            if np.array_equal(plans[k], plans[g[0]]):
+                g.append(int(k))
+                break
+        else:
+            groups.append([int(k)])
+    worth = [float(weights[g] @ gains[g]) for g in groups]
+    order = sorted(range(len(groups)), key=lambda i: (-worth[i], groups[i][0]))
+    return [groups[i][0] for i in order[:most]]
 
 
 def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: int,
@@ -235,35 +240,28 @@ def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: i
     """The option (j, m) of the largest batch value + batches_left x EVSI (module doc),
     with its scores {(j, m): (score, evsi)}; (0, 0), the exploit batch, is always one."""
     D, w, T, U = trajectories, hyp.weights, vals.T, vals.U  # U (K, J), T (K, I)
-    dest, logq = world.joint.destinations, hyp.logq
     base = float((w @ T).max())
 
-    def batches(plan: Plan) -> list[list[np.ndarray]]:
-        return [[_loglik(logq, simulate_batch(world, dest, plan, q2, D, length, rng), D)
-                 for _ in range(simulations)] for q2 in hyp.q2]
+    def batches(plan: Plan) -> np.ndarray:  # (K, reps, K', D)
+        return simulated_logliks(world, plan, hyp.q2, simulations, D, length, rng)
 
-    def evsi(lls: list[list[np.ndarray]]) -> float:
-        got = np.zeros(len(w))
-        for k, per_k in enumerate(lls):
-            for ll in per_k:
-                post = w * np.exp(ll - ll.max())
-                got[k] += T[k, int(np.argmax(post @ T))]
-        return float(w @ got) / simulations - base
+    def evsi(ll: np.ndarray) -> float:  # ll (K, reps, K'): each simulated batch's
+        post = w * np.exp(ll - ll.max(axis=-1, keepdims=True))  # evidence
+        pick = np.argmax(post @ T, axis=-1)  # (K, reps): robot1's plan after the batch
+        got = np.take_along_axis(T, pick, axis=1).mean(axis=1)  # (K,) under the truth
+        return float(w @ got) - base
 
     exploit = batches(vals.probes[0])
-    scores = {(0, 0): (float(w @ U[:, 0]) + batches_left * (e := evsi(
-        [[x.sum(axis=1) for x in per_k] for per_k in exploit])), e)}
+    scores = {(0, 0): (float(w @ U[:, 0]) + batches_left * (e := evsi(exploit.sum(-1))), e)}
     for j in range(1, U.shape[1]):
         options = [m for m in sizes if allowed(j, m)]
         if not options:
             continue
         probe = batches(vals.probes[j])
         for m in options:
-            lls = [[p[:, :m].sum(axis=1) + e[:, m:].sum(axis=1) for p, e in zip(pk, ek,
-                                                                                 strict=True)]
-                   for pk, ek in zip(probe, exploit, strict=True)]
+            ll = probe[..., :m].sum(-1) + exploit[..., m:].sum(-1)
             value = float(w @ (m * U[:, j] + (D - m) * U[:, 0])) / D
-            e = evsi(lls)
+            e = evsi(ll)
             scores[(j, m)] = (value + batches_left * e, e)
     best = max(scores, key=lambda o: (scores[o][0], -o[1], -o[0]))
     return best, scores
@@ -307,7 +305,7 @@ def value_of_information(world, hyp: Hypotheses, task: Task, exploit: np.ndarray
     tol = tolerance * max(v0, 1e-12)
     if batches_left * evpi <= tol:
         return Decision(whole, False, evpi, seconds=time.perf_counter() - t0, optimal=plans)
-    keep = _distinct(plans, batches_left * gains > tol)
+    keep = candidates(plans, gains, hyp.weights, batches_left * gains > tol)
     looks = look_plan if probe.name != "plan" else None
     vals = candidate_values(world, hyp, task, exploit, [plans[k] for k in keep], probe, looks)
     allowed = goal_floor_filter(world, hyp, task, vals, trajectories, goal_floor) \

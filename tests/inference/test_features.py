@@ -52,7 +52,8 @@ def test_mobile_kernel_is_centred_on_robot1():
     assert np.allclose(J[3 * 9 + 5, :, :2], fixed_features(f, np.array([0, 8]), 2.0)[5])
 
 
-@pytest.mark.parametrize("mobile", [None, 1.5], ids=["fixed only", "with mobile"])
+@pytest.mark.parametrize("mobile", [None, 1.5, (0.5, 2.0)],
+                         ids=["fixed only", "with mobile", "two mobile widths"])
 def test_factored_joint_features_agree_with_the_dense_array(mobile):
     from proactive.inference.activity import omega
     from proactive.inference.features import JointFeatures, joint_features, mobile_features
@@ -65,7 +66,7 @@ def test_factored_joint_features_agree_with_the_dense_array(mobile):
     fixed = fixed_features(f, centres, 2.0)
     dense = np.broadcast_to(fixed[None], (12, 12, 5, 3)).reshape(144, 5, 3)
     if mobile is not None:
-        dense = np.concatenate([dense, mobile_features(f, mobile)[:, :, None]], axis=2)
+        dense = np.concatenate([dense, mobile_features(f, mobile)], axis=2)
     assert J.shape == dense.shape and np.array_equal(np.asarray(J), dense)
     rng = np.random.default_rng(0)
     rows = rng.integers(0, 144, size=20)
