@@ -1,7 +1,9 @@
 """Exploration benchmark: the cost of one batch of each exploration design against a
-passive batch on ch4-multi (the thesis's EM planner, 30 batches), all in this run.
+passive batch on ch4-multi (the thesis's EM planner, 30 batches), or on a generated floor
+(``--floor SEED``: proactive.generate_floor, its defaults), all in this run.
 
-    python bench/exploration.py [--scenario ch4-multi] [--repeats 3] [--batches 30]
+    python bench/exploration.py [--scenario ch4-multi | --floor SEED] [--repeats 3]
+                                [--batches 30]
 
 Each design runs the same trial (the same seed) ``repeats`` times; the table gives the
 least wall time per batch and its ratio to the passive arm's (target: at most 2x).
@@ -26,12 +28,18 @@ DESIGNS = {"passive": {"active": False}, "bonus-thesis": {"exploration": "bonus"
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default="ch4-multi")
+    ap.add_argument("--floor", type=int, default=None, help="a generated floor's seed")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--batches", type=int, default=30)
     args = ap.parse_args(argv)
-    sc = proactive.load_scenario(args.scenario, overrides={"loop.batches": args.batches})
-    print(f"### {sc.name}: {sc.loop.batches} batches x {sc.loop.trajectories} trajectories x "
-          f"{sc.loop.length} steps, planner {sc.robot1.planner}; least of {args.repeats}\n")
+    if args.floor is None:
+        sc = proactive.load_scenario(args.scenario, overrides={"loop.batches": args.batches})
+    else:
+        g = proactive.generate_floor(args.floor).scenario
+        sc = dataclasses.replace(g, loop=dataclasses.replace(g.loop, batches=args.batches))
+    print(f"### {sc.name} ({sc.floor.rows}x{sc.floor.cols}): {sc.loop.batches} batches x "
+          f"{sc.loop.trajectories} trajectories x {sc.loop.length} steps, planner "
+          f"{sc.robot1.planner}; least of {args.repeats}\n")
     print("| design | ms per batch | planning ms per batch | × passive | explored batches | "
           "cumulative regret |")
     print("|---|---|---|---|---|---|")

@@ -276,8 +276,7 @@ def _fit_spike(data: Transitions, kappa: float, kind: str, mu0: np.ndarray, nu0:
     covariance with zero rows and columns for them."""
     keep = np.setdiff1d(np.arange(len(mu0)), block)
     F = data.F[:, :, :-(len(block) // 5)]
-    sub = Transitions(data.state, F, data.T, data.label, data.count, data.n_trajectories,
-                      data.offset)
+    sub = Transitions(data.state, F, data.T, data.label, data.count, data.n_trajectories)
     res = fit_laplace(sub, kappa, kind, mu0=mu0[keep], nu0=nu0[keep],
                       starts=[s[keep] for s in starts], outcome_start=cold)
     z = log_evidence(sub, res, kappa, kind, mu0[keep], nu0[keep])

@@ -59,8 +59,6 @@ def policy_jacobian_gram(F: np.ndarray, theta: np.ndarray, kappa: float,
     """M (W, W) = sum over states in mask of J^T J, J = d pi(.|s) / d theta (A, W)."""
     S, A, K = F.shape
     q = q_values(F[mask], theta)
-    if getattr(F, "offset", None) is not None:  # dense rows leave the known term out
-        q = q + F.offset[mask]
     pi = np.exp(log_softmax_policy(q, kappa))  # (S', A)
     # J[s, a, (l, b)] = pi_a (delta_ab - pi_b) F[s, b, l] / kappa
     d = (np.eye(A)[None] - pi[:, None, :]) * pi[:, :, None] / kappa  # (S', a, b)

@@ -22,8 +22,7 @@ class Transitions:
     state: (P,) index of the state at which robot2 acted (row of the feature array);
     F: (P, 5, K) features at that state; T: (P, 5) probability of the observed
     outcome under each hidden action; label: (P,) nominal action (thesis §2.3.1);
-    count: (P,) how often the step was seen; n_trajectories: |D|; offset: (P, 5) a
-    known term of Q at those states (JointFeatures.offset), or None.
+    count: (P,) how often the step was seen; n_trajectories: |D|.
     """
 
     state: np.ndarray
@@ -32,7 +31,6 @@ class Transitions:
     label: np.ndarray
     count: np.ndarray
     n_trajectories: int
-    offset: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -68,9 +66,7 @@ def _compress(floor: Floor, F: np.ndarray, state: np.ndarray, c: np.ndarray, c2:
         raise ValueError(f"trajectory {d} step {t}: robot2's cell {c[d, t]} -> {c2[d, t]} "
                          "is not a possible move")
     label = floor.nominal_action(pc, ps2)
-    off = getattr(F, "offset", None)
-    return Transitions(ps, F[ps], T, label, count.astype(float), n_trajectories,
-                       None if off is None else off[ps])
+    return Transitions(ps, F[ps], T, label, count.astype(float), n_trajectories)
 
 
 def single_transitions(floor: Floor, F: np.ndarray, states: np.ndarray) -> Transitions:

@@ -74,14 +74,9 @@ class JointFeatures:
     Memory is O(n K + n^2 M) instead of O(n^2 K): at 32x32 with a kernel on every cell
     the dense array would hold 5.4e9 numbers (43 GB).  Indexing rows (``F[rows]``, an
     int or bool index) gives a dense (m, 5, K + M) array, as does ``np.asarray(F)``
-    (the whole thing: for small floors only); ``linear`` gives Q-like sums directly.
+    (the whole thing: for small floors only); ``linear`` gives Q-like sums directly."""
 
-    ``offset`` (n*n, 5), if given, is a known term of Q that no weight multiplies
-    (collision_offset): ``linear`` adds it, the dense rows leave it out, so code that
-    scores rows itself adds ``offset[rows]`` (Transitions.offset does)."""
-
-    def __init__(self, fixed: np.ndarray, mobile: np.ndarray | None = None,
-                 offset: np.ndarray | None = None):
+    def __init__(self, fixed: np.ndarray, mobile: np.ndarray | None = None):
         self.fixed = np.ascontiguousarray(fixed, dtype=float)
         self.n = n = self.fixed.shape[0]
         if mobile is not None:
@@ -92,9 +87,6 @@ class JointFeatures:
                 raise ValueError(f"mobile must be ({n ** 2}, 5[, M]), got {mobile.shape}")
             mobile = np.ascontiguousarray(mobile)
         self.mobile = mobile
-        self.offset = None if offset is None else np.ascontiguousarray(offset, dtype=float)
-        if self.offset is not None and self.offset.shape != (n * n, N_ACTIONS):
-            raise ValueError(f"offset must be ({n ** 2}, 5), got {self.offset.shape}")
 
     @property
     def mobile_count(self) -> int:
@@ -139,8 +131,6 @@ class JointFeatures:
         lead = q.shape[:-2]
         q = np.broadcast_to(q[..., None, :, :], lead + (self.n, self.n, N_ACTIONS))
         q = q.reshape(lead + (self.n * self.n, N_ACTIONS))
-        if self.offset is not None:
-            q = q + self.offset
         if self.mobile is None:
             return np.ascontiguousarray(q)
         for m in range(self.mobile_count):
@@ -166,22 +156,12 @@ def mobile_features(floor: Floor, sigma) -> np.ndarray:
     return np.stack(out, axis=-1)
 
 
-def joint_features(floor: Floor, centres: np.ndarray, sigma, mobile_sigma=None,
-                   offset: np.ndarray | None = None) -> JointFeatures:
+def joint_features(floor: Floor, centres: np.ndarray, sigma, mobile_sigma=None
+                   ) -> JointFeatures:
     """F over joint states (n*n, 5, K + M), factored (JointFeatures): robot2's fixed
     kernels (which depend on s2 only), plus the mobile kernels of the widths
-    ``mobile_sigma`` (a number or several; None: none) as the last columns; ``offset``
-    (n*n, 5): a known term of Q (collision_offset)."""
+    ``mobile_sigma`` (a number or several; None: none) as the last columns."""
     fixed = fixed_features(floor, centres, sigma)  # (n, 5, K)
     return JointFeatures(fixed, None if mobile_sigma is None
-                         else mobile_features(floor, mobile_sigma), offset)
+                         else mobile_features(floor, mobile_sigma))
 
-
-def collision_offset(floor: Floor, penalty: float) -> np.ndarray:
-    """(n*n, 5) with row s1 * n + s2: -penalty where robot2's move a from s2 nominally
-    ends on robot1's cell s1, 0 elsewhere: robot1's knowledge that robot2 does not drive
-    into it (inference.collision_penalty).  A slip may still take robot2 there; the exact
-    likelihood then reads that as a slip of another move."""
-    n = floor.n
-    hit = floor.neighbours[None, :, :] == np.arange(n)[:, None, None]  # [s1, s2, a]
-    return -penalty * hit.reshape(n * n, N_ACTIONS).astype(float)

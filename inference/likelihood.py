@@ -28,8 +28,7 @@ def _q(data: Transitions, theta: np.ndarray) -> np.ndarray:
     """Q at the observed steps: theta (..., W) -> (..., P, A), one matmul per action."""
     P, A, K = data.F.shape
     th = theta.reshape(theta.shape[:-1] + (K, A))
-    q = np.stack([th[..., :, a] @ data.F[:, a, :].T for a in range(A)], axis=-1)
-    return q if data.offset is None else q + data.offset
+    return np.stack([th[..., :, a] @ data.F[:, a, :].T for a in range(A)], axis=-1)
 
 
 def _log_terms(data: Transitions, logpi: np.ndarray, kind: str) -> np.ndarray:

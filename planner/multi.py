@@ -18,7 +18,7 @@ from proactive.inference.bonus import (
     variance_reduction,
 )
 from proactive.inference.data import joint_transitions
-from proactive.inference.fit import fit, initial_belief, update_belief
+from proactive.inference.fit import initial_belief, update_belief
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.backend import shows
@@ -121,11 +121,10 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Beli
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat (the
     belief's predictive policy) with the reward bonus (None for passive).  "thompson":
     the plan against robot2's policy at a draw from the belief.  "voi": the exploit plan,
-    or probes worth their information (planner.voi).  In the first loop.warmup batches
-    every design plans as passive does.
+    or probes worth their information (planner.voi).
     """
     loop, kappa = sc.loop, sc.inference.temperature
-    design = loop.exploration if loop.active and b > loop.warmup else "passive"
+    design = loop.exploration if loop.active else "passive"
     D = loop.trajectories
     if design in ("passive", "bonus"):
         pi1, _, info = plan(world, pi2_hat, sc.robot1, bonus if design == "bonus" else None)
@@ -135,17 +134,20 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Beli
         pi1, _, info = plan(world, softmax_policy(world.F, theta, kappa), sc.robot1)
         return [(pi1, D)], {"planning": info, "explored": True}
     pi0, _, info = plan(world, pi2_hat, sc.robot1)
+    t0 = time.perf_counter()
     if world.F.mobile is None:  # nothing robot1 could provoke
         return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
     hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng)
     choice = value_of_information(
-        world, hyp, task_of(world, sc), pi0, batches_left=loop.batches - b, trajectories=D,
-        rng=rng, tolerance=loop.voi_tolerance, probe=PROBES[loop.probe],
+        world, hyp, task_of(world, sc), pi0, world.joint.robot2_slots(pi2_hat),
+        batches_left=loop.batches - b, trajectories=D, rng=rng,
+        tolerance=loop.voi_tolerance, probe=PROBES[loop.probe],
         sizes=probe_counts(loop, D), simulations=SIMULATIONS,
-        goal_floor=loop.goal_floor, look_plan=look_plan(world, pi2_hat, sc.robot1.gamma))
+        look=lambda: look_plan(world, pi2_hat, sc.robot1.gamma))
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
-                          "probes": choice.option[1], "exploit": pi0}
+                          "probes": choice.option[1], "exploit": pi0,
+                          "voi_seconds": time.perf_counter() - t0}
 
 
 def probe_cap(loop) -> int:
@@ -268,6 +270,7 @@ class MultiSteps:
             planner_iterations=design["planning"]["iterations"],
             bonus_max=float(self.bonus.max()) if self.bonus is not None else 0.0,
             explored=design["explored"], evpi=design.get("evpi"), probes=design.get("probes"),
+            voi_seconds=design.get("voi_seconds"),
             prior_width=_widths(res),
             reaction_weights=[float(w) for w in weights] if len(weights) > 1 else None,
             inference_seconds=self.belief.seconds, **task)
@@ -308,13 +311,14 @@ class JointBatchSteps(MultiSteps):
         return [(pi1, self.sc.loop.trajectories)], {"planning": info}
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
-        return fit(data, self.sc.inference, self.r_fit, progress=self.progress)
+        self.belief = update_belief(data, self.sc.inference, self.r_fit, None, self.progress)
+        return self.belief.top.fit
 
     def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
         sc, world = self.sc, self.world
         plans, design = plan
         self.pi1 = plans[0][0]
-        self.pi2_hat = softmax_policy(world.F, res.mu, sc.inference.temperature)
+        self.pi2_hat = self.belief.policy(world.F)
         reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
         task = task_record(task_oracle(world, sc.robot1), world, plans, self.pi2_hat,
                            sc.loop.length)

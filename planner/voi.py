@@ -39,7 +39,7 @@ import numpy as np
 
 from proactive.inference.policy import greedy_policy
 from proactive.planner.hypotheses import (
-    goal_reach_under,
+    improve,
     look_states,
     optimal_plan,
     plan_value,
@@ -118,8 +118,6 @@ class Decision:
     seconds: float = 0.0
     plan: np.ndarray | None = None
     """The whole candidate plan behind the probe (None: no probe)."""
-    optimal: list = field(default_factory=list)
-    """Each hypothesis's optimal plan (S, 5) (empty where none was computed)."""
 
 
 @dataclass(frozen=True)
@@ -133,10 +131,6 @@ class Task:
     start: np.ndarray
     goal: np.ndarray
     length: int
-
-
-Filter = Callable[[int, int], bool]
-"""filter(j, m): may m trajectories of the batch probe by candidate j?"""
 
 
 def probe_sizes(trajectories: int) -> list[int]:
@@ -160,30 +154,21 @@ class Values:
     behind: list[int]
 
 
-def hypothesis_plans(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
-                     starts: Sequence[np.ndarray | None] | None = None
+def hypothesis_plans(world, hyp: Hypotheses, task: Task, base: np.ndarray
                      ) -> tuple[list[np.ndarray], np.ndarray, float]:
-    """(plans pi_k, gains (K,), v0): each hypothesis's optimal plan (policy iteration from
-    the exploit plan, or from ``starts[k]`` where given: the last batch's optimum of the
-    same draw, often still optimal), its gain at the start distribution over the exploit
-    plan, and the exploit plan's Bayes value."""
+    """(plans pi_k, gains (K,), v): each hypothesis's optimal plan (policy iteration from
+    ``base``, the optimal plan against the predictive policy: where a hypothesis changes
+    nothing, one backup shows it), its gain at the start distribution over ``base``, and
+    base's Bayes value."""
     jk = world.joint.kernel
-    plans, gains, v0 = [], [], []
-    for k, q2 in enumerate(hyp.q2):
-        V = plan_value(jk, q2, exploit, task.R, task.gamma)
-        start = None if starts is None else starts[k]
-        if start is None or np.array_equal(start, exploit):
-            pi_k, g = optimal_plan(jk, q2, task.R, task.gamma, task.start, exploit, V)
-        else:
-            Vs = plan_value(jk, q2, start, task.R, task.gamma)
-            pi_k, g = optimal_plan(jk, q2, task.R, task.gamma, task.start, start, Vs)
-            g += float(task.start @ (Vs - V))
-            if g <= 0.0:  # the exploit plan is as good
-                pi_k, g = exploit, 0.0
+    plans, gains, v = [], [], []
+    for q2 in hyp.q2:
+        V = plan_value(jk, q2, base, task.R, task.gamma)
+        pi_k, g = optimal_plan(jk, q2, task.R, task.gamma, task.start, base, V)
         plans.append(pi_k)
-        gains.append(max(g, 0.0))
-        v0.append(float(task.start @ V))
-    return plans, np.array(gains), float(hyp.weights @ np.array(v0))
+        gains.append(g)
+        v.append(float(task.start @ V))
+    return plans, np.array(gains), float(hyp.weights @ np.array(v))
 
 
 def candidate_values(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
@@ -236,7 +221,7 @@ def candidates(plans: Sequence[np.ndarray], gains: np.ndarray, weights: np.ndarr
 
 def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: int,
               batches_left: int, rng: np.random.Generator, simulations: int,
-              sizes: Sequence[int], allowed: Filter) -> tuple[tuple[int, int], dict]:
+              sizes: Sequence[int]) -> tuple[tuple[int, int], dict]:
     """The option (j, m) of the largest batch value + batches_left x EVSI (module doc),
     with its scores {(j, m): (score, evsi)}; (0, 0), the exploit batch, is always one."""
     D, w, T, U = trajectories, hyp.weights, vals.T, vals.U  # U (K, J), T (K, I)
@@ -254,11 +239,8 @@ def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: i
     exploit = batches(vals.probes[0])
     scores = {(0, 0): (float(w @ U[:, 0]) + batches_left * (e := evsi(exploit.sum(-1))), e)}
     for j in range(1, U.shape[1]):
-        options = [m for m in sizes if allowed(j, m)]
-        if not options:
-            continue
         probe = batches(vals.probes[j])
-        for m in options:
+        for m in sizes:
             ll = probe[..., :m].sum(-1) + exploit[..., m:].sum(-1)
             value = float(w @ (m * U[:, j] + (D - m) * U[:, 0])) / D
             e = evsi(ll)
@@ -267,57 +249,37 @@ def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: i
     return best, scores
 
 
-def goal_floor_filter(world, hyp: Hypotheses, task: Task, vals: Values, trajectories: int,
-                      floor: float) -> Filter:
-    """Option (j, m) keeps, by robot1's belief, at least ``floor`` of the batch's
-    trajectories reaching its goal within the length -- or the exploit plan's own share
-    where that is lower."""
-    jk = world.joint.kernel
-
-    def reach(p: Plan) -> float:
-        return float(hyp.weights @ np.array([goal_reach_under(jk, q2, p, task.start,
-                                                              task.goal, task.length)
-                                             for q2 in hyp.q2]))
-
-    G = [reach(p) for p in vals.probes]
-    least = min(floor, G[0]) - 1e-12
-
-    def allowed(j: int, m: int) -> bool:
-        return (m * G[j] + (trajectories - m) * G[0]) / trajectories >= least
-    return allowed
-
-
-def value_of_information(world, hyp: Hypotheses, task: Task, exploit: np.ndarray, *,
-                         batches_left: int, trajectories: int, rng: np.random.Generator,
-                         tolerance: float, probe: Probe, sizes: Sequence[int],
-                         simulations: int, goal_floor: float = 0.0,
-                         look_plan: np.ndarray | None = None,
-                         starts: Sequence[np.ndarray | None] | None = None) -> Decision:
+def value_of_information(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
+                         predictive: np.ndarray, *, batches_left: int, trajectories: int,
+                         rng: np.random.Generator, tolerance: float, probe: Probe,
+                         sizes: Sequence[int], simulations: int,
+                         look: Callable[[], np.ndarray] | None = None) -> Decision:
     """The batch's plans by value of information (module doc): the exploit plan for the
     whole batch, or m trajectories probing, m among ``sizes``, by one hypothesis's plan
-    or by ``look_plan`` (one that goes to robot2 to look), in the manner of ``probe``."""
+    or by ``look()`` (a plan that goes to robot2 to look), in the manner of ``probe``.
+    predictive (n*n, 5): robot2's outcome-slot policy the exploit plan was made against;
+    the gate measures information against the optimal plan for it, not the exploit
+    planner's own gap to it (EM's)."""
     t0 = time.perf_counter()
     whole = [(exploit, trajectories)]
     if batches_left <= 0 or len(hyp.weights) == 0 or not sizes:
         return Decision(whole, False, 0.0, seconds=time.perf_counter() - t0)
-    plans, gains, v0 = hypothesis_plans(world, hyp, task, exploit, starts)
+    base = improve(world.joint.kernel, predictive, task.R, task.gamma, task.start, exploit)[0]
+    plans, gains, v0 = hypothesis_plans(world, hyp, task, base)
     evpi = float(hyp.weights @ gains)
     tol = tolerance * max(v0, 1e-12)
     if batches_left * evpi <= tol:
-        return Decision(whole, False, evpi, seconds=time.perf_counter() - t0, optimal=plans)
+        return Decision(whole, False, evpi, seconds=time.perf_counter() - t0)
     keep = candidates(plans, gains, hyp.weights, batches_left * gains > tol)
-    looks = look_plan if probe.name != "plan" else None
+    looks = look() if look is not None and probe.name != "plan" else None
     vals = candidate_values(world, hyp, task, exploit, [plans[k] for k in keep], probe, looks)
-    allowed = goal_floor_filter(world, hyp, task, vals, trajectories, goal_floor) \
-        if goal_floor > 0 else (lambda j, m: True)
     (j, m), scores = lookahead(world, hyp, vals, trajectories, task.length, batches_left,
-                               rng, simulations, sizes, allowed)
+                               rng, simulations, sizes)
     if j == 0:
-        return Decision(whole, False, evpi, (0, 0), scores, time.perf_counter() - t0,
-                        optimal=plans)
+        return Decision(whole, False, evpi, (0, 0), scores, time.perf_counter() - t0)
     plans_out = [(p, c) for p, c in [(exploit, trajectories - m), (vals.probes[j], m)] if c > 0]
     return Decision(plans_out, True, evpi, (j, m), scores, time.perf_counter() - t0,
-                    vals.wholes[vals.behind[j]] if vals.behind[j] else None, plans)
+                    vals.wholes[vals.behind[j]] if vals.behind[j] else None)
 
 
 def look_plan(world, pi2: np.ndarray, gamma: float, tol: float = 1e-8) -> np.ndarray:

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from proactive.inference.features import (
-    collision_offset,
     fixed_features,
     joint_features,
     kernel_centres,
@@ -100,10 +99,8 @@ def multi_world(sc, progress: bool = False) -> MultiWorld:
     backend, floor = make_backend(sc, make_floor(sc.floor), progress)
     jf = JointFloor(floor, floor)
     centres = kernel_centres(floor, sc.inference.kernels)
-    penalty = sc.inference.collision_penalty
     F = joint_features(floor, centres, sc.inference.sigma,
-                       sc.inference.mobile_sigma if sc.inference.mobile_kernel else None,
-                       offset=collision_offset(floor, penalty) if penalty > 0 else None)
+                       sc.inference.mobile_sigma if sc.inference.mobile_kernel else None)
     s1, s2 = jf.split(np.arange(floor.n ** 2))
     scored = jf.occupiable & ~floor.sink[s2]
     R = np.zeros((jf.S, 5))

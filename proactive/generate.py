@@ -318,3 +318,37 @@ def generate_floor(seed: int, family: str | None = None) -> GeneratedFloor:
 def generate_floors(seeds, family: str | None = None) -> list[GeneratedFloor]:
     """generate_floor for each of ``seeds``."""
     return [generate_floor(s, family) for s in seeds]
+
+
+def factory_floor(side: int, seed: int = 0) -> GeneratedFloor:
+    """A factory-scale floor of ``side`` x ``side`` cells (>= 10): warehouse racks every
+    other column between cross-aisles at the top, the middle and the bottom, robot2
+    parked in an aisle beside a gap in its rack and yielding into it (a reaction of
+    ``seed``'s strength), robot1 coming along that aisle from one side of robot2 to the
+    other; written as generate_floor writes its floors."""
+    if side < 10:
+        raise ScenarioError("generate", "side", f"must be >= 10, got {side}")
+    rng = np.random.default_rng(np.random.SeedSequence([int(seed), side, 0xFAC7]))
+    sh = np.zeros((side, side), dtype=bool)
+    mid = side // 2
+    for c in range(1, side - 1, 2):
+        sh[1:side - 1, c] = True
+        sh[mid, c] = False
+    a = 2 * int(rng.integers(side // 4, side // 2 - 1))  # an aisle in the middle third
+    r = int(rng.integers(3, mid))  # robot2 in the aisle's upper half
+    sh[r, a + 1] = False  # the gap in the rack beside it
+    lay = Layout(sh, (r, a), (r, a + 1), (r - 2, a), (r + 3, a))
+    free = ~lay.shelves
+    short = _distances(free, lay.start)[lay.goal]
+    around = _distances(free, lay.start, blocked={lay.X})[lay.goal]
+    strength = float(np.exp(rng.uniform(*np.log((3.0, 15.0)))))
+    doc = _document(seed, lay, "factory", "yields", strength, 1.0, 0.1, 0.0, int(around))
+    doc["name"] = f"factory-{side}-{seed}"
+    text = (f"# factory floor {side}x{side} ({seed}): robot2 parks on cell "
+            f"{doc['robot2']['goal']} and yields to robot1, {strength:.3g} logits;\n"
+            f"# robot1's short way {int(short)} moves, around the chokepoint {int(around)}.\n"
+            + _toml(doc))
+    return GeneratedFloor(seed=int(seed), scenario=scenario_from_dict(doc, f"<factory {side}>"),
+                          toml=text, family="factory", reaction="yields", strength=strength,
+                          chokepoint=int(r * side + a), side=int(r * side + a + 1),
+                          short_way=int(short), long_way=int(around))

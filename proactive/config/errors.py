@@ -51,6 +51,11 @@ RETIRED = {
                       "candidates, valued like the others",
     "loop.voi_simulations": "removed; voi simulates a fixed number of batches per hypothesis",
     "loop.replan": "removed; voi plans each batch once, before it",
+    "loop.goal_floor": "removed; voi keeps loop.exploit_share of a batch's trajectories on "
+                       "the task, and no floor under its goals measured better",
+    "loop.warmup": "removed; every design explores from the first batch",
+    "inference.collision_penalty": "removed; robot1 learns whether robot2 drives into it "
+                                   "(a belief that it never does measured worse)",
 }
 """Keys that scenarios once had, and what took their place."""
 

@@ -251,9 +251,10 @@ class Inference(_Section):
     """Add the mobile kernel centred on robot1's cell (§3.2.1), so that robot1 can learn
     how robot2 reacts to it; needs [robot1].  None (absent): true where there is a
     [robot1], false otherwise."""
-    mobile_sigma: Widths = 2.0
-    """Width of the mobile kernel, > 0; or several widths, one mobile kernel each (robot2
-    may react to robot1 only when it is next to it, or from further away)."""
+    mobile_sigma: Widths = (0.5, 1.0, 2.0)
+    """Widths of the mobile kernels, one kernel each, each > 0 (a number: one kernel): the
+    default's three let robot2 react to robot1 only when it is next to it, or from
+    further away, without the scenario knowing which."""
     temperature: POSITIVE = 0.1
     """Temperature kappa of the inferred policy (Eq. 2.4), > 0."""
     likelihood: choice(*LIKELIHOODS) = "exact"
@@ -283,17 +284,11 @@ class Inference(_Section):
     preference between staying next to robot1 and stepping away from it may shift --
     whatever the temperature and mobile_sigma, each >= 0 (0: the spike); equally likely
     before any data."""
-    collision_penalty: NONNEG = 0.0
-    """Robot1's knowledge that robot2 does not drive into it, >= 0 (two-robot scenarios):
-    each of robot2's moves whose nominal cell is robot1's is scored -collision_penalty, a
-    known term of the inferred policy that no weight multiplies, so with the exact
-    likelihood robot2 ending on robot1's cell reads as a slip of another move.  0: none
-    (the thesis's model); 100: never (more than the weights' prior widths can outweigh);
-    10: a soft belief.  Batch 1's point estimate stays the uniform policy."""
     prior_width: choice(*PRIOR_WIDTHS) = "fixed"
-    """fixed (the prior is N(mu0, nu0^2), the thesis's) | evidence (laplace: the width of
-    the fixed kernels' weights is re-estimated from the data at every fit by empirical
-    Bayes, starting from nu0; the mobile kernels' keep their own prior)."""
+    """reaction_prior = "gaussian": fixed (the prior is N(mu0, nu0^2), the thesis's) |
+    evidence (laplace: the width of the fixed kernels' weights is re-estimated from the
+    data at every fit by empirical Bayes, starting from nu0; the mobile kernels' keep
+    theirs).  The scale mixture keeps nu0 for the fixed kernels' weights."""
     nu_min: NONNEG = 0.2
     """Lower bound on parameter standard deviations (Eq. 2.12), >= 0."""
     history: COUNT = 60
@@ -334,10 +329,6 @@ class Loop(_Section):
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a few trajectories probe robot2 only while what they could
     reveal may change robot1's plan and is worth more than it costs; planner/exploration.py)."""
-    warmup: integer(ge=0) = 0
-    """Batches at the start in which the active multi-robot arm only watches (plans as the
-    passive arm does) before it explores by loop.exploration, >= 0: robot1 that has
-    already seen robot2 about its work."""
     hypotheses: COUNT = 8
     """voi: posterior draws K that the value of information is computed over, >= 1."""
     probes: integer_or("auto", ge=0) = "auto"
@@ -356,13 +347,6 @@ class Loop(_Section):
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
     trajectories - ceil(share x trajectories), so that 0.6 keeps 3 of 5 on the task."""
-    goal_floor: number(ge=0, le=1) = 0.6
-    """voi: a chance constraint on robot1's task, in [0, 1]: a batch probes only while the
-    share of its trajectories that robot1 expects to reach its goal within loop.length
-    steps stays at this or above, by its belief (each trajectory, those of the batch
-    already run with loop.replan = "probe" included, at its plan's chance of the goal
-    averaged over voi's hypotheses), or at the exploit plan's own share where that is
-    lower; 0: no floor."""
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""

@@ -51,9 +51,9 @@ def _decide(sc, w, belief, *, hypotheses=8, batches_left=29, seed=0, **kw):
     opts = dict(batches_left=batches_left, trajectories=sc.loop.trajectories, rng=rng,
                 tolerance=sc.loop.voi_tolerance, probe=PROBES[sc.loop.probe],
                 sizes=probe_counts(sc.loop, sc.loop.trajectories), simulations=6,
-                goal_floor=sc.loop.goal_floor,
-                look_plan=look_plan(w, pi2_hat, sc.robot1.gamma)) | kw
-    return value_of_information(w, hyp, task_of(w, sc), pi0, **opts), pi0
+                look=lambda: look_plan(w, pi2_hat, sc.robot1.gamma)) | kw
+    return value_of_information(w, hyp, task_of(w, sc), pi0, w.joint.robot2_slots(pi2_hat),
+                                **opts), pi0
 
 
 def _point_mass(belief: Belief) -> Belief:
@@ -145,25 +145,6 @@ def test_probe_sizes_and_the_exploit_share_cap():
     assert probe_counts(dataclasses.replace(loop, probes=0, exploit_share=0.0), 5) == [5]
 
 
-def test_the_goal_floor_refuses_probes_that_would_leave_too_few_goals():
-    sc, w, belief = _corridor()
-    free, _ = _decide(sc, w, belief, goal_floor=0.0)
-    assert free.explored
-    none, pi0 = _decide(sc, w, belief, goal_floor=1.0)
-    # the exploit plan's own share is the floor where it is lower: only probes that keep
-    # as many goals as it may run
-    if none.explored:
-        jk, start = w.joint.kernel, np.append(w.starts, 0.0)
-        hyp = hypotheses_of(w, belief, 8, sc.inference.temperature, np.random.default_rng(0))
-
-        def reach(p):
-            return hyp.weights @ [goal_reach_under(jk, q, p, start, w.goal_states, 12)
-                                  for q in hyp.q2]
-        assert reach(none.plans[-1][0]) >= reach(pi0) - 1e-9
-    with pytest.raises(proactive.ScenarioError, match="loop.goal_floor"):
-        proactive.load_scenario("corridor-bay", overrides={"loop.goal_floor": 1.5})
-
-
 def test_goal_reach_under_robot2s_true_moves_is_the_oracles():
     from proactive.planner.evaluation import task_oracle
 
@@ -195,13 +176,13 @@ def test_large_floors_evaluate_by_bicgstab_to_the_lus_values(monkeypatch):
 
 
 def test_voi_escapes_the_corridor_trap_and_passive_does_not():
-    over = {"loop.batches": 8}
+    over = {"loop.batches": 12}
     pas = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
         "loop.active": False}))
     act = run_multi(proactive.load_scenario("corridor-bay", overrides=over))
-    assert all(b["regret"] > 1.4 for b in pas.batches[1:])  # the top row, every batch
+    assert all(b["regret"] > 1.4 for b in pas.batches)  # the top row, every batch
     assert any(b["explored"] for b in act.batches)
-    assert act.batches[-1]["regret"] < 0.2 * pas.batches[-1]["regret"]
+    assert all(b["regret"] < 0.1 * 1.5 for b in act.batches[-4:])  # through the corridor
     assert sum(b["regret"] for b in act.batches) < 0.6 * sum(b["regret"] for b in pas.batches)
 
 
@@ -222,7 +203,8 @@ def test_voi_is_deterministic():
 @pytest.mark.parametrize("key", ["inference.mobile_nu0", "inference.mobile_react",
                                  "inference.mobile_mu0", "loop.voi_widen",
                                  "loop.voi_posterior", "loop.voi_looks",
-                                 "loop.voi_simulations", "loop.replan"])
+                                 "loop.voi_simulations", "loop.replan", "loop.goal_floor",
+                                 "loop.warmup", "inference.collision_penalty"])
 def test_removed_keys_say_what_replaced_them(key, tmp_path):
     with pytest.raises(proactive.ScenarioError, match="removed") as err:
         proactive.load_scenario("corridor-bay", overrides={key: 1})

@@ -1,0 +1,86 @@
+"""The active loop at factory scale: 30 batches of robot1's default design (value of
+information) and of passive observation on generated warehouse floors of 16 x 16 to
+32 x 32 cells (proactive.generate.factory_floor), each size in a fresh process for its
+peak memory.
+
+    python bench/factory.py [--sizes 16 24 32] [--batches 30]
+
+Seconds per batch are split as the loop times them: planning (the exploit plan, and for
+voi its hypotheses, their optimal plans, the candidates' values and the lookahead),
+inference (robot1's belief), evaluation (the batch's exact task record); voi's own share
+of planning is the value-of-information step.  The ratio column is voi's batch over the
+passive one on the same floor.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+
+
+def one(side: int, batches: int) -> dict:
+    """Both arms on the side x side floor, in this process."""
+    import dataclasses
+
+    from proactive.generate import factory_floor
+    from proactive.planner.loops import run_loop
+    from proactive.planner.multi import MultiSteps
+
+    g = factory_floor(side)
+    out = {"side": side, "states": side ** 4 + 1}
+    for arm in ("passive", "voi"):
+        sc = dataclasses.replace(g.scenario, loop=dataclasses.replace(
+            g.scenario.loop, batches=batches, active=arm == "voi"))
+        t0 = time.perf_counter()
+        steps = MultiSteps(sc)
+        setup = time.perf_counter() - t0
+        res = run_loop(steps, batches)
+        voi = sum(b.get("voi_seconds") or 0.0 for b in res.batches)
+        out[arm] = {"setup": setup, **{k: v / batches for k, v in res.timings.items()
+                                       if k in ("planning", "inference", "evaluation",
+                                                "rollout")},
+                    "voi": voi / batches, "batch": (res.timings["total"] - setup) / batches,
+                    "regret": sum(b["regret"] for b in res.batches),
+                    "explored": sum(bool(b["explored"]) for b in res.batches)}
+    out["peak_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 20
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[16, 24, 32])
+    ap.add_argument("--batches", type=int, default=30)
+    ap.add_argument("--one", type=int, default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.one is not None:
+        print(json.dumps(one(args.one, args.batches)))
+        return 0
+    print("| floor | joint states | arm | s per batch | planning | of it voi | inference | "
+          "evaluation | x passive | explored | cumulative regret | peak GiB |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for side in args.sizes:
+        p = subprocess.run([sys.executable, __file__, "--one", str(side), "--batches",
+                            str(args.batches)], capture_output=True, text=True)
+        if p.returncode != 0:
+            print(f"| {side}x{side} | failed: {p.stderr.strip().splitlines()[-1]} |")
+            continue
+        r = json.loads(p.stdout)
+        for arm in ("passive", "voi"):
+            a = r[arm]
+            print(f"| {side}x{side} | {r['states']:,} | {arm} | {a['batch']:.2f} | "
+                  f"{a['planning']:.2f} | {a['voi']:.2f} | {a['inference']:.2f} | "
+                  f"{a['evaluation']:.2f} | {a['batch'] / r['passive']['batch']:.2f}x | "
+                  f"{a['explored']} | {a['regret']:.3f} | {r['peak_gib']:.2f} |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
