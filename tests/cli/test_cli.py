@@ -16,7 +16,7 @@ SMALL = ["--set", "loop.trajectories=300", "--quiet"]
 
 def numbers(summary: dict) -> dict:
     return {k: v for k, v in summary.items() if k not in ("timings", "versions", "batches")} | {
-        "batches": [{k: v for k, v in b.items() if k != "inference_seconds"}
+        "batches": [{k: v for k, v in b.items() if k not in ("inference_seconds", "voi_seconds")}
                     for b in summary["batches"]]}
 
 

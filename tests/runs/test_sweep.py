@@ -96,7 +96,7 @@ def numbers(doc: dict) -> dict:
     """sweep.json without timings, run bookkeeping and versions."""
     def summ(s):
         return {k: v for k, v in s.items() if k != "timings"} | {
-            "batches": [{k: v for k, v in b.items() if k != "inference_seconds"}
+            "batches": [{k: v for k, v in b.items() if k not in ("inference_seconds", "voi_seconds")}
                         for b in s["batches"]]}
     return {"entries": [e | {"summary": summ(e["summary"])} for e in doc["entries"]],
             "aggregates": doc["aggregates"], "batches_to_reach": doc["batches_to_reach"],

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The generated floors' numbers (docs/results/active.md): the test split with the defaults,
+# the default before the scale-mixture prior on the same floors (another checkout, OLD),
+# and the inference temperature x mobile_sigma grid on the test split's first 120 floors.
+# Usage: experiments/generated_all.sh [OLD]   (OLD: a checkout of the earlier default with
+# its own .venv; skipped when not given)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=.venv/bin/python
+TEST=100000:100240
+$PY experiments/generated.py --seeds $TEST --out runs/generated/test.json
+if [ -n "${1:-}" ]; then
+  $PY experiments/old_default.py --seeds $TEST --folder runs/generated/floors-old
+  (cd "$1" && .venv/bin/python "$OLDPWD/experiments/old_default.py" \
+     --run "$OLDPWD/runs/generated/floors-old" --out "$OLDPWD/runs/generated/old.json")
+fi
+for t in 0.1 0.5; do for s in 1.0 2.0; do
+  $PY experiments/generated.py --seeds 100000:100120 --out runs/generated/grid.json \
+    --set inference.temperature=$t --set inference.mobile_sigma=$s
+done; done
