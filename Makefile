@@ -1,12 +1,14 @@
 # make demo: set up .venv and run the main job headless.  make test: every test.
+# make docs: the documentation site, opened from disk at docs/_build/html/index.html.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 TEST_STAMP := $(VENV)/.installed-test
+DOCS_STAMP := $(VENV)/.installed-docs
 DEMO_OUT ?= runs/demo
 
-.PHONY: demo test test-all bench clean
+.PHONY: demo test test-all bench docs clean
 
 # the demo needs only the package; the tests add their extra (pytest, hypothesis, ray, ...)
 $(STAMP): pyproject.toml
@@ -17,6 +19,10 @@ $(STAMP): pyproject.toml
 $(TEST_STAMP): $(STAMP)
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(TEST_STAMP)
+
+$(DOCS_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
 
 # the main job: corridor-bay, where passive observation is trapped: robot1's default design
 # (value of information) against the passive arm on the same seeds (discrete, 4 trials),
@@ -45,5 +51,14 @@ bench: $(TEST_STAMP)
 	} > bench/results.md
 	@echo "bench results: bench/results.md"
 
+# the site from scratch: the reference pages are generated from the code (docstrings, the
+# CLI's parser, the scenario sections), the tutorials run and the gallery shows their output;
+# any warning -- a broken link or reference, a failing tutorial -- fails the build
+docs: $(DOCS_STAMP)
+	rm -rf docs/_build docs/_generated docs/tutorials docs/sg_execution_times.rst
+	MUJOCO_GL=egl $(BIN)/python -m sphinx -W --keep-going -n -q -b html docs docs/_build/html
+	@echo "docs: open docs/_build/html/index.html"
+
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs .pytest_cache docs/_build docs/_generated docs/tutorials \
+	  docs/sg_execution_times.rst

@@ -18,7 +18,7 @@ from proactive.threads import one_blas_thread as _one_blas_thread
 
 _one_blas_thread()  # before numpy loads, where it can (every subpackage import runs this first)
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 _API = {
     "load_scenario": "proactive.api", "scenario_from_dict": "proactive.config",

@@ -192,7 +192,7 @@ class Run:
 
     @property
     def plots(self) -> Path:
-        """The folder of the run's plots (*.png)."""
+        """The folder of the run's plots (``*.png``)."""
         return self.path / "plots"
 
     @property

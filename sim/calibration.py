@@ -201,7 +201,8 @@ WHEELED_ONLY = ("robot", "payload", "wheel_friction_spread", "variants")
 """[physics] keys that only the wheeled robot reads (left out of the gantry's cache key,
 so that its calibrations, and the numbers that come from them, stay as they were)."""
 LATER = ("cone", "integrator")
-"""Keys added later still: left out of the key at their default, for the same reason."""
+"""Keys left out of the key at their default, for the same reason: the calibrations made
+before they existed keep their keys."""
 
 
 def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
@@ -222,7 +223,7 @@ def cache_key(floor: Floor, params: PhysicsParams, samples: int) -> str:
                and not (k in LATER and v == getattr(type(params)(), k))}
     if wheeled:  # the floor's friction decides; the gantry never touches the floor
         floor_doc.append([float(mu) for mu in floor.cell_friction])
-        floor_doc.append("flush tiles")  # since 2026-12-16: no ledge at a patch's edge
+        floor_doc.append("flush tiles")  # the wheels roll on flush tiles: no ledge at a patch
     if any(floor.slope):
         floor_doc.append(["slope", *map(float, floor.slope)])
     doc = {"floor": floor_doc, "physics": physics, "samples": samples, "robot": robot,
