@@ -1,4 +1,5 @@
-"""Print the tables of EXPERIMENTS.md from the sweep folders experiments/run_all.sh wrote.
+"""Print the results pages' sweep tables (docs/results/) from the sweep folders that
+experiments/run_all.sh wrote.
 
     python experiments/summarize.py [--root runs/experiments] [--copy-plots experiments/plots]
 """

@@ -1,5 +1,5 @@
-"""The wheeled robot on a floor with an oil patch (issue 13): what the floor does to a move,
-whether that is physics or the solver, and what it costs inference to ignore it.
+"""The wheeled robot on a floor with an oil patch (docs/results/physics.md): what the floor
+does to a move, whether that is physics or the solver, and what it costs inference to ignore it.
 
 (a) Outcome rates on a 5x5 floor with oil (friction 0.05) on the centre cell, calibrated
     with --samples moves per (cell class, action): dry moves against moves off the oil,

@@ -1,4 +1,5 @@
-"""Robot2's built-in hidden policies (DESIGN.md §4): the ground truth robot1 must infer."""
+"""Robot2's built-in hidden policies (docs/architecture.md §4): the ground truth robot1 must
+infer."""
 
 from __future__ import annotations
 

@@ -159,7 +159,8 @@ def _npz(path: Path) -> dict[str, np.ndarray]:
 
 @dataclass
 class Run:
-    """A run folder (DESIGN.md §6), as :func:`run` returns it or :func:`open_run` reads it.
+    """A run folder (docs/architecture.md §6), as :func:`run` returns it or :func:`open_run`
+    reads it.
 
     path: the folder.  summary: summary.json (final L1 and error fraction, goal-reach,
     collision and regret figures, ``batches`` with one dict per batch, ``timings``,

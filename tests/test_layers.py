@@ -1,6 +1,6 @@
 """The layers hold: every import of one proactive layer from another points down the
-stack atomic <- config <- sim <- inference <- planner <- runs <- viz <- api / cli (DESIGN.md §2).
-Read from the source with ast, imports inside functions included."""
+stack atomic <- config <- sim <- inference <- planner <- runs <- viz <- api / cli
+(docs/architecture.md §2).  Read from the source with ast, imports inside functions included."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Scenario files: TOML text -> validated, frozen dataclasses (DESIGN.md §6).
+"""Scenario files: TOML text -> validated, frozen dataclasses (docs/architecture.md §6).
 
 This module is the only place that validates a scenario; code downstream trusts a
 :class:`Scenario`.  Each section is a frozen pydantic (v2) dataclass: a field's type and

@@ -180,9 +180,10 @@ class Robot2(_Section):
     SECTION = "robot2"
 
     policy: choice(*POLICIES) = "goal"
-    """Hidden policy: goal | repulsive | attracted | reactive | stuck | theta (DESIGN.md §4;
-    reactive: repulsive's goal-fitted fixed weights with ``mobile_theta`` taken as given,
-    each sign its own, so robot2 may step aside, flee or approach when robot1 comes close)."""
+    """Hidden policy: goal | repulsive | attracted | reactive | stuck | theta
+    (docs/architecture.md §4; reactive: repulsive's goal-fitted fixed weights with
+    ``mobile_theta`` taken as given, each sign its own, so robot2 may step aside, flee or
+    approach when robot1 comes close)."""
     goal: maybe(Cell) = None
     """robot2's goal cell; None (absent) is cols - 1, the north-east corner."""
     temperature: NONNEG = 0.0

@@ -1,4 +1,4 @@
-"""Run folders (DESIGN.md §6), written atomically: a temporary sibling folder is
+"""Run folders (docs/architecture.md §6), written atomically: a temporary sibling folder is
 filled and renamed into place only when complete, so a failed run leaves nothing.
 """
 

@@ -15,7 +15,7 @@ from proactive.runs.trajectories import save_trajectories
 
 
 def summary_of(sc: Scenario, out: RunOutput) -> dict:
-    """summary.json's content (DESIGN.md §6)."""
+    """summary.json's content (docs/architecture.md §6)."""
     last = out.batches[-1]
     multi = last["goal_reached"] is not None
     n_traj = last["trajectories"]
@@ -45,7 +45,7 @@ def summary_of(sc: Scenario, out: RunOutput) -> dict:
 
 
 def write_run(folder: Path, sc: Scenario, out: RunOutput) -> dict:
-    """Write the run folder of DESIGN.md §6 into ``folder`` (all but the plots, which
+    """Write the run folder of docs/architecture.md §6 into ``folder`` (all but the plots, which
     proactive.viz.run_plots adds); returns the summary."""
     w = out.world
     (folder / "scenario.toml").write_text(scenario_to_toml(sc))

@@ -1,4 +1,4 @@
-"""Sweeps over trials (DESIGN.md §6 ``sweep``; thesis Figs 4.2-4.7, A.5, A.6, 3.3).
+"""Sweeps over trials (docs/architecture.md §6 ``sweep``; thesis Figs 4.2-4.7, A.5, A.6, 3.3).
 
 A sweep runs one scenario ``trials`` times in each of its arms (default ``active`` and
 ``passive``), every arm of a trial on the same trial seed.  An arm names what it sets on

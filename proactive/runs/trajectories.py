@@ -1,4 +1,4 @@
-"""Trajectory files (DESIGN.md §6): ``.npz``, never pickled.
+"""Trajectory files (docs/architecture.md §6): ``.npz``, never pickled.
 
 ``states`` int (D, T+1) of robot2's cells for a single robot, or (D, T+1, 2) with
 columns (robot1, robot2); optional ``actions1`` int (D, T).

@@ -1,4 +1,4 @@
-"""The plots of one run folder (DESIGN.md §6 ``plots/``): policies, visits, errors, fit
+"""The plots of one run folder (docs/architecture.md §6 ``plots/``): policies, visits, errors, fit
 history, uncertainty, and per-batch curves (L1; two robots: goals, value and regret)."""
 
 from __future__ import annotations

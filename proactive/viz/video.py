@@ -1,4 +1,4 @@
-"""MP4 videos of a physics run folder, rendered offscreen by MuJoCo (DESIGN.md §8).
+"""MP4 videos of a physics run folder, rendered offscreen by MuJoCo (docs/architecture.md §8).
 
 The recorded poses (trajectories.npz ``poses``, at ``frame_rate`` Hz) are replayed on the
 run's floor model: per frame each robot's x, y and yaw joints are set from its pose and

@@ -1,5 +1,5 @@
-"""Replays (DESIGN.md §8): the self-contained MeshCat page of a physics run, what headless
-Chromium shows of it at two times, the live server on 127.0.0.1, and bad input."""
+"""Replays (docs/architecture.md §8): the self-contained MeshCat page of a physics run, what
+headless Chromium shows of it at two times, the live server on 127.0.0.1, and bad input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Videos (DESIGN.md §8): MuJoCo's offscreen renderer replays a physics run's poses into
+"""Videos (docs/architecture.md §8): MuJoCo's offscreen renderer replays a physics run's poses into
 an MP4 that reads back with one frame per recorded pose; no GL and bad input exit 2."""
 
 from __future__ import annotations

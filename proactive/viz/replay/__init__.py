@@ -1,4 +1,4 @@
-"""Replays of a physics run folder in MeshCat (DESIGN.md §8).
+"""Replays of a physics run folder in MeshCat (docs/architecture.md §8).
 
 ``write_replay_html`` writes ONE self-contained HTML file: MeshCat's viewer script and
 every scene command are inlined, so it opens from disk with no server and no network.
