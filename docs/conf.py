@@ -39,7 +39,7 @@ extensions = [
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "gallery", "tutorials/*.ipynb", "tutorials/*.py",
+exclude_patterns = ["_build", "_generated", "gallery", "tutorials/*.ipynb", "tutorials/*.py",
                     "tutorials/*.zip", "tutorials/*.codeobj.json", "tutorials/*.md5"]
 myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
@@ -61,7 +61,7 @@ nitpick_ignore_regex = [
 ]
 autodoc_member_order = "bysource"
 autodoc_typehints = "signature"
-autodoc_class_signature = "separated"
+autodoc_class_signature = "mixed"
 autodoc_preserve_defaults = True
 add_module_names = False
 
@@ -70,6 +70,33 @@ html_title = f"proactive {release}"
 html_static_path: list[str] = []
 html_show_sourcelink = False
 html_copy_source = False
+
+SECTIONS = {"Scenario": "key-top-level", "Floor": "key-floor", "Patch": "key-floor",
+            "Robot2": "key-robot2", "Robot1": "key-robot1", "Inference": "key-inference",
+            "Loop": "key-loop", "Physics": "key-physics"}
+"""The scenario's sections, and the label of their table on the scenario-keys page."""
+
+
+def _section_signature(app, what, name, obj, options, signature, return_annotation):
+    """A section's fields are keyword arguments of its table's keys, not ``*args``."""
+    if what == "class" and name.rpartition(".")[2] in SECTIONS:
+        return "(**keys)", None
+    return None
+
+
+def _section_fields(app, what, name, obj, options, lines):
+    """Point each section at the table of its keys."""
+    short = name.rpartition(".")[2]
+    if what == "class" and short in SECTIONS:
+        table = "[[floor.patches]]" if short == "Patch" else "the table"
+        lines += ["", f"Its fields are the keys of {table} in :ref:`{SECTIONS[short]}`, "
+                  "each with its type, bound, default and meaning."]
+
+
+def setup(app):
+    app.connect("autodoc-process-signature", _section_signature)
+    app.connect("autodoc-process-docstring", _section_fields)
+
 
 sphinx_gallery_conf = {
     "examples_dirs": "gallery",

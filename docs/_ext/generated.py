@@ -101,7 +101,8 @@ def keys_page() -> str:
     out = []
     for line in keys_markdown().splitlines():
         if line and not line.startswith("|"):
-            out.append(f"## {line}")
+            name = "top-level" if line == "top level" else line.split("]")[0].strip("[")
+            out += [f"(key-{name})=", f"## {line}"]
         else:
             out.append(line)
     return "\n".join(out) + "\n"
