@@ -164,6 +164,7 @@ def belief_figure(path: Path, runs: dict) -> None:
         ax.set_xlabel("after batch")
         ax.set_xticks(batch)
     axes[0].set_ylabel("posterior weight")
+    axes[0].set_ylim(0, 1)
     axes[1].legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)

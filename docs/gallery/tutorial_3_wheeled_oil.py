@@ -42,12 +42,14 @@ proactive_cli(["calibrate", "oil-spill", "--out", str(work / "calibration"), "--
                "--set", f'physics.cache="{work / "cache"}"'])
 T = np.load(work / "calibration" / "calibration.npz")["T"]
 table = (work / "calibration" / "calibration.txt").read_text().splitlines()
-print("\n".join(table[:2] + [row for row in table if row.startswith("interior, mu 0.05")]))
+middle = "interior, mu 0.05, N mu 1, S mu 1"  # cell 10: oil, with oil East and West
+print("\n".join(table[:2] + [row for row in table if row.split("   ")[0].strip() == middle]))
 
 # %%
-# Above, the oil's interior class (friction 0.05, its neighbours' friction after it): about
-# a third of its moves end where they started, the wheels spinning on the oil.  From cell
-# 10, in the middle of the spill, against the dry cell 1:
+# Above, the class of the spill's middle cell (friction 0.05, dry to the North and South,
+# oil to the East and West): a fifth to a half of its moves end where they started, the
+# wheels spinning on the oil, against the nominal model's 0 (its rate in brackets; a star
+# marks a nominal rate outside the interval).  As T, from cell 10 against the dry cell 1:
 
 sc = proactive.load_scenario("oil-spill", overrides=small)
 east = 3  # actions: Stay, North, South, East, West
