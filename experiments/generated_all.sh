@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The generated floors' numbers (docs/results/active.md): the test split with the defaults,
-# the default before the scale-mixture prior on the same floors (another checkout, OLD),
+# version 0.2.0 (a Gaussian prior of the reaction) on the same floors (another checkout, OLD),
 # and the inference temperature x mobile_sigma grid on the test split's first 120 floors.
-# Usage: experiments/generated_all.sh [OLD]   (OLD: a checkout of the earlier default with
-# its own .venv; skipped when not given)
+# Usage: experiments/generated_all.sh [OLD]   (OLD: a checkout of version 0.2.0, git tag
+# v0.2.0, with its own .venv; skipped when not given)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python

@@ -1,5 +1,6 @@
-"""The generated floors run by another checkout of the project (the default design before
-the scale-mixture prior), for the regret-against-strength plot of experiments/strength.py.
+"""The generated floors run by another checkout of the project, version 0.2.0 (git tag
+v0.2.0: a Gaussian prior of robot2's reaction), for the regret-against-strength plot of
+experiments/strength.py.
 
     python experiments/old_default.py --seeds 100000:100240 --folder runs/floors-old
         (writes the floors as that checkout can read them: robot2's reaction as policy

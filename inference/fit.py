@@ -87,8 +87,7 @@ def evidence_width(data: Transitions, settings, res: FitResult, mu0: np.ndarray,
     the data says next to nothing about them, and the evidence then prefers ever smaller
     widths (Occam's razor on a group the data cannot see), which would make a reaction of
     robot2 implausible before robot1 ever looked.  ``group`` (indices into theta) picks
-    another group instead, its width kept at least ``floor``
-    (experiments/exploit_gap.py does so for the mobile kernel's weights)."""
+    another group instead, its width kept at least ``floor``."""
     width = np.array(width, dtype=float)
     idx = _fixed(settings, len(mu0)) if group is None else np.asarray(group)
     for _ in range(iterations):

@@ -305,7 +305,7 @@ class Inference(_Section):
     prior_start: Boolean = True
     """laplace + exact: also start Newton from the prior mean (theta = mu0), besides the
     outcome fit and the last posterior, and keep the best posterior of all starts (false:
-    faster, but on ch2 and ch4-multi it ends in worse modes; see EXPERIMENTS.md)."""
+    faster, but on ch2 and ch4-multi it ends in worse modes; docs/results)."""
 
 
 @checked_dataclass
@@ -329,21 +329,22 @@ class Loop(_Section):
     """How the active multi-robot arm explores: bonus (plan with a reward bonus, of kind
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a few trajectories probe robot2 only while what they could
-    reveal may change robot1's plan and is worth more than it costs; planner/exploration.py)."""
+    reveal may change robot1's plan and is worth more than it costs; planner/voi.py)."""
     hypotheses: COUNT = 8
-    """voi: posterior draws K that the value of information is computed over, >= 1."""
+    """voi: weighted hypotheses of robot2 drawn from robot1's belief, stratified by the
+    scale mixture's components, that the value of information is computed over, >= 1."""
     probes: integer_or("auto", ge=0) = "auto"
-    """voi: trajectories of a batch that follow the probe plan when the batch explores
-    (the rest follow the exploit plan), >= 0; 0: the whole batch probes; "auto": the value
-    of information chooses, batch by batch, among 1, 2, 4, ... and the whole batch (up to
-    loop.exploit_share's cap)."""
+    """voi: trajectories of a batch that probe when the batch explores (the rest follow
+    the exploit plan), >= 0; 0: the whole batch; "auto": the value of information chooses,
+    batch by batch, among 1, 2, 4, ... and the whole batch (up to loop.exploit_share's
+    cap)."""
     probe: choice("plan", "look", "glance") = "glance"
-    """voi: how a probe trajectory probes: plan (it follows the probe plan, optimal for
-    one hypothesis, for its whole length) | look (it follows the probe plan until it has
-    taken a step next to robot2, then the exploit plan: a failed look costs the way
-    there and back, not the trajectory) | glance (a look whose step next to robot2 is
-    already the exploit plan's: robot2's reaction shows all the same, and robot1 never
-    bets on it by stepping towards robot2)."""
+    """voi: how a probe trajectory follows its candidate (a hypothesis's optimal plan, or
+    a plan that only goes to stand next to robot2): plan (for its whole length) | look
+    (until it has taken a step next to robot2, then the exploit plan: a failed look
+    costs the way there and back, not the trajectory) | glance (a look whose step next to
+    robot2 is already the exploit plan's: robot2's reaction shows all the same, and
+    robot1 never bets on it by stepping towards robot2)."""
     exploit_share: number(ge=0, le=1) = 0.6
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
