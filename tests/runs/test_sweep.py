@@ -92,11 +92,15 @@ def scenario_file(tmp_path: Path, text: str = TWO) -> Path:
     return p
 
 
+TIMINGS = ("inference_seconds", "voi_seconds")
+"""A batch record's timings, which differ from run to run."""
+
+
 def numbers(doc: dict) -> dict:
     """sweep.json without timings, run bookkeeping and versions."""
     def summ(s):
         return {k: v for k, v in s.items() if k != "timings"} | {
-            "batches": [{k: v for k, v in b.items() if k not in ("inference_seconds", "voi_seconds")}
+            "batches": [{k: v for k, v in b.items() if k not in TIMINGS}
                         for b in s["batches"]]}
     return {"entries": [e | {"summary": summ(e["summary"])} for e in doc["entries"]],
             "aggregates": doc["aggregates"], "batches_to_reach": doc["batches_to_reach"],
