@@ -117,3 +117,16 @@ def main(argv=None) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def markdown_row(label: str, res: dict) -> str:
+    """One row of the results page's table from summarize's numbers."""
+    def band(key: str, scale: float = 1.0, digits: int = 2) -> str:
+        if key not in res:
+            return "--"
+        v, (lo, hi) = res[key]
+        return f"{scale * v:.{digits}f} [{scale * lo:.{digits}f}, {scale * hi:.{digits}f}]"
+    return (f"| {label} | {res['floors']} | {res['trapped']} | {band('median')} | "
+            f"{band('share<=0.15', 100, 0)}% | {band('pooled')} | "
+            f"{res.get('escape_median', '--')} | {band('excess_mean%')} | "
+            f"{band('excess_worst_decile%')} | {res['goal_drop>0.1']} |")

@@ -488,11 +488,14 @@ def test_kernel_widths_one_per_kernel_round_trip(tmp_path):
     assert again.inference == s.inference
 
 
-def test_the_readme_lists_every_key_with_its_default_and_doc():
-    from proactive.config import keys_markdown
+def test_the_readme_is_short_and_points_at_the_generated_key_reference():
     from tests.helpers import ROOT
 
-    assert keys_markdown() in (ROOT / "README.md").read_text()
+    readme = (ROOT / "README.md").read_text()
+    assert len(readme.splitlines()) <= 150
+    assert "docs/reference/keys.md" in readme and "make demo" in readme and "make test" in readme
+    page = (ROOT / "docs" / "reference" / "keys.md").read_text()
+    assert "_generated/keys.md" in page  # written at build time from the sections' docs
 
 
 @pytest.mark.parametrize("patches, words", [
