@@ -11,8 +11,8 @@ from tests.helpers import ROOT
 LAYERS = ["atomic", "config", "sim", "inference", "planner", "runs", "viz", "api", "cli"]
 """Bottom to top; a module may import its own layer and the layers below it."""
 
-FOLDERS = {"config": "proactive/config", "sim": "sim", "inference": "inference",
-           "planner": "planner", "runs": "proactive/runs", "viz": "proactive/viz"}
+FOLDERS = {"config": "app/config", "sim": "sim", "inference": "inference",
+           "planner": "planner", "runs": "app/runs", "viz": "app/viz"}
 
 
 def _layer_of_module(name: str) -> str | None:
@@ -27,7 +27,7 @@ def _files():
         for path in sorted((ROOT / folder).rglob("*.py")):
             yield layer, path
     for layer in ("atomic", "api", "cli"):
-        yield layer, ROOT / "proactive" / f"{layer}.py"
+        yield layer, ROOT / "app" / f"{layer}.py"
 
 
 def test_imports_point_down_the_layers():
