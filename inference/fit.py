@@ -1,10 +1,15 @@
-"""One entry point for fitting robot2's policy: picks the estimator from the settings."""
+"""One entry point for fitting robot2's policy: picks the estimator from the settings.
+
+The settings are anything with the attributes of :class:`FitSettings` (the scenario's
+[inference] section has them all, and more).
+"""
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
-from proactive.config import Inference
 from proactive.inference.belief import (
     Belief,
     Component,
@@ -19,26 +24,51 @@ from proactive.inference.pgpe import auto_step, fit_pgpe
 from proactive.inference.result import FitResult
 
 
-def prior_widths(settings: Inference, W: int) -> np.ndarray:
+class FitSettings(Protocol):
+    """What the fits read: the [inference] keys of the same names (docs/reference/keys.md)."""
+
+    estimator: str
+    likelihood: str
+    temperature: float
+    mu0: float
+    nu0: float
+    prior_start: bool
+    prior_width: str
+    mobile_kernel: bool | None
+    mobile_sigma: float | tuple[float, ...]
+    reaction_prior: str
+    reaction_widths: tuple[float, ...]
+    samples: int
+    step: float | str
+    step_scale: float
+    momentum: float
+    nu_min: float
+    history: int
+    tolerance: float
+    min_iterations: int
+    max_iterations: int
+
+
+def prior_widths(settings: FitSettings, W: int) -> np.ndarray:
     """The Gaussian prior's widths (W,): ``nu0`` for every weight (the scale mixture of the
     mobile kernels' weights replaces theirs where inference.reaction_prior is "mixture")."""
     return np.full(W, float(settings.nu0))
 
 
-def prior_means(settings: Inference, W: int) -> np.ndarray:
+def prior_means(settings: FitSettings, W: int) -> np.ndarray:
     """The prior's means (W,): ``mu0`` for every weight."""
     return np.full(W, float(settings.mu0))
 
 
-def _fixed(settings: Inference, W: int) -> np.ndarray:
+def _fixed(settings: FitSettings, W: int) -> np.ndarray:
     """Indices of the fixed kernels' weights (all but the mobile kernel's last five)."""
     return np.arange(W - 5 * mobile_count(settings))
 
 
-def fit(data: Transitions, settings: Inference, rng: np.random.Generator, *,
+def fit(data: Transitions, settings: FitSettings, rng: np.random.Generator, *,
         mu: np.ndarray | None = None, nu: np.ndarray | None = None,
         progress=None, nu0: np.ndarray | None = None) -> FitResult:
-    """Fit (mu, nu) to ``data`` with ``settings`` (a proactive.config.Inference).
+    """Fit (mu, nu) to ``data`` with ``settings`` (a :class:`FitSettings`).
 
     ``mu``/``nu`` warm-start the fit (the last batch's posterior); by default the
     prior N(mu0, nu0^2), its means :func:`prior_means` (W,).  For laplace the prior stays
@@ -105,7 +135,7 @@ def evidence_width(data: Transitions, settings, res: FitResult, mu0: np.ndarray,
     return res
 
 
-def mobile_count(settings: Inference) -> int:
+def mobile_count(settings: FitSettings) -> int:
     """M, the number of mobile kernels (one per width of inference.mobile_sigma; 0
     without inference.mobile_kernel)."""
     if not settings.mobile_kernel:
@@ -113,12 +143,12 @@ def mobile_count(settings: Inference) -> int:
     return len(settings.mobile_sigma) if isinstance(settings.mobile_sigma, tuple) else 1
 
 
-def interaction_block(settings: Inference, W: int) -> np.ndarray:
+def interaction_block(settings: FitSettings, W: int) -> np.ndarray:
     """Indices of the mobile kernels' weights in theta (W,): the last 5 M."""
     return np.arange(W - 5 * mobile_count(settings), W)
 
 
-def reaction_prior(settings: Inference) -> ReactionPrior | None:
+def reaction_prior(settings: FitSettings) -> ReactionPrior | None:
     """The scale mixture of robot2's reaction (inference.reaction_widths, in logits: one
     logit is a weight of kappa / reaction_unit(sigma) for a mobile kernel of width sigma);
     None where the prior is one Gaussian (reaction_prior = "gaussian", no mobile kernel,
@@ -130,7 +160,7 @@ def reaction_prior(settings: Inference) -> ReactionPrior | None:
     return ReactionPrior.uniform(settings.reaction_widths, np.repeat(unit, 5))
 
 
-def initial_belief(settings: Inference, W: int) -> Belief:
+def initial_belief(settings: FitSettings, W: int) -> Belief:
     """robot1's belief before any data: the prior."""
     mu0, nu0 = prior_means(settings, W), prior_widths(settings, W)
     block = interaction_block(settings, W)
@@ -143,7 +173,7 @@ def initial_belief(settings: Inference, W: int) -> Belief:
     return prior_belief(prior, mu0, nu0, block, settings.temperature, settings.likelihood)
 
 
-def update_belief(data: Transitions, settings: Inference, rng: np.random.Generator,
+def update_belief(data: Transitions, settings: FitSettings, rng: np.random.Generator,
                   last: Belief | None, progress=None) -> Belief:
     """robot1's belief given ``data``, warm-started from ``last`` (the previous batch's;
     None before the first fit): the mixture posterior (inference.belief) or, for the

@@ -38,12 +38,12 @@ import mujoco
 import numpy as np
 
 from proactive.atomic import atomic_path
-from proactive.config.sections import ON_WHEELS
 from proactive.sim.abstraction import PhysicsBlowUp, nearest_slot
 from proactive.sim.composition import ROBOT_MODELS
 from proactive.sim.grid import ACTIONS, EAST, LEFT, N_ACTIONS, NORTH, RIGHT, SOUTH, STAY, WEST
 from proactive.sim.motion import Floor
 from proactive.sim.physics import PhysicsParams, physics_params
+from proactive.sim.timing import ON_WHEELS
 from proactive.sim.wheeled import physics_floor
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")

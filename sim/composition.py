@@ -17,11 +17,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from proactive.config import Physics as PhysicsParams
-from proactive.config.sections import ON_WHEELS
-from proactive.config.timing import with_robot_timing
 from proactive.sim.abstraction import PhysicsModelError
 from proactive.sim.motion import Floor
+from proactive.sim.settings import PhysicsParams
+from proactive.sim.timing import ON_WHEELS, with_robot_timing
 
 __all__ = ["DIFFDRIVE_XML", "MODELS", "ROBOT1_RGB", "ROBOT2_RGB", "ROBOT_MODELS", "ROBOT_XML",
            "PhysicsParams", "compose", "home_cells", "load_robot", "physics_params"]
@@ -46,8 +45,8 @@ ROBOT1_RGB = (0.15, 0.45, 0.95)
 
 
 def physics_params(cfg: PhysicsParams | None, cell_size: float) -> PhysicsParams:
-    """The physics settings: a scenario's ``[physics]`` section (proactive.config.Physics,
-    which documents and validates them), or its defaults for None, with the timing it
+    """The physics settings ``cfg`` (a PhysicsParams, or a scenario's ``[physics]``
+    section, which has the same keys), or the defaults for None, with the timing it
     leaves to the robot filled in for cells of ``cell_size`` m (a scenario's section has
     it filled in already, and comes back as it is)."""
     return with_robot_timing(PhysicsParams() if cfg is None else cfg, cell_size)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from proactive.config.timing import DIFF_DRIVE_SHARE, TURN_SHARE
+from proactive.sim.timing import DIFF_DRIVE_SHARE, TURN_SHARE
 from proactive.sim.wheeled import WheeledFloor, min_jerk_at
 
 __all__ = ["DiffDriveFloor"]

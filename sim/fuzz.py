@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from proactive.config import Patch
 from proactive.sim.abstraction import PhysicsBlowUp, move_slots
 from proactive.sim.calibration import categorise
 from proactive.sim.grid import EAST, LEFT, N_ACTIONS, NORTH, RIGHT, SOUTH, STAY, WEST, Grid
 from proactive.sim.motion import Floor
+from proactive.sim.settings import Patch
 
 __all__ = ["MODES", "UNIFORM_SHARE", "FuzzReport", "fuzz", "fuzz_floors", "mode_policies"]
 

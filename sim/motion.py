@@ -40,7 +40,8 @@ class Floor:
     friction: float = 1.0
     """Wheel-floor friction of every cell outside the patches (the wheeled robot)."""
     patches: tuple = ()
-    """proactive.config.Patch: cells with their own friction (oil, wet)."""
+    """sim.settings.Patch (or a scenario's [[floor.patches]] tables): cells with their own
+    friction (oil, wet)."""
     slope: tuple[float, float] = (0.0, 0.0)
     """Grade (rise over run) towards East and North (physics: gravity's pull downhill)."""
 
@@ -187,7 +188,8 @@ def _first_slots(nb: np.ndarray) -> np.ndarray:
 
 
 def make_floor(cfg) -> Floor:
-    """The discrete floor of a scenario's [floor] section (proactive.config.Floor)."""
+    """The discrete floor of ``cfg``, anything with the [floor] keys (a scenario's [floor]
+    section): rows, cols, cell_size, obstacles, shelves, slip, friction, patches, slope."""
     return Floor(Grid(cfg.rows, cfg.cols, cfg.cell_size), tuple(cfg.obstacles),
                  tuple(cfg.shelves), cfg.slip, friction=cfg.friction, patches=tuple(cfg.patches),
                  slope=tuple(cfg.slope))

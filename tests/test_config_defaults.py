@@ -1,5 +1,5 @@
 """Defaults that come from the floor and the robot: EM's horizon and iterations
-(proactive/config/reach.py) and the physics timing of each robot."""
+(app/config/reach.py) and the physics timing of each robot."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from proactive.config import (
     scenario_to_toml,
 )
 from proactive.config.reach import farthest_start, moves_from
-from proactive.config.timing import least_move_time
+from proactive.sim.timing import least_move_time
 from tests.helpers import SCENARIOS
 
 

@@ -1,5 +1,5 @@
 """The layers hold: every import of one proactive layer from another points down the
-stack atomic <- config <- sim <- inference <- planner <- runs <- viz <- api / cli
+stack atomic <- sim <- inference <- planner <- config <- runs <- viz <- api / cli
 (docs/architecture.md §2).  Read from the source with ast, imports inside functions included."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import ast
 
 from tests.helpers import ROOT
 
-LAYERS = ["atomic", "config", "sim", "inference", "planner", "runs", "viz", "api", "cli"]
+LAYERS = ["atomic", "sim", "inference", "planner", "config", "runs", "viz", "api", "cli"]
 """Bottom to top; a module may import its own layer and the layers below it."""
 
 FOLDERS = {"config": "app/config", "sim": "sim", "inference": "inference",

@@ -23,7 +23,6 @@ from proactive.config.reach import default_em_iterations, default_horizon, farth
 from proactive.config.sections import (
     _SECTION_TYPES,
     N_ACTIONS,
-    ON_WHEELS,
     SECTIONS,
     Floor,
     Inference,
@@ -33,8 +32,9 @@ from proactive.config.sections import (
     Robot1,
     Robot2,
 )
-from proactive.config.timing import (
+from proactive.sim.timing import (
     MAX_ACCELERATION,
+    ON_WHEELS,
     WHEELED_MAX_TIMESTEP,
     least_move_time,
     with_robot_timing,
@@ -92,7 +92,7 @@ class Scenario(_Section):
 
 def _em_defaults(r1: Robot1, floor: Floor) -> Robot1:
     """robot1 with its EM horizon and iterations filled in where absent (from the floor:
-    proactive/config/reach.py); cells are not checked yet, so a start or goal off the
+    app/config/reach.py); cells are not checked yet, so a start or goal off the
     floor gets the least horizon and is refused later."""
     if r1.horizon is None:
         way = None

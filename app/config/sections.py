@@ -36,6 +36,7 @@ from proactive.config.fields import (
     number,
     number_or,
 )
+from proactive.sim.timing import ROBOTS
 
 POLICIES = ("goal", "repulsive", "attracted", "reactive", "stuck", "theta")
 
@@ -53,11 +54,6 @@ ALGORITHMS = ("single", "update", "multi", "batch")
 
 
 BACKENDS = ("discrete", "physics")
-
-
-ROBOTS = ("gantry", "wheeled", "diffdrive")
-ON_WHEELS = ("wheeled", "diffdrive")
-"""The robots whose wheels touch the floor (its friction decides; no drawn slips)."""
 
 
 CONES = ("pyramidal", "elliptic")
@@ -226,12 +222,12 @@ class Robot1(_Section):
     """Discount, in (0, 1) (Table 3.2: 0.9)."""
     em_iterations: maybe(COUNT) = None
     """EM iterations Z, >= 1 (Table 3.2: 100); None (absent) is max(100, 2 * horizon)
-    (proactive/config/reach.py)."""
+    (app/config/reach.py)."""
     horizon: maybe(COUNT) = None
     """EM planning horizon H, >= 1 (Table 3.2: 15), at least robot1's moves from its
     farthest start to its goal plus one (the Stay there; planner "em"); None (absent) is
     those moves + 1 + 2 (waiting on robot2) + ceil(2 * floor.slip * moves) (two moves a
-    slip; proactive/config/reach.py)."""
+    slip; app/config/reach.py)."""
     em_tolerance: NONNEG = 1e-3
     """EM stops early once an iteration raises the reward likelihood by less than this
     fraction of it, >= 0 (0: always Z iterations, as the thesis; its scenarios set 0)."""
@@ -375,7 +371,7 @@ class Physics(_Section):
     at least their least move time (its wheels' peak acceleration at most 2 m/s^2); None
     (absent) is the robot's own: 1.0 for the gantry, the least move time rounded up to a
     half second for the robots on wheels (2.0 wheeled, 3.0 diffdrive on 0.5 m cells;
-    proactive/config/timing.py)."""
+    sim/timing.py)."""
     timestep: maybe(POSITIVE) = None
     """Physics step in seconds, > 0 and at most move_time / 20 (robots on wheels: at most
     0.005); None (absent) is min(0.005, move_time / 20)."""

@@ -83,18 +83,17 @@ def test_home_poses_follow_the_grid_convention():
     np.testing.assert_allclose(pf.poses[0, :, :2], SMALL.grid.to_xy(np.array([0, 15])))
 
 
-def test_physics_takes_the_scenario_section_itself():
-    """One class holds the physics settings (no field-by-field copy): the scenario's
-    [physics] section, validated on construction."""
-    from proactive.config import ScenarioError
+def test_the_simulations_physics_settings_are_the_sections_keys():
+    """sim's PhysicsParams has the [physics] section's keys with its defaults, so that the
+    simulation defaults as a scenario does; a scenario's section is taken as it is."""
     from proactive.sim.physics import physics_params
 
-    assert PhysicsParams is Physics
-    assert physics_params(None, 0.5) == Physics(move_time=1.0, timestep=0.005)
+    assert vars(PhysicsParams()) == vars(Physics())
+    assert [f.name for f in dataclasses.fields(PhysicsParams)] == \
+        [f.name for f in dataclasses.fields(Physics)]
+    assert vars(physics_params(None, 0.5)) == vars(Physics(move_time=1.0, timestep=0.005))
     sc = scenario_from_dict({"floor": {"rows": 2, "cols": 2}, "physics": {"move_time": 2}})
     assert physics_params(sc.physics, 0.5) is sc.physics and sc.physics.move_time == 2.0
-    with pytest.raises(ScenarioError, match="physics.threads"):
-        PhysicsParams(threads=-1)
 
 
 # ----------------------------------------------------------------------------- moves

@@ -1,5 +1,6 @@
-"""Each robot's timing, from the robot: the least time a move of a robot on wheels takes,
-and the physics defaults that follow (``physics.move_time``, ``physics.timestep``).
+"""The physics robots and each one's timing, from the robot: the least time a move of a
+robot on wheels takes, and the physics defaults that follow (``physics.move_time``,
+``physics.timestep``).
 
 A move of a robot on wheels follows minimum-jerk paths whose peak acceleration grows as
 the move gets shorter; its least move time keeps that peak within MAX_ACCELERATION.  Its
@@ -13,9 +14,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import TypeVar
 
-from proactive.config.sections import ON_WHEELS, Physics
-
+ROBOTS = ("gantry", "wheeled", "diffdrive")
+"""The robot models of ``physics.robot``."""
+ON_WHEELS = ("wheeled", "diffdrive")
+"""The robots whose wheels touch the floor (its friction decides; no drawn slips)."""
 MAX_ACCELERATION = 2.0
 """m/s^2: the most a wheeled move's reference path asks of the base."""
 MIN_JERK_PEAK = 10 / math.sqrt(3)
@@ -67,9 +71,13 @@ def default_timestep(move_time: float) -> float:
     return min(DEFAULT_TIMESTEP, move_time / STEPS_PER_MOVE)
 
 
-def with_robot_timing(physics: Physics, cell_size: float) -> Physics:
-    """``physics`` with the timing it leaves to the robot (None) filled in, on cells of
-    ``cell_size`` m; the same object when it sets every key."""
+P = TypeVar("P")
+
+
+def with_robot_timing(physics: P, cell_size: float) -> P:
+    """``physics`` (a dataclass with the [physics] keys, sim.composition.PhysicsParams or
+    the scenario's section) with the timing it leaves to the robot (None) filled in, on
+    cells of ``cell_size`` m; the same object when it sets every key."""
     if physics.move_time is None:
         physics = replace(physics, move_time=default_move_time(physics.robot, cell_size))
     if physics.timestep is None:
