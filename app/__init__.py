@@ -30,6 +30,7 @@ _API = {
     "Physics": "proactive.config", "Patch": "proactive.config",
     "builtin_scenarios": "proactive.api", "scenario_schema": "proactive.config",
     "generate_floor": "proactive.generate", "generate_floors": "proactive.generate",
+    "parallel_env": "proactive.runs.assemble",
 }
 __all__ = sorted(_API)
 

@@ -99,7 +99,7 @@ _BLAME = {
     "calibrated model": ("floor", "fewer cells"),
     "sweep records": ("trials", "fewer trials, arms or batches"),
 }
-"""Each part of the estimate (planner.footprint): the key a refusal names, what to change."""
+"""Each part of the estimate (runs.footprint): the key a refusal names, what to change."""
 
 
 def _sizes(sc: Scenario, part: str, trials: int, arms: int) -> str:
@@ -122,10 +122,10 @@ def _sizes(sc: Scenario, part: str, trials: int, arms: int) -> str:
 
 def check_size(sc: Scenario, task: str = "run", *, trials: int = 0, arms: int = 1,
                workers: int = 1) -> None:
-    """Refuse a scenario whose estimated memory (planner.footprint) for ``task`` (run,
+    """Refuse a scenario whose estimated memory (runs.footprint) for ``task`` (run,
     plan, infer, calibrate; ``trials`` > 0: a sweep) exceeds the limit, in one line with
     the estimate, the limit and what to change, before anything is built."""
-    from proactive.planner.footprint import footprint, memory_limit
+    from proactive.runs.footprint import footprint, memory_limit
 
     parts = footprint(sc, task, trials=trials, arms=arms, workers=workers)
     need, limit = sum(parts.values()), memory_limit()
@@ -291,7 +291,7 @@ def run(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None = 
     ``force``.  video: physics runs also write video.mp4 (needs offscreen rendering,
     checked before the run starts).  progress: a tqdm bar on stderr.
     """
-    from proactive.planner.algorithms import run_scenario
+    from proactive.runs.assemble import run_scenario
 
     sc = _as_scenario(scenario)
     if video:
@@ -312,9 +312,9 @@ def infer(scenario: Scenario | str | os.PathLike, data: str | os.PathLike | np.n
 
     data: a trajectory file (``.npz`` with ``states`` (D, T+1)) or the states array itself.
     """
-    from proactive.planner.loops import infer_batch
-    from proactive.planner.world import make_floor
+    from proactive.runs.assemble import infer_scenario
     from proactive.runs.trajectories import check_states, load_trajectories
+    from proactive.sim.motion import make_floor
 
     sc = _as_scenario(scenario, "infer")
     if sc.robot1 is not None:
@@ -330,7 +330,7 @@ def infer(scenario: Scenario | str | os.PathLike, data: str | os.PathLike | np.n
 
     def compute(bar):
         try:
-            return infer_batch(sc, states, bar)
+            return infer_scenario(sc, states, bar)
         except ValueError as err:  # data that no action can produce
             raise ScenarioError(where, "states", str(err)) from None
 
@@ -358,7 +358,7 @@ def plan(scenario: Scenario | str | os.PathLike, out: str | os.PathLike | None =
     """Robot1's plan against robot2's true policy; with ``out``, also plan.npz, summary.json
     and plan.png (the plan with robot2 at its start, friction patches hatched)."""
     from proactive.planner.multi import plan as plan_against
-    from proactive.planner.world import multi_world
+    from proactive.runs.assemble import multi_world
     from proactive.runs.folder import atomic_folder, write_summary
 
     sc = _as_scenario(scenario, "plan")

@@ -170,9 +170,9 @@ def _calibrate(args, sc: Scenario) -> Path:
     import numpy as np
 
     from proactive import api
-    from proactive.planner.world import make_floor
     from proactive.runs.folder import atomic_folder
     from proactive.sim.calibration import calibrate, calibration_table
+    from proactive.sim.motion import make_floor
 
     api.check_size(sc, "calibrate")
     floor = make_floor(sc.floor)

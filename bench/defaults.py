@@ -1,5 +1,5 @@
 """Defaults audit: floors of 3 x 3 to 32 x 32 cells, open and shelved, written with only
-floor, robot2 and robot1 keys (planner.audit); robot1's default plan against the oracle's,
+floor, robot2 and robot1 keys (runs.audit); robot1's default plan against the oracle's,
 and a default run's timings on the smaller ones.
 
     python bench/defaults.py [--sizes 3 4 6 8 12 16 24 32] [--run-max 8]
@@ -16,7 +16,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from proactive.planner.audit import audit, audit_floor
+from proactive.runs.audit import audit, audit_floor
 
 
 def main(argv=None) -> int:

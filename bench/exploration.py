@@ -17,7 +17,7 @@ import sys
 import time
 
 import proactive
-from proactive.planner.multi import run_multi
+from proactive.runs.assemble import run_scenario
 
 DESIGNS = {"passive": {"active": False}, "bonus-thesis": {"exploration": "bonus",
                                                           "bonus": "thesis"},
@@ -50,7 +50,7 @@ def main(argv=None) -> int:
         best, out = float("inf"), None
         for _ in range(args.repeats):
             t0 = time.perf_counter()
-            out = run_multi(s)
+            out = run_scenario(s, algorithm="multi")
             best = min(best, time.perf_counter() - t0)
         per = 1000 * best / len(out.batches)
         base = per if base is None else base

@@ -32,7 +32,7 @@ def one(side: int, batches: int) -> dict:
 
     from proactive.generate import factory_floor
     from proactive.planner.loops import run_loop
-    from proactive.planner.multi import MultiSteps
+    from proactive.runs.assemble import multi_steps
 
     g = factory_floor(side)
     out = {"side": side, "states": side ** 4 + 1}
@@ -40,7 +40,7 @@ def one(side: int, batches: int) -> dict:
         sc = dataclasses.replace(g.scenario, loop=dataclasses.replace(
             g.scenario.loop, batches=batches, active=arm == "voi"))
         t0 = time.perf_counter()
-        steps = MultiSteps(sc)
+        steps = multi_steps(sc)
         setup = time.perf_counter() - t0
         res = run_loop(steps, batches)
         voi = sum(b.get("voi_seconds") or 0.0 for b in res.batches)

@@ -36,6 +36,7 @@ import numpy as np  # noqa: E402
 from proactive.config import scenario_from_dict  # noqa: E402
 from proactive.planner.loops import run_loop  # noqa: E402
 from proactive.planner.multi import MultiSteps  # noqa: E402
+from proactive.runs.assemble import multi_world  # noqa: E402
 from proactive.runs.report import summary_of  # noqa: E402
 from proactive.sim.fuzz import FuzzReport, fuzz, fuzz_floors  # noqa: E402
 from proactive.sim.grid import N_ACTIONS  # noqa: E402
@@ -56,7 +57,7 @@ class RandomRobot1(MultiSteps):
     def plan(self, b: int):
         pi1 = np.full((self.world.R.shape[0], N_ACTIONS), 1.0 / N_ACTIONS)
         info = {"planner": "random", "iterations": 0, "seconds": 0.0}
-        return [(pi1, self.sc.loop.trajectories)], {"planning": info, "explored": True}
+        return [(pi1, self.loop.trajectories)], {"planning": info, "explored": True}
 
 
 def fuzz_row(robot: str, moves: int, threads: int, seed: int, batch: int) -> str:
@@ -94,7 +95,7 @@ def loop_row(robot: str, args, cache: str) -> str:
         "physics": {"robot": robot, "move_time": MOVE_TIME[robot], "threads": args.threads,
                     "calibration_samples": args.calibration_samples, "cache": cache}})
     t0 = time.perf_counter()
-    steps = RandomRobot1(sc)
+    steps = RandomRobot1(multi_world(sc), sc.robot1, sc.inference, sc.loop, seed=sc.seed)
     calibrated = time.perf_counter() - t0
     out = run_loop(steps, sc.loop.batches, None, {}, t0)
     s = summary_of(sc, out)

@@ -27,7 +27,8 @@ from proactive.inference.likelihood import loglik_batch  # noqa: E402
 from proactive.inference.metrics import l1  # noqa: E402
 from proactive.inference.policy import softmax_policy  # noqa: E402
 from proactive.planner.loops import streams  # noqa: E402
-from proactive.planner.world import single_world, start_weights  # noqa: E402
+from proactive.planner.world import start_weights  # noqa: E402
+from proactive.runs.assemble import single_world  # noqa: E402
 from proactive.sim.rollout import rollout, sample_starts  # noqa: E402
 
 PAIRS = ["pgpe+outcome", "pgpe+exact", "laplace+outcome", "laplace+exact"]

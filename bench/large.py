@@ -75,7 +75,7 @@ def one_size(N: int, slip: float, em_iterations: int, per_action: bool) -> dict:
     """Everything for one floor size, in this process."""
     from proactive.planner.em import em_plan
     from proactive.planner.vi import sparse_value_iteration
-    from proactive.planner.world import multi_world
+    from proactive.runs.assemble import multi_world
 
     sc = large_scenario(N, slip)
     out = {"N": N, "slip": slip, "S": N**4 + 1}
@@ -124,7 +124,7 @@ def a2_fit(pairs=("laplace+exact", "pgpe+outcome")) -> dict:
     import dataclasses
 
     from proactive.config import load_scenario
-    from proactive.planner.algorithms import run_scenario
+    from proactive.runs.assemble import run_scenario
 
     sc = load_scenario(ROOT / "scenarios" / "a2-large.toml")
     out = {}

@@ -17,7 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 from proactive.config import load_scenario  # noqa: E402
-from proactive.planner.algorithms import run_scenario  # noqa: E402
+from proactive.runs.assemble import run_scenario  # noqa: E402
 from proactive.runs.sweep import LocalExecutor, SerialExecutor, run_sweep  # noqa: E402
 
 

@@ -121,8 +121,8 @@ def joint(pf: PhysicsFloor, batch: int, length: int, seed: int = 0, lanes: bool 
 def scenario_rows(args) -> list[str]:
     """(d): one trial on physics (and on the discrete backend) of args.scenario."""
     from proactive.config import load_scenario
-    from proactive.planner.algorithms import run_scenario
-    from proactive.planner.world import make_floor
+    from proactive.runs.assemble import run_scenario
+    from proactive.sim.motion import make_floor
 
     rows = []
     try:

@@ -37,7 +37,7 @@ def _rss_mb() -> float:
 
 def _world(size: int):
     from proactive.config import scenario_from_dict
-    from proactive.planner.world import multi_world
+    from proactive.runs.assemble import multi_world
 
     return multi_world(scenario_from_dict({
         "floor": {"rows": size, "cols": size, "slip": 0.0},

@@ -21,7 +21,7 @@ from scipy.sparse.linalg import splu
 import proactive
 from proactive.planner import hypotheses
 from proactive.planner.evaluation import task_oracle
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world
 
 SCENARIOS = ["ch4-multi", "corridor-bay", "corridor-bay-slip", "aisle-bay", "narrow-crossing",
              "blocked-corridor", "chaser", "fire-doors", "warehouse"]

@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 
 import proactive
-from proactive.planner.world import make_floor
 from proactive.sim.calibration import calibrate
+from proactive.sim.motion import make_floor
 
 
 def main() -> None:

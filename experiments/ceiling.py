@@ -33,7 +33,7 @@ from proactive.inference.metrics import error_fraction
 from proactive.inference.policy import softmax_policy
 from proactive.planner.loops import streams
 from proactive.planner.multi import _starts, make_bonus, plan
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world
 from proactive.runs.sweep import trial_seeds
 
 BEHAVIOURS = ("passive", "random", "info", "variance")
@@ -57,7 +57,7 @@ def run(behaviour: str, seed: int, batches: int) -> list[float]:
         else:
             bonus_sc = dataclasses.replace(sc, loop=dataclasses.replace(
                 sc.loop, bonus=behaviour, bonus_weight=100.0))
-            bonus = make_bonus(world, res, bonus_sc)
+            bonus = make_bonus(world, res, bonus_sc.loop, bonus_sc.inference)
             no_task = dataclasses.replace(world, R=np.zeros_like(world.R))
             pi1, _, _ = plan(no_task, pi2_hat, sc.robot1, bonus)
         roll = world.backend.rollout_joint(pi1, world.pi2, _starts(world, sc.loop.trajectories,

@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 from proactive.config import load_scenario  # noqa: E402
 from proactive.planner.em import em_plan  # noqa: E402
 from proactive.planner.vi import sparse_value_iteration  # noqa: E402
-from proactive.planner.world import multi_world  # noqa: E402
+from proactive.runs.assemble import multi_world  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -14,7 +14,8 @@ import numpy as np
 from proactive.config import apply_overrides, scenario_from_dict
 from proactive.generate import generate_floor
 from proactive.planner.loops import run_loop
-from proactive.planner.multi import MultiSteps, plan
+from proactive.planner.multi import plan
+from proactive.runs.assemble import multi_steps
 
 
 def draw(sc, marks: dict[int, str]) -> str:
@@ -58,7 +59,7 @@ def main(argv=None) -> None:
     print(draw(sc, {g.chokepoint: "X", g.side: "y", sc.robot1.start: "S", sc.robot1.goal: "G"}))
     print("robot2 mobile_theta", sc.robot2.mobile_theta, "T2", sc.robot2.temperature,
           "sigma2", sc.robot2.mobile_sigma, "slip", sc.floor.slip)
-    steps = MultiSteps(sc)
+    steps = multi_steps(sc)
     w = steps.world
     orc = steps.oracle
     print("oracle value", round(orc.value, 4), "oracle path",

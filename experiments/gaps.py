@@ -12,7 +12,7 @@ import argparse
 import numpy as np
 
 import proactive
-from proactive.planner.multi import run_multi
+from proactive.runs.assemble import run_scenario
 from proactive.runs.sweep import trial_seeds
 
 DEFAULT = ["warehouse", "narrow-crossing", "chaser", "blocked-corridor", "corridor-bay",
@@ -30,8 +30,8 @@ def main() -> None:
     for name in args.scenarios:
         values, oracle = [], None
         for seed in trial_seeds(0, args.seeds):
-            out = run_multi(proactive.load_scenario(name, seed=seed,
-                                                    overrides={"loop.active": False}))
+            sc = proactive.load_scenario(name, seed=seed, overrides={"loop.active": False})
+            out = run_scenario(sc, algorithm="multi")
             values.append([b["value"] for b in out.batches])
             oracle = out.batches[0]["oracle_value"]
         v = float(np.mean(values))

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from proactive.config import apply_overrides, scenario_from_dict
 from proactive.generate import generate_floor
-from proactive.planner.algorithms import run_scenario
+from proactive.runs.assemble import run_scenario
 
 
 def run_floor(seed: int, arm: str, overrides: tuple[str, ...]) -> dict:

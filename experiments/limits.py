@@ -18,7 +18,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 
 from proactive.config import load_scenario  # noqa: E402
-from proactive.planner.multi import run_multi  # noqa: E402
+from proactive.runs.assemble import run_scenario  # noqa: E402
 from proactive.runs.sweep import arm_scenario, trial_seeds  # noqa: E402
 
 
@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     for arm in ("passive", "active"):
         cells, share_cell, share_joint = [], [], []
         for seed in trial_seeds(base.seed, args.trials):
-            out = run_multi(arm_scenario(base, seed, arm))
+            out = run_scenario(arm_scenario(base, seed, arm), algorithm="multi")
             w = out.world
             err = (np.abs(w.pi2 - out.pi_hat).sum(axis=1) * w.scored).reshape(n, n)
             seen2 = np.zeros(n, bool)

@@ -39,7 +39,7 @@ def run_one(path: str, arm: str) -> dict:
     import dataclasses
 
     from proactive.config import load_scenario
-    from proactive.planner.algorithms import run_scenario
+    from proactive.runs.assemble import run_scenario
 
     sc = load_scenario(path)
     sc = dataclasses.replace(sc, loop=dataclasses.replace(sc.loop, active=arm != "passive"))

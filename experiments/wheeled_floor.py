@@ -28,10 +28,10 @@ import time
 import numpy as np
 
 from proactive.config import scenario_from_dict
-from proactive.planner.loops import infer_batch, run_batch
-from proactive.planner.world import make_floor
+from proactive.runs.assemble import infer_scenario, run_scenario
 from proactive.sim.calibration import calibrate, class_counts, wilson
 from proactive.sim.grid import ACTIONS, EAST, NORTH, SOUTH, WEST
+from proactive.sim.motion import make_floor
 from proactive.sim.wheeled import WheeledFloor
 
 OIL = 12
@@ -168,13 +168,13 @@ def part_d(seeds: int, trajectories: int) -> None:
                             "backend": "physics"}, seed=seed,
                       physics={"calibration_samples": 400,
                                "cache": "~/.cache/proactive/calibration"})
-        out = run_batch(sc)
+        out = run_scenario(sc, algorithm="batch")
         row = [out.batches[0]["error_fraction"]]
         for slip in (0.2, 0.0):
             nominal = dataclasses.replace(
                 sc, floor=dataclasses.replace(sc.floor, slip=slip),
                 loop=dataclasses.replace(sc.loop, backend="discrete"))
-            row.append(infer_batch(nominal, out.states).batches[0]["error_fraction"])
+            row.append(infer_scenario(nominal, out.states).batches[0]["error_fraction"])
         rows.append(row)
         print(f"| {seed} | " + " | ".join(f"{x:.3f}" for x in row) + " |", flush=True)
     m = np.array(rows)

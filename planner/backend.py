@@ -1,8 +1,9 @@
 """Where trajectories come from: the discrete model or MuJoCo physics.
 
 Both backends roll out with the same signatures; the physics one also records
-poses.  With ``loop.backend = "physics"`` the inference and the planner use the
-motion model *measured* on the physics floor (sim.calibration), not Table 2.1.
+poses.  With the physics backend (``loop.backend = "physics"``) the inference and the
+planner use the motion model *measured* on the physics floor (sim.calibration), not
+Table 2.1.
 """
 
 from __future__ import annotations
@@ -72,6 +73,9 @@ class PhysicsBackend:
     name = "physics"
 
     def __init__(self, floor: Floor, physics, goals=(), calibration_seconds: float = 0.0):
+        """floor: the nominal floor; physics: the [physics] settings
+        (sim.settings.PhysicsParams or the scenario's section); goals: cells marked on
+        the floor."""
         from proactive.sim.wheeled import physics_floor
 
         self.pf = physics_floor(floor, physics, n_robots=2, goals=goals)
@@ -100,19 +104,18 @@ def shows(bar) -> bool:
     return bar is not None and not getattr(bar, "disable", False)
 
 
-def make_backend(sc, nominal: Floor, progress: bool = False
-                 ) -> tuple[DiscreteBackend | PhysicsBackend, Floor]:
-    """The scenario's backend and the floor model that inference and planning use:
-    the nominal floor for "discrete", the physics-calibrated one for "physics"
-    (progress: a bar on stderr while it calibrates)."""
-    if sc.loop.backend == "discrete":
+def make_backend(kind: str, nominal: Floor, physics=None, goals: tuple[int, ...] = (),
+                 progress: bool = False) -> tuple[DiscreteBackend | PhysicsBackend, Floor]:
+    """The backend of ``kind`` (loop.backend: "discrete" or "physics") and the floor model
+    that inference and planning use: the nominal floor for "discrete", the one calibrated
+    on the physics floor of ``physics`` (the [physics] settings) for "physics", its
+    ``goals`` marked (progress: a bar on stderr while it calibrates)."""
+    if kind == "discrete":
         return DiscreteBackend(nominal), nominal
     from proactive.sim.calibration import calibrate
 
     t0 = time.perf_counter()
-    T, _ = calibrate(nominal, sc.physics, progress=progress)
+    T, _ = calibrate(nominal, physics, progress=progress)
     seconds = time.perf_counter() - t0
-    goals = tuple(g for g in (sc.robot1.goal if sc.robot1 else None, sc.robot2.goal)
-                  if g is not None)
     model = dataclasses.replace(nominal, model=T)
-    return PhysicsBackend(nominal, sc.physics, goals, seconds), model
+    return PhysicsBackend(nominal, physics, goals, seconds), model

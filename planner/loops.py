@@ -2,7 +2,8 @@
 -> fit on all data so far -> record), that every loop configures with its
 :class:`LoopSteps` -- here ``batch`` (one data set, Ch. 2: ``proactive run`` and
 ``proactive infer``); Algorithms 1 and 3 in planner.single, Algorithm 4 and the Ch. 3
-joint batch in planner.multi.
+joint batch in planner.multi.  Each loop takes its world (planner.world) and the sections
+of settings it reads (planner.settings), and a seed.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ from proactive.inference.fit import fit
 from proactive.inference.metrics import error_fraction, l1, outcome_l1
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
-from proactive.planner.backend import shows
-from proactive.planner.world import SingleWorld, single_world, start_weights
+from proactive.planner.settings import InferenceSettings, LoopSettings
+from proactive.planner.world import SingleWorld, start_weights
 from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import SingleRollout, sample_starts
 
@@ -164,57 +165,64 @@ def run_loop(steps: LoopSteps, batches: int, progress=None,
 
 
 class BatchSteps:
-    """One data set of robot2 alone (rolled out on the backend, or given), fitted once
-    (Ch. 2); the fit reports its progress (a PGPE run's iterations)."""
+    """One data set of robot2 alone (rolled out on the backend from ``start``, robot2's
+    start cell or "uniform", or given as ``states``), fitted once (Ch. 2); the fit reports
+    its progress (a PGPE run's iterations)."""
 
-    def __init__(self, sc, states: np.ndarray | None = None, progress=None):
-        self.sc, self.states, self.progress = sc, states, progress
-        self.world = single_world(sc, shows(progress))
+    def __init__(self, world: SingleWorld, inference: InferenceSettings,
+                 loop: LoopSettings | None, *, seed: int, start: int | str = "uniform",
+                 states: np.ndarray | None = None, progress=None):
+        self.world, self.inference, self.loop = world, inference, loop
+        self.start, self.states, self.progress = start, states, progress
         if states is None:
-            self.r_roll, self.r_fit = streams(sc.seed, 2)
+            self.r_roll, self.r_fit = streams(seed, 2)
         else:
-            (self.r_fit,) = streams(sc.seed, 1)
+            (self.r_fit,) = streams(seed, 1)
 
     def plan(self, b: int) -> np.ndarray | None:
         if self.states is not None:
             return None
-        return start_weights(self.world, self.sc.robot2.start)
+        return start_weights(self.world, self.start)
 
     def roll(self, b: int, plan: np.ndarray | None) -> Rollout:
         if plan is None:
             return SingleRollout(self.states, None)
-        starts = sample_starts(plan, self.sc.loop.trajectories, self.r_roll)
-        return self.world.backend.rollout_single(self.world.pi2, starts, self.sc.loop.length,
+        starts = sample_starts(plan, self.loop.trajectories, self.r_roll)
+        return self.world.backend.rollout_single(self.world.pi2, starts, self.loop.length,
                                                  self.r_roll)
 
     def data(self, rolls: list[Rollout]) -> Transitions:
         return single_transitions(self.world.floor, self.world.F, rolls[-1].states)
 
     def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
-        return fit(data, self.sc.inference, self.r_fit, progress=self.progress)
+        return fit(data, self.inference, self.r_fit, progress=self.progress)
 
     def record(self, b: int, plan, roll: Rollout, data: Transitions,
                res: FitResult) -> dict:
-        self.pi_hat = softmax_policy(self.world.F, res.mu, self.sc.inference.temperature)
+        self.pi_hat = softmax_policy(self.world.F, res.mu, self.inference.temperature)
         return batch_record(1, self.world, self.pi_hat, res, data, roll.states.shape[0])
 
     def output(self, rolls: list[Rollout], records: list[dict],
                res: FitResult) -> RunOutput:
         roll = rolls[-1]
         out = RunOutput(self.world, roll.states, roll.actions, records, res,
-                        self.pi_hat, _l1_path(self.world, res, self.sc.inference.temperature))
+                        self.pi_hat, _l1_path(self.world, res, self.inference.temperature))
         if self.states is None:
             out.extra.update(poses_extra(self.world, rolls))
         return out
 
 
-def run_batch(sc, progress=None) -> RunOutput:
-    """Roll out one data set of robot2 on the scenario's backend, infer, evaluate."""
-    started = time.perf_counter()
-    return run_loop(BatchSteps(sc, progress=progress), 1, started=started)
+def run_batch(world: SingleWorld, inference: InferenceSettings, loop: LoopSettings, *,
+              seed: int, start: int | str = "uniform", progress=None,
+              started: float | None = None) -> RunOutput:
+    """Roll out one data set of robot2 on the world's backend (``loop.trajectories`` of
+    ``loop.length`` steps from ``start``), infer, evaluate; ``started``: see run_loop."""
+    return run_loop(BatchSteps(world, inference, loop, seed=seed, start=start,
+                               progress=progress), 1, started=started)
 
 
-def infer_batch(sc, states: np.ndarray, progress=None) -> RunOutput:
+def infer_batch(world: SingleWorld, states: np.ndarray, inference: InferenceSettings, *,
+                seed: int, progress=None, started: float | None = None) -> RunOutput:
     """Fit robot2's policy to given trajectories (D, T+1) and evaluate against the truth."""
-    started = time.perf_counter()
-    return run_loop(BatchSteps(sc, np.asarray(states), progress), 1, started=started)
+    return run_loop(BatchSteps(world, inference, None, seed=seed, states=np.asarray(states),
+                               progress=progress), 1, started=started)

@@ -21,10 +21,8 @@ from proactive.inference.data import joint_transitions
 from proactive.inference.fit import initial_belief, update_belief
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
-from proactive.planner.backend import shows
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
-from proactive.planner.footprint import PER_BATCH_LIMIT
 from proactive.planner.loops import (
     RunOutput,
     _l1_path,
@@ -33,6 +31,7 @@ from proactive.planner.loops import (
     run_loop,
     streams,
 )
+from proactive.planner.settings import InferenceSettings, LoopSettings, Robot1Settings
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.voi import (
     PROBES,
@@ -43,16 +42,21 @@ from proactive.planner.voi import (
     probe_sizes,
     value_of_information,
 )
-from proactive.planner.world import MultiWorld, multi_world
+from proactive.planner.world import MultiWorld
 from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import SwitchingPolicy, sample_starts
 
+PER_BATCH_LIMIT = 10_000
+"""Joint floors up to this many states keep each batch's pi2_hat and Omega (float32), for
+the replay's per-batch overlays."""
 
-def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
-         ) -> tuple[np.ndarray, np.ndarray, dict]:
+
+def plan(world: MultiWorld, pi2: np.ndarray, r1: Robot1Settings,
+         bonus: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
     """robot1's policy (S, 5) and value (S,) against pi2 (n*n, 5) with reward R + bonus.
 
-    ``r1`` is the scenario's [robot1] section (planner, gamma, horizon, em_iterations);
+    ``r1``: robot1's [robot1] settings (planner, gamma, horizon, em_iterations,
+    em_tolerance);
     bonus (n*n,) is added to every action's reward at each joint state.
     """
     P = world.joint.slot_model(pi2)
@@ -70,13 +74,14 @@ def plan(world: MultiWorld, pi2: np.ndarray, r1, bonus: np.ndarray | None = None
     return pi1, V, {"planner": r1.planner, "iterations": it, "seconds": time.perf_counter() - t0}
 
 
-def make_bonus(world: MultiWorld, res, sc) -> np.ndarray:
+def make_bonus(world: MultiWorld, res, loop: LoopSettings,
+               inference: InferenceSettings) -> np.ndarray:
     """The active arm's bonus (n*n,) after a fit, by ``loop.bonus``; 0 off scored states."""
-    kind, eps = sc.loop.bonus, sc.loop.bonus_weight
+    kind, eps = loop.bonus, loop.bonus_weight
     if kind == "thesis":
-        b = eps * omega(world.F, res.nu, sc.inference.known_threshold).sum(axis=1)
+        b = eps * omega(world.F, res.nu, inference.known_threshold).sum(axis=1)
     else:
-        kappa, cov = sc.inference.temperature, res.covariance
+        kappa, cov = inference.temperature, res.covariance
         G = outcome_scores(world.F, res.mu, kappa, world.slots2)
         if kind == "info":
             b = eps * information_gain(G, cov)
@@ -86,10 +91,10 @@ def make_bonus(world: MultiWorld, res, sc) -> np.ndarray:
     return np.where(world.joint.occupiable, b, 0.0)
 
 
-def task_of(world: MultiWorld, sc) -> Task:
-    """robot1's task on the joint floor, for value of information."""
-    return Task(world.R, sc.robot1.gamma, np.append(world.starts, 0.0), world.goal_states,
-                sc.loop.length)
+def task_of(world: MultiWorld, gamma: float, length: int) -> Task:
+    """robot1's task on the joint floor (discount ``gamma``, trajectories of ``length``
+    steps), for value of information."""
+    return Task(world.R, gamma, np.append(world.starts, 0.0), world.goal_states, length)
 
 
 def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
@@ -102,7 +107,7 @@ def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
     return Hypotheses(q2, weights, keys)
 
 
-def probe_counts(loop, trajectories: int) -> list[int]:
+def probe_counts(loop: LoopSettings, trajectories: int) -> list[int]:
     """The numbers of a batch's trajectories that may probe: loop.probes ("auto": 1, 2,
     4, ... and the whole batch), at most loop.exploit_share's cap."""
     most = probe_cap(loop)
@@ -111,9 +116,9 @@ def probe_counts(loop, trajectories: int) -> list[int]:
     return [m for m in sizes if m <= most]
 
 
-def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Belief,
-                bonus: np.ndarray | None, rng: np.random.Generator
-                ) -> tuple[list[tuple[np.ndarray, int]], dict]:
+def choose_plan(world: MultiWorld, r1: Robot1Settings, loop: LoopSettings, kappa: float,
+                b: int, pi2_hat: np.ndarray, belief: Belief, bonus: np.ndarray | None,
+                rng: np.random.Generator) -> tuple[list[tuple[np.ndarray, int]], dict]:
     """Batch b's plans [(pi1 (S, 5), trajectories)] by the arm's design (one plan for the
     whole batch, or the exploit plan and a probe plan, the probe last), and what the
     design recorded.
@@ -121,36 +126,36 @@ def choose_plan(world: MultiWorld, sc, b: int, pi2_hat: np.ndarray, belief: Beli
     Passive, or active with loop.exploration = "bonus": the plan against pi2_hat (the
     belief's predictive policy) with the reward bonus (None for passive).  "thompson":
     the plan against robot2's policy at a draw from the belief.  "voi": the exploit plan,
-    or probes worth their information (planner.voi).
+    or probes worth their information (planner.voi).  kappa: the inferred policy's
+    temperature (inference.temperature).
     """
-    loop, kappa = sc.loop, sc.inference.temperature
     design = loop.exploration if loop.active else "passive"
     D = loop.trajectories
     if design in ("passive", "bonus"):
-        pi1, _, info = plan(world, pi2_hat, sc.robot1, bonus if design == "bonus" else None)
+        pi1, _, info = plan(world, pi2_hat, r1, bonus if design == "bonus" else None)
         return [(pi1, D)], {"planning": info, "explored": design == "bonus"}
     if design == "thompson":
         theta = belief.sample(rng)
-        pi1, _, info = plan(world, softmax_policy(world.F, theta, kappa), sc.robot1)
+        pi1, _, info = plan(world, softmax_policy(world.F, theta, kappa), r1)
         return [(pi1, D)], {"planning": info, "explored": True}
-    pi0, _, info = plan(world, pi2_hat, sc.robot1)
+    pi0, _, info = plan(world, pi2_hat, r1)
     t0 = time.perf_counter()
     if world.F.mobile is None:  # nothing robot1 could provoke
         return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
     hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng)
     choice = value_of_information(
-        world, hyp, task_of(world, sc), pi0, world.joint.robot2_slots(pi2_hat),
+        world, hyp, task_of(world, r1.gamma, loop.length), pi0, world.joint.robot2_slots(pi2_hat),
         batches_left=loop.batches - b, trajectories=D, rng=rng,
         tolerance=loop.voi_tolerance, probe=PROBES[loop.probe],
         sizes=probe_counts(loop, D), simulations=SIMULATIONS,
-        look=lambda: look_plan(world, pi2_hat, sc.robot1.gamma))
+        look=lambda: look_plan(world, pi2_hat, r1.gamma))
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.option[1], "exploit": pi0,
                           "voi_seconds": time.perf_counter() - t0}
 
 
-def probe_cap(loop) -> int:
+def probe_cap(loop: LoopSettings) -> int:
     """voi: the most trajectories of a batch that may probe (loop.exploit_share's cap)."""
     D = loop.trajectories
     return D - math.ceil(loop.exploit_share * D - 1e-9)
@@ -214,13 +219,13 @@ class MultiSteps:
     belief over robot2, both robots rolled out with the true pi2, the belief refitted on
     every batch so far (warm-started from the last), and the batch's task regret."""
 
-    def __init__(self, sc, progress=None):
-        self.sc = sc
-        self.world = world = multi_world(sc, shows(progress))
-        self.oracle = task_oracle(world, sc.robot1)
-        self.r_roll, self.r_fit, self.r_explore = streams(sc.seed, 3)  # the first two as in
-        W = world.F.shape[1] * world.F.shape[2]                       # every loop
-        self.belief = initial_belief(sc.inference, W)
+    def __init__(self, world: MultiWorld, r1: Robot1Settings, inference: InferenceSettings,
+                 loop: LoopSettings, *, seed: int):
+        self.world, self.r1, self.inference, self.loop = world, r1, inference, loop
+        self.oracle = task_oracle(world, r1)
+        self.r_roll, self.r_fit, self.r_explore = streams(seed, 3)  # the first two as in
+        W = world.F.shape[1] * world.F.shape[2]                    # every loop
+        self.belief = initial_belief(inference, W)
         mu0 = self.belief.mu0
         self.pi2_hat = (np.full((world.floor.n ** 2, 5), 0.2) if not mu0.any()  # the prior's
                         else self.belief.policy(world.F))  # mean: uniform for mu0 = 0
@@ -229,16 +234,15 @@ class MultiSteps:
         self.per_batch: dict[str, list[np.ndarray]] = {"pi_hat_batches": [], "omega_batches": []}
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
-        return choose_plan(self.world, self.sc, b, self.pi2_hat, self.belief, self.bonus,
-                           self.r_explore)
+        return choose_plan(self.world, self.r1, self.loop, self.inference.temperature, b,
+                           self.pi2_hat, self.belief, self.bonus, self.r_explore)
 
     def roll(self, b: int, plan) -> JointRollout:
         plans, _ = plan
         world = self.world
         return world.backend.rollout_joint(
-            batch_policy(plans), world.pi2, _starts(world, self.sc.loop.trajectories,
-                                                    self.r_roll),
-            self.sc.loop.length, self.r_roll)
+            batch_policy(plans), world.pi2, _starts(world, self.loop.trajectories, self.r_roll),
+            self.loop.length, self.r_roll)
 
     def data(self, rolls: list[JointRollout]):
         self.states = np.concatenate([r.states for r in rolls])
@@ -246,23 +250,23 @@ class MultiSteps:
         return joint_transitions(self.world.floor, self.world.F, self.states, self.hits)
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
-        self.belief = update_belief(data, self.sc.inference, self.r_fit, self.belief)
+        self.belief = update_belief(data, self.inference, self.r_fit, self.belief)
         self.last = self.belief.top.fit
         return self.last
 
     def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
-        sc, world = self.sc, self.world
+        world, loop = self.world, self.loop
         plans, design = plan
         self.pi2_hat = self.belief.policy(world.F)
-        self.om = omega(world.F, res.nu, sc.inference.known_threshold)
+        self.om = omega(world.F, res.nu, self.inference.known_threshold)
         if world.floor.n ** 2 <= PER_BATCH_LIMIT:  # for the replay's per-batch overlays
             self.per_batch["pi_hat_batches"].append(self.pi2_hat.astype(np.float32))
             self.per_batch["omega_batches"].append(self.om.astype(np.float32))
-        self.bonus = (make_bonus(world, res, sc)
-                      if sc.loop.active and sc.loop.exploration == "bonus" else None)
+        self.bonus = (make_bonus(world, res, loop, self.inference)
+                      if loop.active and loop.exploration == "bonus" else None)
         self.pi1 = design.get("exploit", plans[0][0])  # the exploit plan
-        reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
-        task = task_record(self.oracle, world, plans, self.pi2_hat, sc.loop.length)
+        reached = _goal_reached(roll.states, roll.collision_step, self.r1.goal)
+        task = task_record(self.oracle, world, plans, self.pi2_hat, loop.length)
         weights = self.belief.weights
         return batch_record(
             b, world, self.pi2_hat, res, data, self.states.shape[0], int(reached.sum()),
@@ -279,7 +283,7 @@ class MultiSteps:
                res: FitResult) -> RunOutput:
         out = RunOutput(self.world, self.states, np.concatenate([r.actions2 for r in rolls]),
                         records, res, self.pi2_hat,
-                        _l1_path(self.world, res, self.sc.inference.temperature))
+                        _l1_path(self.world, res, self.inference.temperature))
         out.extra = {"actions1": np.concatenate([r.actions1 for r in rolls]),
                      "collision_step": self.hits, "pi1": self.pi1, "omega": self.om,
                      **poses_extra(self.world, rolls),
@@ -287,13 +291,16 @@ class MultiSteps:
         return out
 
 
-def run_multi(sc, progress=None) -> RunOutput:
+def run_multi(world: MultiWorld, r1: Robot1Settings, inference: InferenceSettings,
+              loop: LoopSettings, *, seed: int, progress=None, started: float | None = None
+              ) -> RunOutput:
     """Algorithm 4: per batch plan pi1 (EM or VI) against pi2_hat with reward R (+ the
     Eq. 4.5 bonus when active), roll out with the true pi2, refit on all data warm-
-    started from the last posterior (step by Eq. 4.4 when "auto")."""
-    started = time.perf_counter()
-    steps = MultiSteps(sc, progress)
-    return run_loop(steps, sc.loop.batches, progress,
+    started from the last posterior (step by Eq. 4.4 when "auto").  ``started``: see
+    run_loop; timings["oracle"] runs from it to the end of the setup."""
+    started = time.perf_counter() if started is None else started
+    steps = MultiSteps(world, r1, inference, loop, seed=seed)
+    return run_loop(steps, loop.batches, progress,
                     {"oracle": time.perf_counter() - started}, started)
 
 
@@ -301,28 +308,29 @@ class JointBatchSteps(MultiSteps):
     """Ch. 3 (§3.4): one data set with robot1 on its plan against the true pi2, fitted
     once; the fit reports its progress."""
 
-    def __init__(self, sc, progress=None):
-        self.sc, self.progress = sc, progress
-        self.world = multi_world(sc, shows(progress))
-        self.r_roll, self.r_fit = streams(sc.seed, 2)
+    def __init__(self, world: MultiWorld, r1: Robot1Settings, inference: InferenceSettings,
+                 loop: LoopSettings, *, seed: int, progress=None):
+        self.world, self.r1, self.inference, self.loop = world, r1, inference, loop
+        self.progress = progress
+        self.r_roll, self.r_fit = streams(seed, 2)
 
     def plan(self, b: int) -> tuple[list[tuple[np.ndarray, int]], dict]:
-        pi1, _, info = plan(self.world, self.world.pi2, self.sc.robot1)
-        return [(pi1, self.sc.loop.trajectories)], {"planning": info}
+        pi1, _, info = plan(self.world, self.world.pi2, self.r1)
+        return [(pi1, self.loop.trajectories)], {"planning": info}
 
     def fit(self, b: int, data, last: FitResult | None) -> FitResult:
-        self.belief = update_belief(data, self.sc.inference, self.r_fit, None, self.progress)
+        self.belief = update_belief(data, self.inference, self.r_fit, None, self.progress)
         return self.belief.top.fit
 
     def record(self, b: int, plan, roll: JointRollout, data, res: FitResult) -> dict:
-        sc, world = self.sc, self.world
+        world, loop = self.world, self.loop
         plans, design = plan
         self.pi1 = plans[0][0]
         self.pi2_hat = self.belief.policy(world.F)
-        reached = _goal_reached(roll.states, roll.collision_step, sc.robot1.goal)
-        task = task_record(task_oracle(world, sc.robot1), world, plans, self.pi2_hat,
-                           sc.loop.length)
-        return batch_record(1, world, self.pi2_hat, res, data, sc.loop.trajectories,
+        reached = _goal_reached(roll.states, roll.collision_step, self.r1.goal)
+        task = task_record(task_oracle(world, self.r1), world, plans, self.pi2_hat,
+                           loop.length)
+        return batch_record(1, world, self.pi2_hat, res, data, loop.trajectories,
                             int(reached.sum()), int((roll.collision_step >= 0).sum()),
                             planner_iterations=design["planning"]["iterations"], bonus_max=0.0,
                             **task)
@@ -331,13 +339,15 @@ class JointBatchSteps(MultiSteps):
                res: FitResult) -> RunOutput:
         roll = rolls[-1]
         out = RunOutput(self.world, roll.states, roll.actions2, records, res,
-                        self.pi2_hat, _l1_path(self.world, res, self.sc.inference.temperature))
+                        self.pi2_hat, _l1_path(self.world, res, self.inference.temperature))
         out.extra = {"actions1": roll.actions1, "collision_step": roll.collision_step,
                      "pi1": self.pi1, **poses_extra(self.world, rolls)}
         return out
 
 
-def run_joint_batch(sc, progress=None) -> RunOutput:
+def run_joint_batch(world: MultiWorld, r1: Robot1Settings, inference: InferenceSettings,
+                    loop: LoopSettings, *, seed: int, progress=None,
+                    started: float | None = None) -> RunOutput:
     """Ch. 3 (§3.4): one data set with robot1 on its plan against the true pi2, then infer."""
-    started = time.perf_counter()
-    return run_loop(JointBatchSteps(sc, progress), 1, started=started)
+    steps = JointBatchSteps(world, r1, inference, loop, seed=seed, progress=progress)
+    return run_loop(steps, 1, started=started)

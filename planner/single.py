@@ -41,8 +41,6 @@ under the ``exact`` likelihood, carries no information.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from proactive.inference.activity import omega, start_distribution
@@ -50,7 +48,6 @@ from proactive.inference.data import Transitions, single_transitions
 from proactive.inference.fit import fit
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
-from proactive.planner.backend import shows
 from proactive.planner.loops import (
     RunOutput,
     _l1_path,
@@ -59,7 +56,8 @@ from proactive.planner.loops import (
     run_loop,
     streams,
 )
-from proactive.planner.world import SingleWorld, single_world, start_weights
+from proactive.planner.settings import InferenceSettings, LoopSettings
+from proactive.planner.world import SingleWorld, start_weights
 from proactive.sim.rollout import SingleRollout, sample_starts
 
 
@@ -78,28 +76,27 @@ def active_starts(world: SingleWorld, nu: np.ndarray, threshold: float) -> np.nd
 
 class SingleSteps:
     """Algorithm 1's batches: robot2 alone from the batch's start distribution (uniform or
-    its fixed start cell; with active starts, Eq. 4.3 on the last posterior), fitted on
-    every batch so far, warm-started from the last posterior."""
+    its fixed start cell ``start``; with active starts, Eq. 4.3 on the last posterior),
+    fitted on every batch so far, warm-started from the last posterior."""
 
-    def __init__(self, sc, batches: int, progress=None):
-        self.sc = sc
-        self.world = single_world(sc, shows(progress))
-        self.gens = streams(sc.seed, 2 * batches)  # per batch: rollout, fit
-        self.uniform = start_weights(self.world, sc.robot2.start)
-        self.fixed_start = not isinstance(sc.robot2.start, str)
+    def __init__(self, world: SingleWorld, inference: InferenceSettings, loop: LoopSettings,
+                 *, seed: int, start: int | str, batches: int):
+        self.world, self.inference, self.loop = world, inference, loop
+        self.gens = streams(seed, 2 * batches)  # per batch: rollout, fit
+        self.uniform = start_weights(world, start)
+        self.fixed_start = not isinstance(start, str)
         self.last = None
 
     def plan(self, b: int) -> np.ndarray:
         """I0^(b): uniform (or the fixed start cell) for b = 1 or passive, else Eq. 4.3."""
-        if b == 1 or not self.sc.loop.active or self.fixed_start:
+        if b == 1 or not self.loop.active or self.fixed_start:
             return self.uniform
-        return active_starts(self.world, self.last.nu, self.sc.inference.known_threshold)
+        return active_starts(self.world, self.last.nu, self.inference.known_threshold)
 
     def roll(self, b: int, plan: np.ndarray) -> SingleRollout:
         rng = self.gens[2 * (b - 1)]
-        starts = sample_starts(plan, self.sc.loop.trajectories, rng)
-        return self.world.backend.rollout_single(self.world.pi2, starts, self.sc.loop.length,
-                                                 rng)
+        starts = sample_starts(plan, self.loop.trajectories, rng)
+        return self.world.backend.rollout_single(self.world.pi2, starts, self.loop.length, rng)
 
     def data(self, rolls: list[SingleRollout]) -> Transitions:
         self.states = np.concatenate([r.states for r in rolls])
@@ -107,12 +104,12 @@ class SingleSteps:
 
     def fit(self, b: int, data: Transitions, last: FitResult | None) -> FitResult:
         mu, nu = (None, None) if last is None else (last.mu, last.nu)
-        self.last = fit(data, self.sc.inference, self.gens[2 * (b - 1) + 1], mu=mu, nu=nu)
+        self.last = fit(data, self.inference, self.gens[2 * (b - 1) + 1], mu=mu, nu=nu)
         return self.last
 
     def record(self, b: int, plan: np.ndarray, roll: SingleRollout, data: Transitions,
                res: FitResult) -> dict:
-        self.pi_hat = softmax_policy(self.world.F, res.mu, self.sc.inference.temperature)
+        self.pi_hat = softmax_policy(self.world.F, res.mu, self.inference.temperature)
         return batch_record(b, self.world, self.pi_hat, res, data, self.states.shape[0],
                             start_entropy=entropy(plan))
 
@@ -120,36 +117,44 @@ class SingleSteps:
                res: FitResult) -> RunOutput:
         return RunOutput(self.world, self.states, np.concatenate([r.actions for r in rolls]),
                          records, res, self.pi_hat,
-                         _l1_path(self.world, res, self.sc.inference.temperature),
+                         _l1_path(self.world, res, self.inference.temperature),
                          extra=poses_extra(self.world, rolls))
 
 
-def _loop(sc, batches: int, progress=None) -> RunOutput:
+def _loop(world: SingleWorld, inference: InferenceSettings, loop: LoopSettings, batches: int,
+          *, seed: int, start: int | str, progress=None, started: float | None = None
+          ) -> RunOutput:
     """Algorithm 1 with ``batches`` batches (Algorithm 3 is the case batches = 2)."""
-    started = time.perf_counter()
-    return run_loop(SingleSteps(sc, batches, progress), batches, progress, started=started)
+    steps = SingleSteps(world, inference, loop, seed=seed, start=start, batches=batches)
+    return run_loop(steps, batches, progress, started=started)
 
 
-def run_single(sc, progress=None) -> RunOutput:
-    """Algorithm 1: ``sc.loop.batches`` batches of ``sc.loop.trajectories`` trajectories,
-    each fitted on all data so far, warm-started from the last batch; active starts
-    (Eq. 4.3) when ``sc.loop.active``.
+def run_single(world: SingleWorld, inference: InferenceSettings, loop: LoopSettings, *,
+               seed: int, start: int | str = "uniform", progress=None,
+               started: float | None = None) -> RunOutput:
+    """Algorithm 1: ``loop.batches`` batches of ``loop.trajectories`` trajectories from
+    robot2's ``start`` (a cell, or "uniform"), each fitted on all data so far,
+    warm-started from the last batch; active starts (Eq. 4.3) when ``loop.active``.
 
-    ``progress`` (a tqdm bar) gets total = B and one update per batch.  The returned
-    batches carry the batch-loop keys plus ``start_entropy`` (nats) of the start
-    distribution that batch was drawn from; states/hidden_actions are all of D in
-    order; fit/pi_hat/l1_path belong to the last batch's fit.
+    ``progress`` (a tqdm bar) gets total = B and one update per batch; ``started``: see
+    run_loop.  The returned batches carry the batch-loop keys plus ``start_entropy``
+    (nats) of the start distribution that batch was drawn from; states/hidden_actions
+    are all of D in order; fit/pi_hat/l1_path belong to the last batch's fit.
     """
-    return _loop(sc, sc.loop.batches, progress)
+    return _loop(world, inference, loop, loop.batches, seed=seed, start=start,
+                 progress=progress, started=started)
 
 
-def run_update(sc, progress=None) -> RunOutput:
+def run_update(world: SingleWorld, inference: InferenceSettings, loop: LoopSettings, *,
+               seed: int, start: int | str = "uniform", progress=None,
+               started: float | None = None) -> RunOutput:
     """Algorithm 3: shared batch 1 (uniform D^(0), rho^(1) from the prior), then one
-    update of the same size from uniform (``sc.loop.active`` False) or Eq. 4.3 starts
+    update of the same size from uniform (``loop.active`` False) or Eq. 4.3 starts
     given rho^(1)'s nu (True), refitted on D^(0) + D^(1) from rho^(1).
 
-    Always two batches (``sc.loop.batches`` is not used).  Two runs with the same seed
+    Always two batches (``loop.batches`` is not used).  Two runs with the same seed
     and active True/False are the two arms of Alg. 3: identical batch 1, the same
     random numbers in batch 2.
     """
-    return _loop(sc, 2, progress)
+    return _loop(world, inference, loop, 2, seed=seed, start=start, progress=progress,
+                 started=started)

@@ -1,4 +1,5 @@
-"""Everything the loops need, built once from a scenario: floor, features, truth."""
+"""Everything the loops need, built once: floor, features, truth (from the floor model
+and the sections of settings that the layer above hands in)."""
 
 from __future__ import annotations
 
@@ -11,11 +12,12 @@ from proactive.inference.features import (
     joint_features,
     kernel_centres,
 )
-from proactive.planner.backend import Backend, make_backend
+from proactive.planner.backend import Backend, DiscreteBackend
 from proactive.planner.robot2 import joint_robot_policy, single_robot_policy
+from proactive.planner.settings import InferenceSettings, Robot1Settings, Robot2Settings
 from proactive.sim.grid import STAY
 from proactive.sim.joint import JointFloor
-from proactive.sim.motion import Floor, make_floor
+from proactive.sim.motion import Floor
 
 
 @dataclass(frozen=True)
@@ -43,14 +45,17 @@ class SingleWorld:
         return self.floor.outcome_slots
 
 
-def single_world(sc, progress: bool = False) -> SingleWorld:
-    """Build the single-robot world of scenario ``sc`` (proactive.config.Scenario);
-    progress: show the physics backend's calibration."""
-    backend, floor = make_backend(sc, make_floor(sc.floor), progress)
-    centres = kernel_centres(floor, sc.inference.kernels)
-    F = fixed_features(floor, centres, sc.inference.sigma)
-    return SingleWorld(floor=floor, centres=centres, F=F, pi2=single_robot_policy(floor, sc.robot2),
-                       scored=floor.free, start_cells=~floor.shelf, backend=backend)
+def make_single_world(floor: Floor, robot2: Robot2Settings, inference: InferenceSettings,
+                      backend: Backend | None = None) -> SingleWorld:
+    """The single-robot world on ``floor``, the model that inference and planning use:
+    robot2's hidden policy from its [robot2] settings, robot1's features from the
+    [inference] ones (kernels, sigma); rollouts from ``backend`` (default: sampling
+    ``floor``)."""
+    centres = kernel_centres(floor, inference.kernels)
+    F = fixed_features(floor, centres, inference.sigma)
+    return SingleWorld(floor=floor, centres=centres, F=F, pi2=single_robot_policy(floor, robot2),
+                       scored=floor.free, start_cells=~floor.shelf,
+                       backend=DiscreteBackend(floor) if backend is None else backend)
 
 
 def start_weights(world: SingleWorld, start) -> np.ndarray:
@@ -93,24 +98,28 @@ class MultiWorld:
         return self.floor.outcome_slots[np.arange(n * n) % n]
 
 
-def multi_world(sc, progress: bool = False) -> MultiWorld:
-    """Build the two-robot world of scenario ``sc`` (which has a [robot1] section);
-    progress: show the physics backend's calibration."""
-    backend, floor = make_backend(sc, make_floor(sc.floor), progress)
+def make_multi_world(floor: Floor, robot1: Robot1Settings, robot2: Robot2Settings,
+                     inference: InferenceSettings, backend: Backend | None = None
+                     ) -> MultiWorld:
+    """The two-robot world on ``floor``, the model that inference and planning use:
+    robot1's start and goal from its [robot1] settings, robot2's start and hidden policy
+    from its [robot2] ones, robot1's features from the [inference] ones (kernels, sigma,
+    the mobile kernel); rollouts from ``backend`` (default: sampling ``floor``)."""
     jf = JointFloor(floor, floor)
-    centres = kernel_centres(floor, sc.inference.kernels)
-    F = joint_features(floor, centres, sc.inference.sigma,
-                       sc.inference.mobile_sigma if sc.inference.mobile_kernel else None)
+    centres = kernel_centres(floor, inference.kernels)
+    F = joint_features(floor, centres, inference.sigma,
+                       inference.mobile_sigma if inference.mobile_kernel else None)
     s1, s2 = jf.split(np.arange(floor.n ** 2))
     scored = jf.occupiable & ~floor.sink[s2]
     R = np.zeros((jf.S, 5))
-    R[: floor.n ** 2, STAY] = ((s1 == sc.robot1.goal) & jf.occupiable).astype(float)
-    w1 = _cell_weights(floor, sc.robot1.start)
-    w2 = _cell_weights(floor, sc.robot2.start)
+    R[: floor.n ** 2, STAY] = ((s1 == robot1.goal) & jf.occupiable).astype(float)
+    w1 = _cell_weights(floor, robot1.start)
+    w2 = _cell_weights(floor, robot2.start)
     starts = (w1[:, None] * w2[None, :]).ravel() * jf.occupiable
-    return MultiWorld(joint=jf, centres=centres, F=F, pi2=joint_robot_policy(floor, sc.robot2),
+    return MultiWorld(joint=jf, centres=centres, F=F, pi2=joint_robot_policy(floor, robot2),
                       scored=scored, R=R, starts=starts / starts.sum(),
-                      goal_states=np.append(s1 == sc.robot1.goal, False), backend=backend)
+                      goal_states=np.append(s1 == robot1.goal, False),
+                      backend=DiscreteBackend(floor) if backend is None else backend)
 
 
 def _cell_weights(floor: Floor, start) -> np.ndarray:

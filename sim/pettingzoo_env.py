@@ -19,7 +19,7 @@ Rewards, terminations and truncations:
 
 - reward: 1 to robot1 for Stay while on its goal cell, 1 to robot2 for Stay while on its
   goal; 0 otherwise.  It is a reward of (cell before the move, action), like robot1's
-  reward R(s, a) in planner.world.multi_world.
+  reward R(s, a) in planner.world.make_multi_world.
 - termination: a collision (the robots touched during the move, or ended it on the same
   cell or swapped) terminates both robots; a robot that ends a move in a hazard cell
   (a sink) terminates.  The other robot plays on; a terminated robot stays where it is
@@ -167,21 +167,6 @@ class FloorParallelEnv(ParallelEnv):
         self._steps = 0
         self._cells = np.array(self.physics.cells)
         self._done = np.ones(2, bool)
-
-    @classmethod
-    def from_scenario(cls, sc, *, max_steps: int = 50, seed: int | None = None
-                      ) -> FloorParallelEnv:
-        """The environment of a two-robot scenario (scenarios.config.Scenario): its floor
-        (sim.motion.make_floor), its [physics] section, robot1's and robot2's goals and
-        starts ("uniform" draws at each reset).  seed: default the scenario's seed."""
-        from proactive.sim.motion import make_floor
-
-        if sc.robot1 is None:
-            raise ValueError(f"scenario {sc.name!r} has no [robot1] section: the environment "
-                             "needs two robots")
-        return cls(make_floor(sc.floor), sc.physics, goals=(sc.robot1.goal, sc.robot2.goal),
-                   starts=(sc.robot1.start, sc.robot2.start), max_steps=max_steps,
-                   seed=sc.seed if seed is None else seed)
 
     # ------------------------------------------------------------------ spaces
 

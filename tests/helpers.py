@@ -56,7 +56,7 @@ def end_cells(pf, cell: int, action: int, count: int = 100, seed: int = 0):
 
 def oil_floor(robot: str = "wheeled"):
     """The one-robot physics floor of :func:`wheeled_scenario` with oil (0.05) on OIL."""
-    from proactive.planner.world import make_floor
+    from proactive.sim.motion import make_floor
     from proactive.sim.wheeled import physics_floor
 
     sc = wheeled_scenario(robot, patches=[{"cells": [OIL], "friction": 0.05, "label": "oil"}])

@@ -517,7 +517,7 @@ def test_floor_patches_round_trip_and_refuse_shelves():
     sc = scenario_from_dict(raw)
     assert [p.label for p in sc.floor.patches] == ["oil", "patch"]
     assert scenario_from_dict(tomllib.loads(scenario_to_toml(sc))) == sc
-    from proactive.planner.world import make_floor
+    from proactive.sim.motion import make_floor
 
     mu = make_floor(sc.floor).cell_friction
     assert mu[4] == mu[5] == 0.05 and mu[0] == 0.4 and mu[1] == 0.9

@@ -18,7 +18,7 @@ from proactive.generate import (
     reaction_direction,
 )
 from proactive.inference.features import reaction_unit
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world
 from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST
 from tests.helpers import proactive as cli
 

@@ -19,7 +19,7 @@ MOVES_PER_SLIP = 2.0
 """Moves one slip costs: the move that went sideways and the one back."""
 SEARCH_LIMIT = 100_000
 """Cells beyond which robot1's way is not searched cell by cell (a two-robot floor that
-large is refused for its memory: planner/footprint.py)."""
+large is refused for its memory: app/runs/footprint.py)."""
 LEAST_EM_ITERATIONS = 100
 """EM iterations of the default at any horizon (Table 3.2's Z)."""
 ITERATIONS_PER_STEP = 2

@@ -13,8 +13,8 @@ import numpy as np
 
 from proactive.config import BONUSES, EXPLORATIONS, Scenario, scenario_to_toml
 from proactive.inference.activity import omega, start_distribution
-from proactive.planner.algorithms import run_scenario
 from proactive.planner.world import MultiWorld
+from proactive.runs.assemble import run_scenario
 
 ARMS = ("active", "passive")
 """A sweep's default arms, in the order entries are sorted."""

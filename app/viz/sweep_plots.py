@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from proactive.config import Scenario
-from proactive.planner.world import make_floor, multi_world, single_world
+from proactive.runs.assemble import multi_world, single_world
 from proactive.runs.sweep import ARMS, sweep_records
 from proactive.sim.joint import robot2_given_robot1, shown_cell
+from proactive.sim.motion import make_floor
 from proactive.viz import plots
 
 

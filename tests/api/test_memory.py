@@ -1,5 +1,5 @@
 """Every size key is guarded: a run, plan, calibration or sweep whose estimated memory
-(planner/footprint.py) exceeds the limit is refused in one line before it allocates."""
+(app/runs/footprint.py) exceeds the limit is refused in one line before it allocates."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import proactive
-from proactive.planner.footprint import footprint
+from proactive.runs.footprint import footprint
 from tests.helpers import proactive as cli
 
 SMALL = {"floor": {"rows": 4, "cols": 4}, "loop": {"trajectories": 20, "length": 5}}

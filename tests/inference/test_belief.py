@@ -10,7 +10,7 @@ from proactive.inference.belief import log_evidence
 from proactive.inference.data import joint_transitions
 from proactive.inference.fit import initial_belief, update_belief
 from proactive.inference.laplace import fit_laplace
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world
 from proactive.sim.grid import NORTH
 
 ROBOT2, NEXT, FAR = 10, 3, 0

@@ -9,8 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from proactive.planner.evaluation import decision_error, task_oracle
-from proactive.planner.multi import plan, run_multi
-from proactive.planner.world import multi_world
+from proactive.planner.multi import plan
+from proactive.runs.assemble import multi_world, run_scenario
 from proactive.sim.joint import joint_rollout
 from tests.planner.test_multi import scenario
 
@@ -124,7 +124,7 @@ def test_decision_error_is_zero_for_the_truth_and_a_weighted_total_variation(wor
 
 
 def test_every_batch_records_its_task_value_and_regret():
-    out = run_multi(scenario(loop={"active": False}))
+    out = run_scenario(scenario(loop={"active": False}), algorithm="multi")
     for b in out.batches:
         assert b["regret"] == pytest.approx(b["oracle_value"] - b["value"])
         assert b["regret"] >= -1e-9 and 0 <= b["decision_error"] <= 1
@@ -201,7 +201,7 @@ def test_goal_reach_is_the_exact_share_of_rollouts_that_reach_the_goal(world_and
 
 def test_every_batch_records_its_exact_goal_probability():
     sc = scenario(floor=SLIPPY, loop={"active": False})
-    out = run_multi(sc)
+    out = run_scenario(sc, algorithm="multi")
     w = multi_world(sc)
     oracle = task_oracle(w, sc.robot1)
     for b in out.batches:

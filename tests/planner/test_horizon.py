@@ -1,5 +1,5 @@
 """EM with the horizon the floor gives it plans as VI does where the thesis's H = 15 sees
-no goal at all (proactive/config/reach.py)."""
+no goal at all (app/config/reach.py)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from proactive.config import scenario_from_dict
 from proactive.planner.multi import plan
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world
 
 FLOOR = {"rows": 10, "cols": 10, "slip": 0.0}  # robot1 18 moves from its goal
 

@@ -14,9 +14,9 @@ from proactive.inference.bonus import (
 )
 from proactive.inference.data import joint_transitions
 from proactive.inference.likelihood import derivatives
-from proactive.planner.multi import make_bonus, plan, run_joint_batch, run_multi
+from proactive.planner.multi import make_bonus, plan
 from proactive.planner.vi import sparse_value_iteration
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world, run_scenario
 
 BASE = {
     "name": "tiny",
@@ -45,7 +45,7 @@ def numbers(out):
 @pytest.mark.parametrize("bonus", ["thesis", "info", "variance"])
 def test_multi_records_every_batch_and_is_deterministic(planner, bonus):
     sc = scenario(robot1={"planner": planner}, loop={"bonus": bonus})
-    a, b = run_multi(sc), run_multi(sc)
+    a, b = run_scenario(sc, algorithm="multi"), run_scenario(sc, algorithm="multi")
     assert numbers(a) == numbers(b)
     assert [x["batch"] for x in a.batches] == [1, 2, 3, 4]
     assert [x["trajectories"] for x in a.batches] == [4, 8, 12, 16]
@@ -57,8 +57,8 @@ def test_multi_records_every_batch_and_is_deterministic(planner, bonus):
 
 
 def test_passive_and_active_share_the_first_batch_and_then_differ():
-    act = run_multi(scenario(loop={"active": True, "bonus_weight": 5.0}))
-    pas = run_multi(scenario(loop={"active": False}))
+    act = run_scenario(scenario(loop={"active": True, "bonus_weight": 5.0}), algorithm="multi")
+    pas = run_scenario(scenario(loop={"active": False}), algorithm="multi")
     first = [{k: v for k, v in numbers(r)[0].items() if k not in ("bonus_max", "explored")}
              for r in (act, pas)]
     assert first[0] == first[1]
@@ -69,7 +69,7 @@ def test_passive_and_active_share_the_first_batch_and_then_differ():
 def test_two_robot_batch_fits_the_joint_data():
     sc = scenario(loop={"algorithm": "batch", "trajectories": 300, "length": 6},
                   robot1={"start": "uniform"}, robot2={"start": "uniform"})
-    out = run_joint_batch(sc)
+    out = run_scenario(sc, algorithm="batch")
     assert out.batches[0]["error_fraction"] < 0.2
     assert out.batches[0]["outcome_error_fraction"] <= out.batches[0]["error_fraction"] + 1e-12
 
@@ -130,12 +130,12 @@ def test_planners_on_the_slot_model_equal_them_on_per_action_matrices():
 def test_bonuses_are_non_negative_and_fade_with_data():
     sc = scenario(loop={"batches": 1, "trajectories": 5})
     w = multi_world(sc)
-    out_small = run_multi(sc)
-    out_big = run_multi(scenario(loop={"batches": 1, "trajectories": 200}))
+    out_small = run_scenario(sc, algorithm="multi")
+    out_big = run_scenario(scenario(loop={"batches": 1, "trajectories": 200}), algorithm="multi")
     for kind in ("thesis", "info", "variance"):
         sck = scenario(loop={"bonus": kind})
-        small = make_bonus(w, out_small.fit, sck)
-        big = make_bonus(w, out_big.fit, sck)
+        small = make_bonus(w, out_small.fit, sck.loop, sck.inference)
+        big = make_bonus(w, out_big.fit, sck.loop, sck.inference)
         assert (small >= -1e-12).all() and (big >= -1e-12).all()
         assert big.sum() <= small.sum()
 

@@ -11,9 +11,8 @@ import proactive.planner.single as single
 from proactive.config import load_scenario
 from proactive.inference.metrics import l1
 from proactive.inference.result import FitResult
-from proactive.planner.loops import run_batch
-from proactive.planner.single import active_starts, entropy, run_single, run_update
-from proactive.planner.world import single_world
+from proactive.planner.single import active_starts, entropy
+from proactive.runs.assemble import run_scenario, single_world
 from tests.helpers import SCENARIOS
 
 KEYS = {"batch", "l1", "error_fraction", "goal_reached", "collisions", "trajectories",
@@ -63,7 +62,7 @@ def test_scenario_files_load_with_the_thesis_tables():
 def test_l1_per_batch_and_data_grows(estimator):
     sc = ch4_single(estimator)
     T, L = sc.loop.trajectories, sc.loop.length
-    out = run_single(sc)
+    out = run_scenario(sc, algorithm="single")
     assert len(out.batches) == 3
     for b, rec in enumerate(out.batches, 1):
         assert set(rec) == KEYS
@@ -81,8 +80,8 @@ def test_l1_per_batch_and_data_grows(estimator):
 
 @pytest.mark.parametrize("estimator", ESTIMATORS)
 def test_active_and_passive_share_batch_one(estimator):
-    act = run_single(ch4_single(estimator, active=True))
-    pas = run_single(ch4_single(estimator, active=False))
+    act = run_scenario(ch4_single(estimator, active=True), algorithm="single")
+    pas = run_scenario(ch4_single(estimator, active=False), algorithm="single")
     T = act.batches[0]["trajectories"]
     assert np.array_equal(act.states[:T], pas.states[:T])
     assert np.array_equal(act.hidden_actions[:T], pas.hidden_actions[:T])
@@ -94,22 +93,23 @@ def test_active_and_passive_share_batch_one(estimator):
 
 def test_batch_one_is_run_batch_and_runs_are_prefix_stable():
     sc = ch4_single()
-    one = run_single(replace(sc, loop=replace(sc.loop, batches=1)))
-    ref = run_batch(sc)
+    one = run_scenario(replace(sc, loop=replace(sc.loop, batches=1)), algorithm="single")
+    ref = run_scenario(sc, algorithm="batch")
     assert np.array_equal(one.states, ref.states) and np.array_equal(one.fit.mu, ref.fit.mu)
-    two = run_single(replace(sc, loop=replace(sc.loop, batches=2)))
-    three = run_single(sc)
+    two = run_scenario(replace(sc, loop=replace(sc.loop, batches=2)), algorithm="single")
+    three = run_scenario(sc, algorithm="single")
     assert _timeless(three.batches[:2]) == _timeless(two.batches)
     assert np.array_equal(three.states[: len(two.states)], two.states)
 
 
 @pytest.mark.parametrize("estimator", ESTIMATORS)
 def test_same_seed_same_run(estimator):
-    a, b = run_single(ch4_single(estimator)), run_single(ch4_single(estimator))
+    a = run_scenario(ch4_single(estimator), algorithm="single")
+    b = run_scenario(ch4_single(estimator), algorithm="single")
     assert _timeless(a.batches) == _timeless(b.batches)
     assert np.array_equal(a.states, b.states) and np.array_equal(a.fit.mu, b.fit.mu)
     assert np.array_equal(a.l1_path, b.l1_path)
-    c = run_single(replace(ch4_single(estimator), seed=1))
+    c = run_scenario(replace(ch4_single(estimator), seed=1), algorithm="single")
     assert not np.array_equal(a.states, c.states)
 
 
@@ -129,7 +129,7 @@ def test_active_starts_follow_eq_4_3(monkeypatch):
                          estimator="fake", likelihood="exact", history={"mu": z[None]})
 
     monkeypatch.setattr(single, "fit", fake_fit)
-    out = run_single(sc)
+    out = run_scenario(sc, algorithm="single")
     expect = active_starts(world, nu, sc.inference.known_threshold)
     starts = out.states[4000:, 0]
     freq = np.bincount(starts, minlength=world.floor.n) / len(starts)
@@ -142,8 +142,8 @@ def test_active_starts_follow_eq_4_3(monkeypatch):
 
 def test_start_entropy_is_eq_4_3_of_the_previous_fit():
     sc = ch4_single(batches=1)
-    first = run_single(sc)
-    two = run_single(replace(sc, loop=replace(sc.loop, batches=2)))
+    first = run_scenario(sc, algorithm="single")
+    two = run_scenario(replace(sc, loop=replace(sc.loop, batches=2)), algorithm="single")
     dist = active_starts(first.world, first.fit.nu, sc.inference.known_threshold)
     assert two.batches[1]["start_entropy"] == pytest.approx(entropy(dist))
 
@@ -158,7 +158,7 @@ def test_warm_start_from_previous_batch(monkeypatch, estimator):
         return res
 
     monkeypatch.setattr(single, "fit", spy)
-    run_single(ch4_single(estimator, batches=3))
+    run_scenario(ch4_single(estimator, batches=3), algorithm="single")
     assert calls[0][0] is None and calls[0][1] is None  # batch 1 from the prior
     assert len(calls) == 3
     for i in (1, 2):
@@ -168,8 +168,8 @@ def test_warm_start_from_previous_batch(monkeypatch, estimator):
 
 def test_pgpe_second_fit_starts_at_batch_one_mu():
     sc = ch4_single("pgpe", batches=1)
-    mu1 = run_single(sc).fit.mu
-    two = run_single(replace(sc, loop=replace(sc.loop, batches=2)))
+    mu1 = run_scenario(sc, algorithm="single").fit.mu
+    two = run_scenario(replace(sc, loop=replace(sc.loop, batches=2)), algorithm="single")
     first_row = two.fit.path["mu"][0]  # after one PGPE step from mu1
     # much nearer batch 1's mu than the prior mean mu0 = 0 a cold start would begin at
     assert np.linalg.norm(first_row - mu1) < 0.5 * np.linalg.norm(first_row)
@@ -178,8 +178,8 @@ def test_pgpe_second_fit_starts_at_batch_one_mu():
 def test_fixed_start_cell_disables_active_starts():
     sc = ch4_single()
     sc = replace(sc, robot2=replace(sc.robot2, start=10))
-    act = run_single(sc)
-    pas = run_single(replace(sc, loop=replace(sc.loop, active=False)))
+    act = run_scenario(sc, algorithm="single")
+    pas = run_scenario(replace(sc, loop=replace(sc.loop, active=False)), algorithm="single")
     assert (act.states[:, 0] == 10).all()
     assert _timeless(act.batches) == _timeless(pas.batches)
     assert all(b["start_entropy"] == 0 for b in act.batches)
@@ -196,14 +196,14 @@ def test_progress_counts_batches():
             pass
 
     bar = Bar()
-    run_single(ch4_single(batches=2), bar)
+    run_scenario(ch4_single(batches=2), bar, algorithm="single")
     assert (bar.total, bar.n) == (2, 2)
 
 
 @pytest.mark.parametrize("estimator", ESTIMATORS)
 def test_update_arms_share_batch_one_and_differ_in_batch_two(estimator):
-    act = run_update(ch4_update(estimator, active=True))
-    pas = run_update(ch4_update(estimator, active=False))
+    act = run_scenario(ch4_update(estimator, active=True), algorithm="update")
+    pas = run_scenario(ch4_update(estimator, active=False), algorithm="update")
     T = act.batches[0]["trajectories"]
     assert [len(act.batches), len(pas.batches)] == [2, 2]
     assert act.batches[1]["trajectories"] == pas.batches[1]["trajectories"] == 2 * T
@@ -217,8 +217,8 @@ def test_update_arms_share_batch_one_and_differ_in_batch_two(estimator):
 
 def test_update_always_two_batches_and_passive_is_alg1_passive():
     sc = ch4_update(active=False, batches=7)
-    upd = run_update(sc)
-    alg1 = run_single(replace(sc, loop=replace(sc.loop, batches=2)))
+    upd = run_scenario(sc, algorithm="update")
+    alg1 = run_scenario(replace(sc, loop=replace(sc.loop, batches=2)), algorithm="single")
     assert len(upd.batches) == 2
     assert _timeless(upd.batches) == _timeless(alg1.batches)
     assert np.array_equal(upd.states, alg1.states)

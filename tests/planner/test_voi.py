@@ -13,13 +13,7 @@ from proactive.inference.fit import initial_belief
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.hypotheses import goal_reach_under, look_states, plan_value
-from proactive.planner.multi import (
-    hypotheses_of,
-    plan,
-    probe_counts,
-    run_multi,
-    task_of,
-)
+from proactive.planner.multi import hypotheses_of, plan, probe_counts, task_of
 from proactive.planner.voi import (
     PROBES,
     Glance,
@@ -28,7 +22,7 @@ from proactive.planner.voi import (
     probe_sizes,
     value_of_information,
 )
-from proactive.planner.world import multi_world
+from proactive.runs.assemble import multi_world, run_scenario
 from proactive.sim.rollout import SwitchingPolicy
 from tests.planner.test_multi import scenario
 
@@ -52,8 +46,8 @@ def _decide(sc, w, belief, *, hypotheses=8, batches_left=29, seed=0, **kw):
                 tolerance=sc.loop.voi_tolerance, probe=PROBES[sc.loop.probe],
                 sizes=probe_counts(sc.loop, sc.loop.trajectories), simulations=6,
                 look=lambda: look_plan(w, pi2_hat, sc.robot1.gamma)) | kw
-    return value_of_information(w, hyp, task_of(w, sc), pi0, w.joint.robot2_slots(pi2_hat),
-                                **opts), pi0
+    task = task_of(w, sc.robot1.gamma, sc.loop.length)
+    return value_of_information(w, hyp, task, pi0, w.joint.robot2_slots(pi2_hat), **opts), pi0
 
 
 def _point_mass(belief: Belief) -> Belief:
@@ -87,7 +81,7 @@ def test_voi_is_zero_where_no_hypothesis_changes_the_plan():
 def test_voi_without_a_mobile_kernel_never_explores():
     sc = scenario(inference={"mobile_kernel": False}, robot2={"policy": "goal", "start": 6},
                   loop={"exploration": "voi", "batches": 2})
-    out = run_multi(sc)
+    out = run_scenario(sc, algorithm="multi")
     assert not any(b["explored"] for b in out.batches)
 
 
@@ -177,9 +171,9 @@ def test_large_floors_evaluate_by_bicgstab_to_the_lus_values(monkeypatch):
 
 def test_voi_escapes_the_corridor_trap_and_passive_does_not():
     over = {"loop.batches": 12}
-    pas = run_multi(proactive.load_scenario("corridor-bay", overrides=over | {
-        "loop.active": False}))
-    act = run_multi(proactive.load_scenario("corridor-bay", overrides=over))
+    pas = run_scenario(proactive.load_scenario("corridor-bay", overrides=over | {
+        "loop.active": False}), algorithm="multi")
+    act = run_scenario(proactive.load_scenario("corridor-bay", overrides=over), algorithm="multi")
     assert all(b["regret"] > 1.4 for b in pas.batches)  # the top row, every batch
     assert any(b["explored"] for b in act.batches)
     assert all(b["regret"] < 0.1 * 1.5 for b in act.batches[-4:])  # through the corridor
@@ -188,14 +182,14 @@ def test_voi_escapes_the_corridor_trap_and_passive_does_not():
 
 def test_thompson_plans_against_a_belief_draw_and_is_deterministic():
     sc = scenario(loop={"exploration": "thompson", "batches": 3})
-    a, b = run_multi(sc), run_multi(sc)
+    a, b = run_scenario(sc, algorithm="multi"), run_scenario(sc, algorithm="multi")
     assert [x["value"] for x in a.batches] == [x["value"] for x in b.batches]
     assert all(x["explored"] for x in a.batches)
 
 
 def test_voi_is_deterministic():
     sc = proactive.load_scenario("corridor-bay", overrides={"loop.batches": 3})
-    a, b = run_multi(sc), run_multi(sc)
+    a, b = run_scenario(sc, algorithm="multi"), run_scenario(sc, algorithm="multi")
     assert [(x["value"], x["evpi"], x["probes"]) for x in a.batches] == \
         [(x["value"], x["evpi"], x["probes"]) for x in b.batches]
 

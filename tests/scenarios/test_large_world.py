@@ -7,7 +7,7 @@ import json
 import numpy as np
 
 from proactive.config import load_scenario
-from proactive.planner.world import single_world
+from proactive.runs.assemble import single_world
 from tests.helpers import SCENARIOS, proactive
 
 A2 = SCENARIOS / "a2-large.toml"

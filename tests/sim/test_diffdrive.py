@@ -15,10 +15,10 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from proactive.config import ScenarioError, scenario_from_dict  # noqa: E402
-from proactive.planner.world import make_floor  # noqa: E402
 from proactive.sim.calibration import cache_key, wilson  # noqa: E402
 from proactive.sim.diffdrive import DiffDriveFloor  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH, WEST  # noqa: E402
+from proactive.sim.motion import make_floor  # noqa: E402
 from tests.helpers import OIL, end_cells, oil_floor, wheeled_scenario  # noqa: E402
 
 

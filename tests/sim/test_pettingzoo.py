@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import proactive.sim.pettingzoo_env as pz_env  # noqa: E402
+from proactive import parallel_env  # noqa: E402
 from proactive.config import scenario_from_dict  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH, STAY, WEST, Grid  # noqa: E402
 from proactive.sim.motion import Floor  # noqa: E402
@@ -182,7 +183,7 @@ def test_reward_for_stay_on_the_goal_and_truncation():
 
 
 @needs_pettingzoo
-def test_from_scenario_uses_goals_starts_and_draws_uniform_starts():
+def test_the_scenario_env_uses_goals_starts_and_draws_uniform_starts():
     sc = scenario_from_dict({
         "floor": {"rows": 3, "cols": 3, "obstacles": [4], "slip": 0.0},
         "robot2": {"goal": 2, "start": "uniform"},
@@ -190,7 +191,7 @@ def test_from_scenario_uses_goals_starts_and_draws_uniform_starts():
         "physics": {"threads": 0},
         "seed": 5,
     })
-    env = FloorParallelEnv.from_scenario(sc, max_steps=7)
+    env = parallel_env(sc, max_steps=7)
     assert env.goals == (0, 2) and env.max_steps == 7 and env.physics.nthread == 1
     seen = set()
     for seed in range(12):
@@ -200,7 +201,7 @@ def test_from_scenario_uses_goals_starts_and_draws_uniform_starts():
         seen.add(r2)
     assert len(seen) > 2
     with pytest.raises(ValueError, match="robot1"):
-        FloorParallelEnv.from_scenario(scenario_from_dict({"floor": {"rows": 2, "cols": 2}}))
+        parallel_env(scenario_from_dict({"floor": {"rows": 2, "cols": 2}}))
 
 
 @needs_pettingzoo

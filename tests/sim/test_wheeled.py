@@ -11,9 +11,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from proactive.config import ScenarioError, scenario_from_dict  # noqa: E402
-from proactive.planner.world import make_floor  # noqa: E402
 from proactive.sim.calibration import calibrate, categorise, fold_to_slots, wilson  # noqa: E402
 from proactive.sim.grid import EAST, NORTH, SOUTH  # noqa: E402
+from proactive.sim.motion import make_floor  # noqa: E402
 from proactive.sim.wheeled import WheeledFloor  # noqa: E402
 from tests.helpers import OIL, end_cells, oil_floor, wheeled_scenario  # noqa: E402
 

@@ -72,8 +72,8 @@ def _load_npz(folder: Path, name: str) -> dict[str, np.ndarray]:
 def load_run(run_dir: str | os.PathLike) -> Run:
     """Read a physics run folder; bad input raises ScenarioError (one line)."""
     from proactive.config import load_scenario
-    from proactive.planner.world import make_floor
     from proactive.sim.abstraction import PhysicsModelError
+    from proactive.sim.motion import make_floor
     from proactive.sim.physics import physics_params
     from proactive.sim.wheeled import physics_floor
 

@@ -35,6 +35,8 @@ from __future__ import annotations
 
 import os
 
+from proactive.planner.multi import PER_BATCH_LIMIT
+
 PER_JOINT_STATE = {"vi": 800, "em": 2600}
 """Bytes per joint state of robot1's planning (model, messages, values, policies)."""
 STEP_BYTES = 48
@@ -46,9 +48,6 @@ twice (the batch's and the run's)."""
 BATCH_BYTES = 8192
 """Bytes per batch besides its trajectories: its record (about 1.8 KB in memory), its
 metrics row, random streams and timings."""
-PER_BATCH_LIMIT = 10_000
-"""Joint floors up to this many states keep each batch's pi2_hat and Omega (float32;
-planner.multi)."""
 CALIBRATION_MOVE_BYTES = 48
 """Bytes per simulated calibration move: its cell, action and end (int64) and their
 temporaries."""

@@ -53,7 +53,7 @@ def audit(doc: dict) -> Audit:
     from proactive.config import scenario_from_dict
     from proactive.planner.evaluation import task_oracle
     from proactive.planner.multi import plan
-    from proactive.planner.world import multi_world
+    from proactive.runs.assemble import multi_world
 
     sc = scenario_from_dict(doc, "<audit>")
     world = multi_world(sc)

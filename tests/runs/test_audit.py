@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import proactive
-from proactive.planner.audit import audit, audit_floor
+from proactive.runs.audit import audit, audit_floor
 
 
 @pytest.mark.parametrize("N", [3, 4, 6, 8, 12])
