@@ -1,12 +1,20 @@
-"""Shared fixtures: small floors and the thesis's ch2 world."""
+"""Shared fixtures: small floors, the thesis's ch2 world, and the built wheel installed in a
+fresh virtual environment."""
 
 from __future__ import annotations
+
+import site
+import subprocess
+import sys
+import venv
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from proactive.sim.grid import Grid
 from proactive.sim.motion import Floor
+from tests.helpers import ROOT
 
 
 @pytest.fixture(scope="session")
@@ -28,3 +36,37 @@ def quiet_mujoco():
     mujoco.set_mju_user_warning(lambda text: None)
     yield
     mujoco.set_mju_user_warning(previous)
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory) -> Path:
+    """The wheel built from the working tree."""
+    out = tmp_path_factory.mktemp("wheel")
+    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                        "-q", "-w", str(out), str(ROOT)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    (whl,) = out.glob("proactive-*.whl")
+    return whl
+
+
+@pytest.fixture(scope="session")
+def wheel_env(wheel, tmp_path_factory) -> tuple[Path, Path]:
+    """A fresh virtual environment with the wheel installed: (its python, its
+    site-packages).  The dependencies (numpy, mujoco, ...) come from this interpreter's
+    site-packages, which a .pth line adds after the fresh one's own; this interpreter's
+    editable install is not seen there (a folder a .pth line adds has its own .pth files
+    left unread)."""
+    env_dir = tmp_path_factory.mktemp("wheel-env") / "venv"
+    venv.EnvBuilder(with_pip=False).create(env_dir)
+    py = env_dir / "bin" / "python"
+    where = "import sysconfig; print(sysconfig.get_path('purelib'))"
+    purelib = Path(subprocess.run([py, "-c", where], capture_output=True, text=True,
+                                  check=True).stdout.strip())
+    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q",
+                        "--no-deps", "--no-index", str(wheel)], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    deps = [p for p in site.getsitepackages() if Path(p).is_dir()]
+    (purelib / "deps.pth").write_text("\n".join(deps) + "\n")
+    return py, purelib

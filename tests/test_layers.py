@@ -1,55 +1,55 @@
-"""The layers hold: every import of one proactive layer from another points down the
-stack atomic <- sim <- inference <- planner <- config <- runs <- viz <- api / cli
-(docs/architecture.md §2).  Read from the source with ast, imports inside functions included."""
+"""The layers hold (docs/architecture.md §2): import-linter's contract in pyproject.toml,
+checked by ``lint-imports`` on the installed package, passes, and fails on an import that
+points up the stack.
+
+lint-imports reads the package from the folders an import finds.  The repository's
+folders are mapped into the package (pyproject's package-dir), so the check runs on the
+built wheel, installed whole in a fresh environment (tests/conftest.py), with that
+environment's site-packages first on the path.
+"""
 
 from __future__ import annotations
 
-import ast
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
 
 from tests.helpers import ROOT
 
-LAYERS = ["atomic", "sim", "inference", "planner", "config", "runs", "viz", "api", "cli"]
-"""Bottom to top; a module may import its own layer and the layers below it."""
-
-FOLDERS = {"config": "app/config", "sim": "sim", "inference": "inference",
-           "planner": "planner", "runs": "app/runs", "viz": "app/viz"}
+LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 
 
-def _layer_of_module(name: str) -> str | None:
-    parts = name.split(".")
-    if parts[0] != "proactive" or len(parts) < 2:
-        return None
-    return parts[1] if parts[1] in LAYERS else None
+def lint_imports(site: Path, cwd: Path) -> subprocess.CompletedProcess:
+    """lint-imports with the project's contract on the package installed in ``site``."""
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    return subprocess.run([LINT_IMPORTS, "--config", ROOT / "pyproject.toml", "--no-cache"],
+                          cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
 
 
-def _files():
-    for layer, folder in FOLDERS.items():
-        for path in sorted((ROOT / folder).rglob("*.py")):
-            yield layer, path
-    for layer in ("atomic", "api", "cli"):
-        yield layer, ROOT / "app" / f"{layer}.py"
+def test_the_import_contract_holds(wheel_env, tmp_path):
+    _, site = wheel_env
+    r = lint_imports(site, tmp_path)
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr[-2000:]
+    assert "1 kept, 0 broken" in r.stdout
 
 
-def test_imports_point_down_the_layers():
-    bad = []
-    for layer, path in _files():
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.ImportFrom) and node.module:
-                names = [node.module]
-            elif isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            for name in names:
-                target = _layer_of_module(name)
-                if target is not None and LAYERS.index(target) > LAYERS.index(layer):
-                    bad.append(f"{path.relative_to(ROOT)}:{node.lineno} ({layer}) imports "
-                               f"{name} ({target})")
-    assert not bad, "\n".join(bad)
-
-
-def test_the_check_sees_a_violation(tmp_path):
-    # the check itself can fail: a sim module importing the planner is caught
-    tree = ast.parse("def f():\n    from proactive.planner.world import make_floor\n")
-    node = next(n for n in ast.walk(tree) if isinstance(n, ast.ImportFrom))
-    assert LAYERS.index(_layer_of_module(node.module)) > LAYERS.index("sim")
+@pytest.mark.parametrize("layer, line, target", [
+    ("sim", "from proactive.planner.world import MultiWorld", "proactive.planner.world"),
+    ("inference", "import proactive.config", "proactive.config"),
+    ("planner", "def f():\n    from proactive.runs.assemble import run_scenario\n",
+     "proactive.runs.assemble"),
+])
+def test_an_upward_import_breaks_the_contract(wheel_env, tmp_path, layer, line, target):
+    _, site = wheel_env
+    copy = tmp_path / "site"
+    shutil.copytree(site / "proactive", copy / "proactive",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.xml", "*.toml"))
+    (copy / "proactive" / layer / "upward.py").write_text(f'"""An upward import."""\n{line}\n')
+    r = lint_imports(copy, tmp_path)
+    assert r.returncode != 0, r.stdout[-4000:]
+    assert "0 kept, 1 broken" in r.stdout
+    assert f"proactive.{layer}.upward -> {target}" in r.stdout, r.stdout[-4000:]

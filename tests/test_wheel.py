@@ -1,17 +1,13 @@
 """The built wheel, installed into a fresh virtual environment, runs physics from outside the
-repository: one import package (``proactive``), its MJCF and scenarios as package data."""
+repository, and imports whole from its root: one import package (``proactive``), its MJCF and
+scenarios as package data."""
 
 from __future__ import annotations
 
 import os
-import site
 import subprocess
-import sys
-import venv
 import zipfile
 from pathlib import Path
-
-import pytest
 
 from tests.helpers import ROOT
 
@@ -32,17 +28,6 @@ print(json.dumps({"steps": run.summary["batches"][0]["steps"],
 """
 
 
-@pytest.fixture(scope="module")
-def wheel(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("wheel")
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                        "-q", "-w", str(out), str(ROOT)], capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 0, r.stderr
-    (whl,) = out.glob("proactive-*.whl")
-    return whl
-
-
 def test_the_wheel_holds_one_package_with_its_models_and_scenarios(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     tops = {n.split("/")[0] for n in names if ".dist-info" not in n}
@@ -53,20 +38,8 @@ def test_the_wheel_holds_one_package_with_its_models_and_scenarios(wheel):
         assert f in names, f
 
 
-def test_the_installed_wheel_runs_physics_outside_the_repository(wheel, tmp_path):
-    env_dir = tmp_path / "venv"
-    venv.EnvBuilder(with_pip=False).create(env_dir)
-    py = env_dir / "bin" / "python"
-    purelib = subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
-                             capture_output=True, text=True, check=True).stdout.strip()
-    r = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q",
-                        "--no-deps", "--no-index", str(wheel)], capture_output=True, text=True,
-                       timeout=300)
-    assert r.returncode == 0, r.stderr
-    # the dependencies (numpy, mujoco, ...) come from this interpreter's site-packages; a
-    # .pth line adds them after the fresh venv's own, which holds the installed wheel
-    deps = [p for p in site.getsitepackages() if Path(p).is_dir()]
-    (Path(purelib) / "deps.pth").write_text("\n".join(deps) + "\n")
+def test_the_installed_wheel_runs_physics_outside_the_repository(wheel_env, tmp_path):
+    py, _ = wheel_env
     work = tmp_path / "elsewhere"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
@@ -79,8 +52,21 @@ def test_the_installed_wheel_runs_physics_outside_the_repository(wheel, tmp_path
     assert got["steps"] == 2 and got["poses"][0] == 1 and got["replay"]
     assert got["scenarios"] >= 10
     assert (work / "run" / "summary.json").is_file()
-    r = subprocess.run([env_dir / "bin" / "proactive", "plan", "ch3-plan", "--out", "plan",
+    r = subprocess.run([py.parent / "proactive", "plan", "ch3-plan", "--out", "plan",
                         "--quiet"], cwd=work, capture_output=True, text=True, timeout=300,
                        env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     assert (work / "plan" / "plan.npz").is_file()
+
+
+def test_the_repository_root_does_not_shadow_the_installed_wheel(wheel_env):
+    """Python started at the repository root (which comes first on sys.path) imports the
+    installed package whole: no folder there is named proactive."""
+    py, purelib = wheel_env
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    r = subprocess.run([py, "-c", "import proactive.sim, proactive.planner.loops, proactive.cli; "
+                        "print(proactive.sim.__file__); print(proactive.planner.__file__)"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    for line in r.stdout.split():
+        assert Path(line).is_relative_to(purelib), line
