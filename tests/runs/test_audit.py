@@ -40,7 +40,7 @@ def test_a_run_with_the_defaults_completes_and_reports_its_timings(tmp_path):
 def test_the_twelve_by_twelve_floor_with_the_defaults_reaches_its_goal():
     # robot2 heads for the north-east corner, robot1 goes corner to corner, 22 moves; the
     # defaults plan by value iteration; 40 steps leave room for the slips (slip 0.2)
-    from proactive.planner.multi import run_multi
+    from proactive.runs.assemble import run_scenario
 
     sc = proactive.scenario_from_dict({
         "floor": {"rows": 12, "cols": 12}, "robot2": {"goal": 11, "start": 11},
@@ -49,7 +49,7 @@ def test_the_twelve_by_twelve_floor_with_the_defaults_reaches_its_goal():
         "loop": {"algorithm": "multi", "batches": 3, "trajectories": 5, "length": 40}},
         "<12x12>")
     assert sc.robot1.planner == "vi"
-    out = run_multi(sc)
+    out = run_scenario(sc)
     summed = sum(b["oracle_value"] for b in out.batches)
     assert sum(b["regret"] for b in out.batches) <= 0.02 * summed
     assert np.mean([b["goal_probability"] for b in out.batches]) >= 0.95
