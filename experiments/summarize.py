@@ -94,10 +94,11 @@ def regret_table(name: str, doc: dict) -> str:
         exact = _goal_probabilities(rows)
         low = "—" if exact is None else f"{exact.min():.2f} ({(exact < 0.6).mean():.3f})"
         exc = f"{100 * excess.mean() / oracle:+.2f}%" if excess is not None else "—"
+        explored = sum(bool(b.get("explored")) for s in rows for b in s["batches"])
         lines.append(f"| {name} | {arm} | {_fmt(cum)} | {ratio} | {exc} | "
                      f"{100 * b5.mean():.1f}% | {goals.mean(axis=0).min():.2f} | "
                      f"{(goals < 0.6).mean():.3f} | {low} | {_fmt(ef)} | {_fmt(de)} | "
-                     f"{plan_ms:.0f} |")
+                     f"{plan_ms:.0f} | {explored}/{goals.size} |")
     return "\n".join(lines)
 
 
@@ -114,8 +115,8 @@ REGRET_HEADER = (
     "summed oracle value | regret at batch 5, % of oracle | lowest per-batch mean goal "
     "reach | share of (trial, batch) below 60% goals | lowest exact goal probability of "
     "any (trial, batch) (share below 0.6) | final error fraction | final decision error | "
-    "planning ms / batch |\n"
-    "|---|---|---|---|---|---|---|---|---|---|---|---|")
+    "planning ms / batch | batches explored |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 KEEP = {"error_fraction", "goals", "l1", "policy", "regret", "cumulative_regret",
         "decision_error"}

@@ -3,6 +3,7 @@ fresh virtual environment."""
 
 from __future__ import annotations
 
+import shutil
 import site
 import subprocess
 import sys
@@ -40,10 +41,20 @@ def quiet_mujoco():
 
 @pytest.fixture(scope="session")
 def wheel(tmp_path_factory) -> Path:
-    """The wheel built from the working tree."""
+    """The wheel built from a copy of the working tree (setuptools would reuse whatever an
+    earlier build left in the tree's build/ folder, modules since removed included)."""
     out = tmp_path_factory.mktemp("wheel")
+    src = tmp_path_factory.mktemp("source") / "proactive"
+    top = {".git", ".venv", "build", "runs", "docs", "experiments", ".pytest_cache",
+           ".ruff_cache", ".hypothesis"}
+
+    def skip(folder: str, names: list[str]) -> set[str]:
+        return {n for n in names if (Path(folder) == ROOT and n in top)
+                or n == "__pycache__" or n.endswith(".egg-info")}
+
+    shutil.copytree(ROOT, src, ignore=skip)
     r = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                        "-q", "-w", str(out), str(ROOT)], capture_output=True, text=True,
+                        "-q", "-w", str(out), str(src)], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
     (whl,) = out.glob("proactive-*.whl")

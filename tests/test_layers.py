@@ -26,7 +26,7 @@ LINT_IMPORTS = Path(sys.executable).parent / "lint-imports"
 def lint_imports(site: Path, cwd: Path) -> subprocess.CompletedProcess:
     """lint-imports with the project's contract on the package installed in ``site``."""
     env = {**os.environ, "PYTHONPATH": str(site)}
-    return subprocess.run([LINT_IMPORTS, "--config", ROOT / "pyproject.toml", "--no-cache"],
+    return subprocess.run([LINT_IMPORTS, ROOT / "pyproject.toml", "--no-cache"],
                           cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
 
 
