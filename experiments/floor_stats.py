@@ -1,6 +1,7 @@
 """The active loop's numbers on generated floors, from experiments/generated.py's file.
 
-    python experiments/floor_stats.py runs/gen-dev.json [--active voi] [--set ...]
+    python experiments/floor_stats.py runs/gen-dev.json [--active voi] [--set ...] [--seeds A:B]
+        [--markdown LABEL]
 
 A floor is trapped where passive's summed regret exceeds 5% of the summed oracle value.
 On trapped floors: active's summed regret as a multiple of passive's (median, pooled,
@@ -98,27 +99,6 @@ def per_floor(rows: list[dict]) -> None:
               f"{a['seconds']:.1f}s")
 
 
-def main(argv=None) -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("file")
-    ap.add_argument("--active", default="voi")
-    ap.add_argument("--set", action="append", default=[])
-    ap.add_argument("--passive-set", action="append", default=None)
-    ap.add_argument("--floors", action="store_true", help="one line per floor")
-    a = ap.parse_args(argv)
-    doc = json.loads(open(a.file).read())
-    rows = pairs(doc, a.active, " ".join(a.set),
-                 None if a.passive_set is None else " ".join(a.passive_set))
-    if a.floors:
-        per_floor(rows)
-    for k, v in summarize(rows).items():
-        print(f"{k:22s} {v}")
-
-
-if __name__ == "__main__":
-    main()
-
-
 def markdown_row(label: str, res: dict) -> str:
     """One row of the results page's table from summarize's numbers."""
     def band(key: str, scale: float = 1.0, digits: int = 2) -> str:
@@ -130,3 +110,35 @@ def markdown_row(label: str, res: dict) -> str:
             f"{band('share<=0.15', 100, 0)}% | {band('pooled')} | "
             f"{res.get('escape_median', '--')} | {band('excess_mean%')} | "
             f"{band('excess_worst_decile%')} | {res['goal_drop>0.1']} |")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("file")
+    ap.add_argument("--active", default="voi")
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--passive-set", action="append", default=None)
+    ap.add_argument("--floors", action="store_true", help="one line per floor")
+    ap.add_argument("--seeds", default=None, help="only floors with seeds in A:B")
+    ap.add_argument("--markdown", default=None, metavar="LABEL",
+                    help="print the results page's table row, labelled LABEL")
+    a = ap.parse_args(argv)
+    doc = json.loads(open(a.file).read())
+    if a.seeds:
+        lo, hi = (int(x) for x in a.seeds.split(":"))
+        doc = {k: v for k, v in doc.items() if lo <= int(k.split("|", 1)[0]) < hi}
+    rows = pairs(doc, a.active, " ".join(a.set),
+                 None if a.passive_set is None else " ".join(a.passive_set))
+    if a.floors:
+        per_floor(rows)
+    res = summarize(rows)
+    if a.markdown:
+        print(markdown_row(a.markdown, res))
+        return
+    for k, v in res.items():
+        print(f"{k:22s} {v}")
+
+
+if __name__ == "__main__":
+    main()
+

@@ -35,7 +35,12 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
     lam, path = 0.0, [x.copy()]
     for it in range(1, max_iterations + 1):
         if np.max(np.abs(g)) <= gtol:
-            return x, f, it - 1, True, path
+            down = _descent_from_saddle(fgh, x, f, H)
+            if down is None:
+                return x, f, it - 1, True, path
+            x, f, g, H = down
+            path.append(x.copy())
+            continue
         for _ in range(60):
             A = H + lam * eye
             try:
@@ -57,6 +62,26 @@ def _newton(fgh, x: np.ndarray, max_iterations: int, gtol: float):
         lam /= 10.0
         path.append(x.copy())
     return x, f, max_iterations, bool(np.max(np.abs(g)) <= gtol), path
+
+
+def _descent_from_saddle(fgh, x: np.ndarray, f: float, H: np.ndarray):
+    """Where the gradient vanishes but H is not positive definite (a saddle of the exact
+    likelihood's mixture, not a minimum of f): (x, f, g, H) a step along the most negative
+    curvature that lowers f, or None at a minimum (or where no such step lowers f)."""
+    try:
+        np.linalg.cholesky(H)
+        return None
+    except np.linalg.LinAlgError:
+        pass
+    w, V = np.linalg.eigh(H)
+    v = V[:, 0]
+    for t in 0.5 ** np.arange(11):
+        for sign in (1.0, -1.0):
+            y = x + sign * t * v
+            f_y, g_y, H_y = fgh(y)
+            if np.isfinite(f_y) and f_y < f - 1e-9 * (1.0 + abs(f)):
+                return y, f_y, g_y, H_y
+    return None
 
 
 def _map(data: Transitions, start: np.ndarray, kappa: float, kind: str, mu0: np.ndarray,
@@ -93,16 +118,15 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
         starts.insert(0, _map(data, mu0, kappa, "outcome", mu0, nu0, max_iterations, tol)[0])
     elif not starts:
         starts = [mu0]
-    best = None
+    found = []
     for s in starts:
         x, f, nit, ok, path = _map(data, s, kappa, kind, mu0, nu0, max_iterations, tol)
         if progress is not None:
             progress.update(1)
-        if np.isfinite(f) and (best is None or f < best[1] - 1e-9):
-            best = (x, f, nit, ok, path)
-    if best is None:
+        if np.isfinite(f) and all(f < g[1] - 1e-9 for g in found):
+            found.append((x, f, nit, ok, path))
+    if not found:
         raise FitError(f"laplace: the {kind} posterior is not finite from any start")
-    x, f, nit, ok, path = best
     prec = np.broadcast_to(1.0 / np.asarray(nu0, dtype=float) ** 2, (W,))
 
     def cov_at(th):
@@ -117,10 +141,15 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
         c = cov_at(th)
         return np.full(W, np.nan) if c is None else np.sqrt(np.diag(c))
 
-    cov = cov_at(x)
-    if cov is None:
-        raise FitError("laplace: the Hessian at the MAP is not positive definite; "
-                       "the fit did not reach a maximum")
+    # the best start's end first, then each earlier best: the first that is a maximum
+    # (Newton can stop on a saddle of the exact likelihood's mixture)
+    for x, f, nit, ok, path in reversed(found):
+        cov = cov_at(x)
+        if cov is not None:
+            break
+    else:
+        raise FitError("laplace: the Hessian at the MAP is not positive definite from any "
+                       "start; the fit did not reach a maximum")
     nu = np.sqrt(np.diag(cov))
     thetas = np.array(path)
 

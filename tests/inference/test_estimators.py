@@ -163,3 +163,17 @@ def test_evidence_width_of_another_group_keeps_the_rest_and_its_floor():
     assert nu[-1] ** 2 == pytest.approx(np.sum(eb.mu[group] ** 2) / g, rel=5e-3)
     floored = evidence_width(data, settings, res, mu0, width, group=group, floor=50.0)
     assert np.all(floored.info["nu0"][group] == 50.0)
+
+
+def test_newton_leaves_a_saddle_for_the_minimum_beside_it():
+    # f = x^2 - y^2 + y^4: the gradient vanishes at the origin, a saddle; the minima are at
+    # y = +-1/sqrt(2).  Newton started there must not report the saddle as converged.
+    from proactive.inference.laplace import _newton
+
+    def fgh(p):
+        x, y = p
+        return (x * x - y * y + y ** 4, np.array([2 * x, -2 * y + 4 * y ** 3]),
+                np.array([[2.0, 0.0], [0.0, -2.0 + 12 * y * y]]))
+
+    p, f, _, ok, _ = _newton(fgh, np.zeros(2), 100, 1e-10)
+    assert ok and abs(abs(p[1]) - 2 ** -0.5) < 1e-8 and f == pytest.approx(-0.25)
