@@ -47,7 +47,7 @@ def one(side: int, batches: int) -> dict:
         out[arm] = {"setup": setup, **{k: v / batches for k, v in res.timings.items()
                                        if k in ("planning", "inference", "evaluation",
                                                 "rollout")},
-                    "voi": voi / batches, "batch": (res.timings["total"] - setup) / batches,
+                    "voi": voi / batches, "batch": res.timings["total"] / batches,
                     "regret": sum(b["regret"] for b in res.batches),
                     "explored": sum(bool(b["explored"]) for b in res.batches)}
     out["peak_gib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2 ** 20

@@ -35,8 +35,9 @@ from proactive.planner.settings import InferenceSettings, LoopSettings, Robot1Se
 from proactive.planner.vi import sparse_value_iteration
 from proactive.planner.voi import (
     PROBES,
-    SIMULATIONS,
+    Exploit,
     Hypotheses,
+    Rule,
     Task,
     look_plan,
     probe_sizes,
@@ -91,10 +92,16 @@ def make_bonus(world: MultiWorld, res, loop: LoopSettings,
     return np.where(world.joint.occupiable, b, 0.0)
 
 
-def task_of(world: MultiWorld, gamma: float, length: int) -> Task:
-    """robot1's task on the joint floor (discount ``gamma``, trajectories of ``length``
-    steps), for value of information."""
-    return Task(world.R, gamma, np.append(world.starts, 0.0), world.goal_states, length)
+def task_of(world: MultiWorld, gamma: float, loop: LoopSettings) -> Task:
+    """robot1's task on the joint floor (discount ``gamma``, the loop's batches of
+    trajectories), for value of information."""
+    return Task(world.R, gamma, np.append(world.starts, 0.0), world.goal_states, loop.length,
+                loop.trajectories)
+
+
+def rule_of(loop: LoopSettings) -> Rule:
+    """Value of information's rule from the loop's keys."""
+    return Rule(loop.voi_tolerance, PROBES[loop.probe], probe_counts(loop, loop.trajectories))
 
 
 def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
@@ -143,12 +150,10 @@ def choose_plan(world: MultiWorld, r1: Robot1Settings, loop: LoopSettings, kappa
     if world.F.mobile is None:  # nothing robot1 could provoke
         return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
     hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng)
-    choice = value_of_information(
-        world, hyp, task_of(world, r1.gamma, loop.length), pi0, world.joint.robot2_slots(pi2_hat),
-        batches_left=loop.batches - b, trajectories=D, rng=rng,
-        tolerance=loop.voi_tolerance, probe=PROBES[loop.probe],
-        sizes=probe_counts(loop, D), simulations=SIMULATIONS,
-        look=lambda: look_plan(world, pi2_hat, r1.gamma))
+    exploit = Exploit(pi0, world.joint.robot2_slots(pi2_hat),
+                      lambda: look_plan(world, pi2_hat, r1.gamma))
+    choice = value_of_information(world, hyp, task_of(world, r1.gamma, loop), exploit,
+                                  rule_of(loop), batches_left=loop.batches - b, rng=rng)
     info = dict(info, seconds=info["seconds"] + choice.seconds)
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.option[1], "exploit": pi0,

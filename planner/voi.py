@@ -23,7 +23,7 @@ robot1 and the hypothesis's own optimal plan pi_k (policy iteration from the exp
       EVSI(j, m) = sum_k w_k mean_s T_k(pick_s) - max_i sum_k w_k T_k(i),
 
   T_k(i) the value of candidate i's whole plan (what robot1 would follow once it knows).
-  Options that a filter refuses (the probe cap, the goal floor: ``filters``) are left out.
+  Only the probe sizes the caller allows are weighed (the exploit-share cap).
 
 A point-mass belief has EVPI = 0; where no hypothesis's plan differs from the exploit plan
 EVPI is 0 too, and the batch exploits.
@@ -123,14 +123,39 @@ class Decision:
 @dataclass(frozen=True)
 class Task:
     """What robot1's task is on the joint floor: its reward R (S, 5), discount gamma, the
-    start distribution (S,), the goal's joint states (S,) bool and the trajectories'
-    length."""
+    start distribution (S,), the goal's joint states (S,) bool, the trajectories' length
+    and how many a batch has."""
 
     R: np.ndarray
     gamma: float
     start: np.ndarray
     goal: np.ndarray
     length: int
+    trajectories: int
+
+
+@dataclass(frozen=True)
+class Exploit:
+    """The batch's exploit plan (S, 5), the predictive policy of robot2 it was made
+    against (n*n, 5 outcome slots), and ``look``: a plan (S, 5) that only goes to robot2
+    to look, made when first asked for (None: no such candidate)."""
+
+    plan: np.ndarray
+    predictive: np.ndarray
+    look: Callable[[], np.ndarray] | None = None
+
+
+@dataclass(frozen=True)
+class Rule:
+    """How value of information decides: the gate's and the candidates' ``tolerance``
+    (a share of the exploit plan's value), the probe style, the numbers of a batch's
+    trajectories that may probe (``sizes``, after the caps), and the simulated batches
+    per hypothesis and option in the lookahead."""
+
+    tolerance: float
+    probe: Probe
+    sizes: Sequence[int]
+    simulations: int = SIMULATIONS
 
 
 def probe_sizes(trajectories: int) -> list[int]:
@@ -249,35 +274,34 @@ def lookahead(world, hyp: Hypotheses, vals: Values, trajectories: int, length: i
     return best, scores
 
 
-def value_of_information(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
-                         predictive: np.ndarray, *, batches_left: int, trajectories: int,
-                         rng: np.random.Generator, tolerance: float, probe: Probe,
-                         sizes: Sequence[int], simulations: int,
-                         look: Callable[[], np.ndarray] | None = None) -> Decision:
+def value_of_information(world, hyp: Hypotheses, task: Task, exploit: Exploit, rule: Rule,
+                         *, batches_left: int, rng: np.random.Generator) -> Decision:
     """The batch's plans by value of information (module doc): the exploit plan for the
-    whole batch, or m trajectories probing, m among ``sizes``, by one hypothesis's plan
-    or by ``look()`` (a plan that goes to robot2 to look), in the manner of ``probe``.
-    predictive (n*n, 5): robot2's outcome-slot policy the exploit plan was made against;
-    the gate measures information against the optimal plan for it, not the exploit
+    whole batch, or m trajectories probing, m among ``rule.sizes``, by one hypothesis's
+    plan or by ``exploit.look()``, in the manner of ``rule.probe``.  The gate measures
+    information against the optimal plan for ``exploit.predictive``, not the exploit
     planner's own gap to it (EM's)."""
     t0 = time.perf_counter()
-    whole = [(exploit, trajectories)]
-    if batches_left <= 0 or len(hyp.weights) == 0 or not sizes:
+    whole = [(exploit.plan, task.trajectories)]
+    if batches_left <= 0 or len(hyp.weights) == 0 or not rule.sizes:
         return Decision(whole, False, 0.0, seconds=time.perf_counter() - t0)
-    base = improve(world.joint.kernel, predictive, task.R, task.gamma, task.start, exploit)[0]
+    base = improve(world.joint.kernel, exploit.predictive, task.R, task.gamma, task.start,
+                   exploit.plan)[0]
     plans, gains, v0 = hypothesis_plans(world, hyp, task, base)
     evpi = float(hyp.weights @ gains)
-    tol = tolerance * max(v0, 1e-12)
+    tol = rule.tolerance * max(v0, 1e-12)
     if batches_left * evpi <= tol:
         return Decision(whole, False, evpi, seconds=time.perf_counter() - t0)
     keep = candidates(plans, gains, hyp.weights, batches_left * gains > tol)
-    looks = look() if look is not None and probe.name != "plan" else None
-    vals = candidate_values(world, hyp, task, exploit, [plans[k] for k in keep], probe, looks)
-    (j, m), scores = lookahead(world, hyp, vals, trajectories, task.length, batches_left,
-                               rng, simulations, sizes)
+    looks = exploit.look() if exploit.look is not None and rule.probe.name != "plan" else None
+    vals = candidate_values(world, hyp, task, exploit.plan, [plans[k] for k in keep],
+                            rule.probe, looks)
+    (j, m), scores = lookahead(world, hyp, vals, task.trajectories, task.length, batches_left,
+                               rng, rule.simulations, rule.sizes)
     if j == 0:
         return Decision(whole, False, evpi, (0, 0), scores, time.perf_counter() - t0)
-    plans_out = [(p, c) for p, c in [(exploit, trajectories - m), (vals.probes[j], m)] if c > 0]
+    D = task.trajectories
+    plans_out = [(p, c) for p, c in [(exploit.plan, D - m), (vals.probes[j], m)] if c > 0]
     return Decision(plans_out, True, evpi, (j, m), scores, time.perf_counter() - t0,
                     vals.wholes[vals.behind[j]] if vals.behind[j] else None)
 

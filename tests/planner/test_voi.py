@@ -13,9 +13,10 @@ from proactive.inference.fit import initial_belief
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
 from proactive.planner.hypotheses import goal_reach_under, look_states, plan_value
-from proactive.planner.multi import hypotheses_of, plan, probe_counts, task_of
+from proactive.planner.multi import hypotheses_of, plan, probe_counts, rule_of, task_of
 from proactive.planner.voi import (
     PROBES,
+    Exploit,
     Glance,
     Look,
     look_plan,
@@ -35,19 +36,18 @@ def _corridor(**overrides):
     return sc, w, initial_belief(sc.inference, w.F.shape[1] * w.F.shape[2])
 
 
-def _decide(sc, w, belief, *, hypotheses=8, batches_left=29, seed=0, **kw):
+def _decide(sc, w, belief, *, hypotheses=8, batches_left=29, seed=0):
     """voi's decision for batch 1 of ``sc`` with ``belief``; the exploit plan."""
     kappa = sc.inference.temperature
     pi2_hat = belief.policy(w.F)
     pi0, _, _ = plan(w, pi2_hat, sc.robot1)
     rng = np.random.default_rng(seed)
     hyp = hypotheses_of(w, belief, hypotheses, kappa, rng)
-    opts = dict(batches_left=batches_left, trajectories=sc.loop.trajectories, rng=rng,
-                tolerance=sc.loop.voi_tolerance, probe=PROBES[sc.loop.probe],
-                sizes=probe_counts(sc.loop, sc.loop.trajectories), simulations=6,
-                look=lambda: look_plan(w, pi2_hat, sc.robot1.gamma)) | kw
-    task = task_of(w, sc.robot1.gamma, sc.loop.length)
-    return value_of_information(w, hyp, task, pi0, w.joint.robot2_slots(pi2_hat), **opts), pi0
+    exploit = Exploit(pi0, w.joint.robot2_slots(pi2_hat),
+                      lambda: look_plan(w, pi2_hat, sc.robot1.gamma))
+    task = task_of(w, sc.robot1.gamma, sc.loop)
+    return value_of_information(w, hyp, task, exploit, rule_of(sc.loop),
+                                batches_left=batches_left, rng=rng), pi0
 
 
 def _point_mass(belief: Belief) -> Belief:
