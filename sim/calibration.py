@@ -48,7 +48,7 @@ from proactive.sim.wheeled import physics_floor
 
 OUTCOMES = ("intended", "left", "right", "stay", "other")
 """Relative outcome categories, in column order."""
-VERSION = 1
+VERSION = 2
 """Bumped when the physics or the calibration procedure changes (invalidates caches)."""
 MAX_FAULT_SHARE = 0.01
 """Calibration moves may fail numerically (and are left out of the counts) up to this
