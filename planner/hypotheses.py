@@ -89,43 +89,6 @@ def goal_reach_under(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray | Switchin
                         jk.matrix(q2, pi1.after), pi1.trigger)
 
 
-def simulate_batch(world, dest: np.ndarray, pi1: np.ndarray | SwitchingPolicy,
-                   q2: np.ndarray, trajectories: int, length: int, rng: np.random.Generator
-                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One batch on a hypothesis: robot2's observed (joint state, outcome slot) pairs and
-    the trajectory each belongs to, as (steps,) arrays, steps after a collision dropped;
-    pi1 (S, 5) or a SwitchingPolicy of two (S, 5) plans."""
-    n = world.floor.n
-    C = n * n
-    slots1 = world.joint.floor1.outcome_slots
-    s = sample_categorical(np.broadcast_to(world.starts, (trajectories, C)), rng)
-    switch = isinstance(pi1, SwitchingPolicy)
-    done = np.zeros(trajectories, dtype=bool)
-    states, slots, trajs = [], [], []
-    for _ in range(length):
-        alive = s < C
-        if not alive.any():
-            break
-        sa = s[alive]
-        if switch:
-            rows = np.where(done[alive, None], pi1.after[sa], pi1.first[sa])
-            done[alive] |= pi1.trigger[sa]
-        else:
-            rows = pi1[sa]
-        a1 = sample_categorical(rows, rng)
-        c1 = sample_categorical(slots1[sa // n, a1], rng)
-        c2 = sample_categorical(q2[sa], rng)
-        states.append(sa)
-        slots.append(c2)
-        trajs.append(np.flatnonzero(alive))
-        s = s.copy()
-        s[alive] = dest[sa, c1, c2]
-    if not states:
-        empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, empty
-    return np.concatenate(states), np.concatenate(slots), np.concatenate(trajs)
-
-
 def simulated_logliks(world, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
                       reps: int, trajectories: int, length: int, rng: np.random.Generator
                       ) -> np.ndarray:
