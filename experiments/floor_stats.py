@@ -51,6 +51,25 @@ def escape_batch(regret: np.ndarray, oracle: float) -> int | None:
     return None if bad[-1] == len(ok) - 1 else int(bad[-1]) + 2
 
 
+def stuck(trapped_rows: list) -> dict:
+    """The trapped floors where passive stays trapped to the end (more than 5% of the oracle
+    value lost in each of the last five batches): how many, active's last five batches'
+    regret (median, % of the oracle value), its summed regret over passive's (median, and
+    the share at or under 0.15x); and over every trapped floor batch 1's share of passive's
+    summed regret (median)."""
+    last = [t for t in trapped_rows
+            if np.all(np.array(t[0]["p"]["regret"][-5:]) > TRAPPED * t[0]["p"]["oracle"])]
+    first = [t[0]["p"]["regret"][0] / t[2] for t in trapped_rows]
+    out = {"stuck": len(last), "batch1_share_median": float(np.median(first))}
+    if last:
+        r = np.array([t[1] / t[2] for t in last])
+        out["stuck_last5_median%"] = float(np.median(
+            [100 * np.mean(t[0]["a"]["regret"][-5:]) / t[0]["a"]["oracle"] for t in last]))
+        out["stuck_median"] = float(np.median(r))
+        out["stuck_share<=0.15"] = float(np.mean(r <= 0.15))
+    return out
+
+
 def summarize(rows: list[dict]) -> dict:
     ratio, trapped_rows, excess, goal_drop = [], [], [], []
     for d in rows:
@@ -66,7 +85,6 @@ def summarize(rows: list[dict]) -> dict:
     ratio, excess, goal_drop = np.array(ratio), np.array(excess), np.array(goal_drop)
     res = {"floors": len(rows), "trapped": len(ratio)}
     if len(ratio):
-        pooled = lambda idx: sum(t[1] for t in idx) / sum(t[2] for t in idx)  # noqa: E731
         res["median"] = (float(np.median(ratio)), bootstrap(ratio, np.median))
         res["share<=0.15"] = (float(np.mean(ratio <= 0.15)),
                               bootstrap(ratio, lambda x: np.mean(x <= 0.15)))
@@ -77,7 +95,7 @@ def summarize(rows: list[dict]) -> dict:
         esc = [t[3] for t in trapped_rows]
         res["escape_median"] = float(np.median([e if e else 31 for e in esc]))
         res["never_escape"] = int(sum(e is None for e in esc))
-        del pooled
+        res.update(stuck(trapped_rows))
     if len(excess):
         worst = lambda x: np.mean(np.sort(x)[-max(1, len(x) // 10):])  # noqa: E731
         res["excess_mean%"] = (float(excess.mean()), bootstrap(excess, np.mean))

@@ -7,7 +7,9 @@ the default design and version 0.2.0's (experiments/old_default.py), one point a
 y: the active arm's summed regret over the 30 batches as a % of the summed oracle value;
 x: the true reaction strength in logits (floors where robot2 ignores robot1 at the left);
 lines: the mean in bins of strength.  Flat is what a prior that allows any strength
-gives; a rise with strength is a trap the prior does not let robot1 look into.
+gives; a rise with strength is a trap the prior does not let robot1 look into.  Prints
+each arm's regret, the mean over floors with bootstrap bands, over all floors and over
+those with a reaction of 10 logits or more.
 """
 
 from __future__ import annotations
@@ -29,6 +31,20 @@ def points(doc: dict, arm: str = "voi") -> tuple[np.ndarray, np.ndarray]:
     return np.array(x), np.array(y)
 
 
+def regret_table(doc: dict) -> None:
+    """Each arm's summed regret as a % of the summed oracle value, the mean over floors
+    with its bootstrap band, over all floors and over those reacting with 10 logits or
+    more."""
+    from floor_stats import bootstrap
+
+    for arm in ("voi", "passive"):
+        x, y = points(doc, arm)
+        for label, sel in (("all floors", np.ones(len(x), bool)), (">= 10 logits", x >= 10)):
+            lo, hi = bootstrap(y[sel], np.mean)
+            print(f"  {arm:8s} {label:13s} {sel.sum():4d} floors  {y[sel].mean():.2f}% "
+                  f"[{lo:.2f}, {hi:.2f}]")
+
+
 def main(argv=None) -> None:
     import matplotlib
 
@@ -44,7 +60,10 @@ def main(argv=None) -> None:
     edges = np.array([0.0, 0.5, 1.5, 4.0, 10.0, 21.0])
     for path, label, colour in ((a.old, "0.2.0: one Gaussian, width 1", "tab:red"),
                                 (a.new, "the scale mixture (default)", "tab:blue")):
-        x, y = points(json.loads(open(path).read()))
+        doc = json.loads(open(path).read())
+        print(path)
+        regret_table(doc)
+        x, y = points(doc)
         xs = np.where(x == 0, 0.25, x)
         ax.scatter(xs, y, s=8, alpha=0.35, color=colour)
         mid, med = [], []
