@@ -32,7 +32,7 @@ from proactive.inference.data import Transitions
 from proactive.inference.laplace import fit_laplace
 from proactive.inference.likelihood import derivatives, loglik_batch
 from proactive.inference.policy import softmax_policy
-from proactive.inference.result import FitResult
+from proactive.inference.result import FitError, FitResult
 
 REACTION_WIDTHS = (0.0, 1.0, 3.0, 10.0, 30.0)
 """Logits: the prior components' widths of robot2's reaction to robot1 (0: the spike)."""
@@ -251,12 +251,14 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
             starts, cold = [last.components[i].fit.mu], False
             if last.top is not last.components[i] and w > 0.0:
                 starts.append(last.top.fit.mu)
-        if w == 0.0:
-            res, z = _fit_spike(data, kappa, kind, mu0, nu, block, starts, cold)
-        else:
-            res = fit_laplace(data, kappa, kind, mu0=mu0, nu0=nu, starts=starts,
-                              outcome_start=cold)
-            z = log_evidence(data, res, kappa, kind, mu0, nu)
+        try:
+            res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, starts, cold)
+        except FitError:
+            if cold:
+                raise
+            # a warm start that reaches no maximum: refit as the first fit does
+            res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, [mu0, *starts],
+                                    True)
         res.info["nu0"] = nu
         logs.append(np.log(prior.weights[i]) + z)
         comps.append((w, res, nu, z))
@@ -266,6 +268,16 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
     return Belief(tuple(Component(w, r, nu, float(z), float(p))
                         for (w, r, nu, z), p in zip(comps, post, strict=True)),
                   np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind, data)
+
+
+def _fit_component(data: Transitions, kappa: float, kind: str, mu0: np.ndarray,
+                   nu: np.ndarray, block: np.ndarray, width: float, starts: list[np.ndarray],
+                   cold: bool) -> tuple[FitResult, float]:
+    """One component's Laplace fit and log evidence (the spike's when ``width`` is 0)."""
+    if width == 0.0:
+        return _fit_spike(data, kappa, kind, mu0, nu, block, starts, cold)
+    res = fit_laplace(data, kappa, kind, mu0=mu0, nu0=nu, starts=starts, outcome_start=cold)
+    return res, log_evidence(data, res, kappa, kind, mu0, nu)
 
 
 def _fit_spike(data: Transitions, kappa: float, kind: str, mu0: np.ndarray, nu0: np.ndarray,

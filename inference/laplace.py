@@ -143,9 +143,10 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
 
     # the best start's end first, then each earlier best: the first that is a maximum
     # (Newton can stop on a saddle of the exact likelihood's mixture)
-    for x, f, nit, ok, path in reversed(found):
-        cov = cov_at(x)
+    for candidate in reversed(found):
+        cov = cov_at(candidate[0])
         if cov is not None:
+            x, f, nit, ok, path = candidate
             break
     else:
         raise FitError("laplace: the Hessian at the MAP is not positive definite from any "

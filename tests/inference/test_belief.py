@@ -139,3 +139,23 @@ def test_the_predictive_policy_mixes_the_components():
     parts = [c.weight * softmax_policy(world.F, c.fit.mu, 0.5)[s] for c in belief.components]
     assert np.allclose(pi[s], np.sum(parts, axis=0))
     assert pi[s, NORTH] < 0.1  # robot2 does not step into robot1
+
+
+def test_a_warm_fit_that_finds_no_maximum_is_refitted_cold(monkeypatch):
+    # the second batch's fit starts from the first one's MAPs; where such a start reaches
+    # no maximum (FitError) the component is refitted as the first fit does, not the run ended
+    import proactive.inference.belief as belief_module
+    from proactive.inference.result import FitError
+
+    sc = _scenario(reaction=-6.0)
+    _, data = _data(sc, robot1_cell=NEXT)
+    first = _belief(sc, data)  # a first fit: cold, from the outcome fit and the prior mean
+
+    def warm_fails(*args, outcome_start=True, **kw):
+        if not outcome_start:
+            raise FitError("laplace: no maximum from this start")
+        return fit_laplace(*args, outcome_start=outcome_start, **kw)
+
+    monkeypatch.setattr(belief_module, "fit_laplace", warm_fails)
+    again = update_belief(data, sc.inference, np.random.default_rng(0), first)
+    assert np.allclose(again.weights, first.weights, atol=1e-6)
