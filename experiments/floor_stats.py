@@ -56,11 +56,18 @@ def stuck(trapped_rows: list) -> dict:
     value lost in each of the last five batches): how many, active's last five batches'
     regret (median, % of the oracle value), its summed regret over passive's (median, and
     the share at or under 0.15x); and over every trapped floor batch 1's share of passive's
-    summed regret (median)."""
+    summed regret (median); where passive learns late, the batches active explores among
+    the first five (mean) and batch 1's share there."""
     last = [t for t in trapped_rows
             if np.all(np.array(t[0]["p"]["regret"][-5:]) > TRAPPED * t[0]["p"]["oracle"])]
     first = [t[0]["p"]["regret"][0] / t[2] for t in trapped_rows]
+    late = [t for t in trapped_rows if not any(t is u for u in last)]
     out = {"stuck": len(last), "batch1_share_median": float(np.median(first))}
+    if late:  # passive learns late: does active explore early there?
+        out["late_explored_first5_mean"] = float(np.mean(
+            [sum(t[0]["a"]["explored"][:5]) for t in late]))
+        out["late_batch1_share_median"] = float(np.median(
+            [t[0]["p"]["regret"][0] / t[2] for t in late]))
     if last:
         r = np.array([t[1] / t[2] for t in last])
         out["stuck_last5_median%"] = float(np.median(
