@@ -92,3 +92,10 @@ def test_the_loop_with_random_robots_completes_30_batches_on_every_robot():
     assert set(looped) == {"gantry", "wheeled", "diffdrive"}
     for robot, cols in looped.items():
         assert cols[0] == "30 / 30" and int(cols[4]) == 0, (robot, cols)
+
+
+def test_factory_bench_times_both_arms_per_size_and_writes_the_scaling_plot(tmp_path):
+    plot = tmp_path / "factory.png"
+    out = bench("factory.py", "--sizes", "10", "--batches", "1", "--plot", str(plot))
+    assert out.count("| 10x10 | 10,001 |") == 2  # passive and voi
+    assert "failed" not in out and plot.stat().st_size > 0
