@@ -7,13 +7,16 @@ value of information (planner.voi).
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse.linalg import bicgstab, gmres, splu
+from scipy.sparse import csr_matrix, diags
+from scipy.sparse.csgraph import breadth_first_order
+from scipy.sparse.linalg import gmres, splu
 
 from proactive.inference.policy import greedy_policy
 from proactive.planner.em import switched_value
 from proactive.planner.evaluation import reach_within
+from proactive.planner.krylov import bicgstab
 from proactive.sim.joint import JointKernel
-from proactive.sim.rollout import SwitchingPolicy, sample_categorical
+from proactive.sim.rollout import SwitchingPolicy, sample_categorical, sample_starts
 
 LU_MAX_STATES = 1025
 """Joint floors up to this many states (32 cells) solve voi's policy evaluations by sparse
@@ -25,49 +28,71 @@ states, and BiCGSTAB 11x faster on chaser's slippery 1,297, 1.5x on fire-doors' 
 160x on warehouse's slippery 10,001."""
 
 
-LU_FALLBACK_STATES = 4000
-"""Where BiCGSTAB breaks down (about one system in eight on a deterministic plan), floors up
-to this many joint states fall back to the sparse LU (about 1 ms at 1,226 states), larger
-ones to GMRES."""
-
-
-def solve_system(M, b: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+def solve_system(M, b: np.ndarray, tol: float = 1e-12, x0: np.ndarray | None = None
+                 ) -> np.ndarray:
     """x (S,) with M x = b, M = I - gamma P_pi (S, S) sparse: LU up to LU_MAX_STATES, else
-    BiCGSTAB (the LU up to LU_FALLBACK_STATES where it breaks down, GMRES above, the LU
-    where both fail) to a residual 2-norm of tol * max(1, |b|): |x - x*| <= that /
-    (1 - gamma), M's inverse being at most 1 / (1 - gamma) in the max norm."""
+    BiCGSTAB from x0 (planner.krylov; GMRES where it fails, the LU where both do) to a
+    residual 2-norm of tol * max(1, |b|): |x - x*| <= that / (1 - gamma), M's inverse
+    being at most 1 / (1 - gamma) in the max norm."""
     if M.shape[0] <= LU_MAX_STATES:
-        return splu(M, permc_spec="NATURAL").solve(b)
+        return splu(M.tocsc(), permc_spec="NATURAL").solve(b)
     atol = tol * max(1.0, float(np.linalg.norm(b)))
-    x, info = bicgstab(M, b, rtol=0.0, atol=atol, maxiter=2000)
-    if info != 0 and M.shape[0] > LU_FALLBACK_STATES:
-        x, info = gmres(M, b, rtol=0.0, atol=atol, restart=50, maxiter=200)
-    if info != 0:
-        return splu(M.tocsc()).solve(b)
+    x, done = bicgstab(M, b, atol, x0)
+    if not done:
+        x, info = gmres(M, b, x0=x, rtol=0.0, atol=atol, restart=50, maxiter=200)
+        if info != 0:
+            return splu(M.tocsc()).solve(b)
     return x
 
 
 def plan_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
-               gamma: float) -> np.ndarray:
-    """Exact value (S,) of robot1's pi1 (S, 5) when robot2 moves by q2 (n*n, 5)."""
-    return solve_system(jk.system(q2, pi1, gamma), (pi1 * R).sum(axis=1))
+               gamma: float, x0: np.ndarray | None = None) -> np.ndarray:
+    """Exact value (S,) of robot1's pi1 (S, 5) when robot2 moves by q2 (n*n, 5); x0 (S,):
+    where an iterative solve starts (a nearby plan's value).  Above LU_MAX_STATES only
+    the live states are solved (JointKernel.live_system; the rest have value 0)."""
+    r = (pi1 * R).sum(axis=1)
+    if jk.S <= LU_MAX_STATES or _off_live(jk, r):
+        return solve_system(jk.system(q2, pi1, gamma), r, x0=x0)
+    live = jk.live
+    V = np.zeros(jk.S)
+    V[live] = solve_system(jk.live_system(q2, pi1, gamma), r[live],
+                           x0=None if x0 is None else x0[live])
+    return V
+
+
+def _off_live(jk: JointKernel, r: np.ndarray) -> bool:
+    """Whether the reward r (S,) has mass off the live states (then the whole system)."""
+    return bool(np.any(r[jk.dead]))
 
 
 def improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
             start: np.ndarray, pi: np.ndarray, max_iterations: int = 30,
-            V: np.ndarray | None = None) -> tuple[np.ndarray, float, float]:
+            V: np.ndarray | None = None, x0: np.ndarray | None = None
+            ) -> tuple[np.ndarray, float, float, np.ndarray]:
     """Policy iteration from pi when robot2 moves by q2: (pi*, value of pi at start,
-    value of pi* at start); V (S,): pi's exact value under q2 when known."""
-    V = plan_value(jk, q2, pi, R, gamma) if V is None else V
+    value of pi* at start, pi*'s value (S,)); V (S,): pi's exact value under q2 when
+    known, x0 (S,) where its solve starts if not.  Each evaluation starts from the last."""
+    V = plan_value(jk, q2, pi, R, gamma, x0) if V is None else V
     v0 = float(start @ V)
     for _ in range(max_iterations):
-        Q = R + gamma * jk.expect(q2, V)
-        new = greedy_policy(Q)
-        gain = (Q * new).sum(axis=1) - (Q * pi).sum(axis=1)
-        if gain.max() <= 1e-10 * max(1.0, float(np.abs(V).max())):
+        new, gain = improvement(jk, q2, R, gamma, pi, V)
+        if gain <= 1e-10 * max(1.0, float(np.abs(V).max())):
             break
-        pi, V = new, plan_value(jk, q2, new, R, gamma)
-    return pi, v0, float(start @ V)
+        pi, V = new, plan_value(jk, q2, new, R, gamma, V)
+    return pi, v0, float(start @ V), V
+
+
+def improvement(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
+                pi: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, float]:
+    """(pi', gain): pi (S, 5) made greedy on the backup R + gamma E[V] (ties to the
+    earlier action) at the live states, where two robots can be (elsewhere every action
+    leads to the collision sink), and the largest gain of a state's backup over pi's."""
+    live = jk.live
+    Q = R[live] + gamma * jk.expect_live(q2, V)
+    best = greedy_policy(Q)
+    new = pi.copy()
+    new[live] = best
+    return new, float(((Q * best).sum(axis=1) - (Q * pi[live]).sum(axis=1)).max())
 
 
 def switching_value(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy,
@@ -76,6 +101,55 @@ def switching_value(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy,
     V_after the value of its ``after`` plan under q2."""
     return switched_value(jk.matrix(q2, plan.first), (plan.first * R).sum(axis=1), V_after,
                           plan.trigger, gamma)
+
+
+def switching_start_value(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy,
+                          V_after: np.ndarray, R: np.ndarray, gamma: float,
+                          start: np.ndarray) -> float:
+    """start . the switching plan's value (switching_value): (I - gamma D_n P) V =
+    r + gamma D_t P V_after, P the ``first`` plan's transitions, D_t the trigger states'
+    diagonal and D_n = I - D_t; above LU_MAX_STATES on the live states, by start_value."""
+    r = (plan.first * R).sum(axis=1)
+    if jk.S <= LU_MAX_STATES or _off_live(jk, r):
+        return float(start @ switching_value(jk, q2, plan, V_after, R, gamma))
+    live = jk.live
+    t = plan.trigger[live].astype(float)
+    rhs = r[live] + gamma * t * (plan.first * jk.expect(q2, V_after)).sum(axis=1)[live]
+    M = jk.live_system(q2, plan.first, gamma)
+    M.data *= np.repeat(1.0 - t, np.diff(M.indptr))  # D_n (I - gamma P) + D_t
+    M = (M + diags(t)).tocsr()
+    M.eliminate_zeros()
+    return start_value(M, rhs, start[live])
+
+
+def reachable(M: csr_matrix, sources: np.ndarray) -> np.ndarray:
+    """(S,) bool: the states reachable from ``sources`` (indices) along M's entries."""
+    seen = np.zeros(M.shape[0], dtype=bool)
+    for s in sources:
+        if not seen[s]:  # a source reached from another reaches nothing new
+            seen[breadth_first_order(M, int(s), directed=True,
+                                     return_predecessors=False)] = True
+    return seen
+
+
+def start_value(M: csr_matrix, b: np.ndarray, start: np.ndarray) -> float:
+    """start . x with M x = b, M = I - gamma P_pi sparse without explicit zeros, solved
+    on the states reachable from the start's support only (a closed set: the rest cannot
+    change start . x) where M is larger than LU_MAX_STATES."""
+    if M.shape[0] <= LU_MAX_STATES:
+        return float(start @ solve_system(M, b))
+    idx = np.flatnonzero(reachable(M, np.flatnonzero(start)))
+    return float(start[idx] @ solve_system(M[idx][:, idx], b[idx]))
+
+
+def plan_start_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
+                     gamma: float, start: np.ndarray) -> float:
+    """start . plan_value: above LU_MAX_STATES on the live states, by start_value."""
+    r = (pi1 * R).sum(axis=1)
+    if jk.S <= LU_MAX_STATES or _off_live(jk, r):
+        return float(start @ solve_system(jk.system(q2, pi1, gamma), r))
+    live = jk.live
+    return start_value(jk.live_system(q2, pi1, gamma), r[live], start[live])
 
 
 def goal_reach_under(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray | SwitchingPolicy,
@@ -105,7 +179,7 @@ def simulated_logliks(world, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
     logq = np.log(np.clip(q2, 1e-300, None))
     N = K * reps * trajectories
     h = np.repeat(np.arange(K), reps * trajectories)  # the true hypothesis of each one
-    s = sample_categorical(np.broadcast_to(world.starts, (N, C)), rng)
+    s = sample_starts(world.starts, N, rng)
     switch = isinstance(pi1, SwitchingPolicy)
     done = np.zeros(N, dtype=bool)
     ll = np.zeros((K, N))
@@ -129,18 +203,18 @@ def simulated_logliks(world, pi1: np.ndarray | SwitchingPolicy, q2: np.ndarray,
 
 
 def optimal_plan(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
-                 start: np.ndarray, pi: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, float]:
-    """(pi_k*, gain at start) of hypothesis q2 over the plan pi with value V under q2: when
-    one policy-improvement step changes nothing, pi is optimal for the hypothesis (gain 0)
-    at the cost of one backup; otherwise policy iteration to the hypothesis's optimum (a
-    detour that becomes a shortcut needs several steps: each improves the states before
-    the last one's)."""
-    Q = R + gamma * jk.expect(q2, V)
-    new = greedy_policy(Q)
-    if ((Q * new).sum(axis=1) - (Q * pi).sum(axis=1)).max() <= 1e-10 * max(1.0, np.abs(V).max()):
-        return pi, 0.0
-    best, _, v_best = improve(jk, q2, R, gamma, start, new)
-    return best, max(0.0, v_best - float(start @ V))
+                 start: np.ndarray, pi: np.ndarray, V: np.ndarray
+                 ) -> tuple[np.ndarray, float, np.ndarray]:
+    """(pi_k*, gain at start, pi_k*'s value (S,)) of hypothesis q2 over the plan pi with
+    value V under q2: when one policy-improvement step changes nothing, pi is optimal for
+    the hypothesis (gain 0) at the cost of one backup; otherwise policy iteration to the
+    hypothesis's optimum (a detour that becomes a shortcut needs several steps: each
+    improves the states before the last one's), its first solve started from V."""
+    new, gain = improvement(jk, q2, R, gamma, pi, V)
+    if gain <= 1e-10 * max(1.0, np.abs(V).max()):
+        return pi, 0.0, V
+    best, _, v_best, V_best = improve(jk, q2, R, gamma, start, new, x0=V)
+    return best, max(0.0, v_best - float(start @ V)), V_best
 
 
 def look_states(world) -> np.ndarray:

@@ -42,11 +42,13 @@ from proactive.planner.hypotheses import (
     improve,
     look_states,
     optimal_plan,
+    plan_start_value,
     plan_value,
     simulated_logliks,
-    switching_value,
+    switching_start_value,
 )
 from proactive.sim.rollout import SwitchingPolicy
+from proactive.threads import map_threads
 
 SIMULATIONS = 6
 """Simulated batches per hypothesis and option in the lookahead: a misleading look (a slip
@@ -179,47 +181,71 @@ class Values:
     behind: list[int]
 
 
+@dataclass
+class Solved:
+    """What hypothesis_plans solved, for candidate_values to reuse: the plan ``base``, its
+    value (S,) under each hypothesis, each hypothesis's optimal plan and that plan's value
+    at the start distribution under its own hypothesis (K,)."""
+
+    base: np.ndarray
+    values: list[np.ndarray]
+    plans: list[np.ndarray]
+    own: np.ndarray
+
+
 def hypothesis_plans(world, hyp: Hypotheses, task: Task, base: np.ndarray
-                     ) -> tuple[list[np.ndarray], np.ndarray, float]:
-    """(plans pi_k, gains (K,), v): each hypothesis's optimal plan (policy iteration from
-    ``base``, the optimal plan against the predictive policy: where a hypothesis changes
-    nothing, one backup shows it), its gain at the start distribution over ``base``, and
-    base's Bayes value."""
+                     ) -> tuple[list[np.ndarray], np.ndarray, float, Solved]:
+    """(plans pi_k, gains (K,), v, solved): each hypothesis's optimal plan (policy
+    iteration from ``base``, the optimal plan against the predictive policy: where a
+    hypothesis changes nothing, one backup shows it), its gain at the start distribution
+    over ``base``, base's Bayes value and what was solved (Solved).  The hypotheses are
+    solved in threads (proactive.threads.map_threads)."""
     jk = world.joint.kernel
-    plans, gains, v = [], [], []
-    for q2 in hyp.q2:
+
+    def one(q2: np.ndarray):
         V = plan_value(jk, q2, base, task.R, task.gamma)
-        pi_k, g = optimal_plan(jk, q2, task.R, task.gamma, task.start, base, V)
-        plans.append(pi_k)
-        gains.append(g)
-        v.append(float(task.start @ V))
-    return plans, np.array(gains), float(hyp.weights @ np.array(v))
+        pi_k, g, V_k = optimal_plan(jk, q2, task.R, task.gamma, task.start, base, V)
+        return pi_k, g, V, float(task.start @ V_k)
+
+    out = map_threads(one, hyp.q2)
+    plans, gains = [o[0] for o in out], np.array([o[1] for o in out])
+    v = np.array([float(task.start @ o[2]) for o in out])
+    solved = Solved(base, [o[2] for o in out], plans, np.array([o[3] for o in out]))
+    return plans, gains, float(hyp.weights @ v), solved
 
 
 def candidate_values(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
                      candidates: Sequence[np.ndarray], probe: Probe,
-                     look_plan: np.ndarray | None = None) -> Values:
+                     look_plan: np.ndarray | None = None,
+                     solved: Solved | None = None) -> Values:
     """Values (U, T) of the exploit plan, of a probe by ``look_plan`` (one that only goes
     and looks, when given) and of a probe by each candidate, and of the candidates
-    whole, under every hypothesis."""
+    whole, under every hypothesis (in threads), reusing what ``solved`` holds: the exploit
+    plan's value where it is the base plan, a hypothesis's own plan's value."""
     jk, look = world.joint.kernel, look_states(world)
     probes = [exploit] + ([] if look_plan is None else [probe.policy(look_plan, exploit, look)])
     behind = [0] * len(probes)
     probes += [probe.policy(c, exploit, look) for c in candidates]
     behind += list(range(1, len(candidates) + 1))
-    U, T = [], []
-    for q2 in hyp.q2:
-        V0 = plan_value(jk, q2, exploit, task.R, task.gamma)
-        v0 = float(task.start @ V0)
-        whole = [v0] + [float(task.start @ plan_value(jk, q2, c, task.R, task.gamma))
-                        for c in candidates]
+    reuse = solved is not None and np.array_equal(solved.base, exploit)
+    R, gamma, start = task.R, task.gamma, task.start
+
+    def one(k: int) -> tuple[list[float], list[float]]:
+        q2 = hyp.q2[k]
+        V0 = solved.values[k] if reuse else plan_value(jk, q2, exploit, R, gamma)
+        v0 = float(start @ V0)
+        whole = [v0] + [float(solved.own[k]) if solved is not None
+                        and np.array_equal(c, solved.plans[k])
+                        else plan_start_value(jk, q2, c, R, gamma, start) for c in candidates]
         u = [v0]
         for p, i in zip(probes[1:], behind[1:], strict=True):
             u.append(whole[i] if not isinstance(p, SwitchingPolicy) else
-                     float(task.start @ switching_value(jk, q2, p, V0, task.R, task.gamma)))
-        U.append(u)
-        T.append(whole)
-    return Values(np.array(U), np.array(T), probes, [exploit, *candidates], behind)
+                     switching_start_value(jk, q2, p, V0, R, gamma, start))
+        return u, whole
+
+    out = map_threads(one, range(len(hyp.q2)))
+    return Values(np.array([o[0] for o in out]), np.array([o[1] for o in out]), probes,
+                  [exploit, *candidates], behind)
 
 
 CANDIDATES = 3
@@ -287,7 +313,7 @@ def value_of_information(world, hyp: Hypotheses, task: Task, exploit: Exploit, r
         return Decision(whole, False, 0.0, seconds=time.perf_counter() - t0)
     base = improve(world.joint.kernel, exploit.predictive, task.R, task.gamma, task.start,
                    exploit.plan)[0]
-    plans, gains, v0 = hypothesis_plans(world, hyp, task, base)
+    plans, gains, v0, solved = hypothesis_plans(world, hyp, task, base)
     evpi = float(hyp.weights @ gains)
     tol = rule.tolerance * max(v0, 1e-12)
     if batches_left * evpi <= tol:
@@ -295,7 +321,7 @@ def value_of_information(world, hyp: Hypotheses, task: Task, exploit: Exploit, r
     keep = candidates(plans, gains, hyp.weights, batches_left * gains > tol)
     looks = exploit.look() if exploit.look is not None and rule.probe.name != "plan" else None
     vals = candidate_values(world, hyp, task, exploit.plan, [plans[k] for k in keep],
-                            rule.probe, looks)
+                            rule.probe, looks, solved)
     (j, m), scores = lookahead(world, hyp, vals, task.trajectories, task.length, batches_left,
                                rng, rule.simulations, rule.sizes)
     if j == 0:
@@ -314,9 +340,9 @@ def look_plan(world, pi2: np.ndarray, gamma: float, tol: float = 1e-8) -> np.nda
     look = look_states(world)
     V = look.astype(float)
     while True:
-        Q = gamma * model.expect(V)
-        new = np.where(look, 1.0, Q.max(axis=1))
+        Q = gamma * model.expect_T(V)  # (5, S)
+        new = np.where(look, 1.0, Q.max(axis=0))
         new[-1] = 0.0
         if np.abs(new - V).max() < tol:
-            return greedy_policy(Q)
+            return greedy_policy(np.ascontiguousarray(Q.T))
         V = new

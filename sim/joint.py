@@ -291,24 +291,33 @@ class JointKernel:
         n = jf.n
         self.n, self.S, self.C = n, n * n + 1, n * n
         self.dest = jf.destinations  # (n*n, 5, 5)
+        self._occupiable = jf.occupiable
         self.slots1 = jf.floor1.outcome_slots  # (n, 5, 5)
+
+    @cached_property
+    def _pattern(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """P's union pattern (CSR): each (c1, c2) entry's slot in it (and the sink's,
+        last), its indices and indptr, and its entries' keys row * S + column."""
+        n, S, C = self.n, self.S, self.C
         rows = np.repeat(np.arange(n * n, dtype=np.int64), N_ACTIONS * N_ACTIONS)
-        key = rows * self.S + self.dest.reshape(-1)
-        key = np.append(key, self.C * self.S + self.C)  # the collision sink stays
-        uniq, self._inv = np.unique(key, return_inverse=True)
-        r, c = uniq // self.S, uniq % self.S
-        self.indptr = np.searchsorted(r, np.arange(self.S + 1)).astype(np.int64)
-        self.indices = c.astype(np.int32)
-        self._sink = np.zeros(1)
-        # I - gamma P's pattern in CSC order: P's entries and the whole diagonal
-        S = self.S
+        key = rows * S + self.dest.reshape(-1)
+        key = np.append(key, C * S + C)  # the collision sink stays
+        uniq, inv = np.unique(key, return_inverse=True)
+        indptr = np.searchsorted(uniq // S, np.arange(S + 1)).astype(np.int64)
+        return inv, (uniq % S).astype(np.int32), indptr, uniq
+
+    @cached_property
+    def _system_pattern(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """I - gamma P's pattern in CSC order, P's entries and the whole diagonal: the
+        positions of P's entries and of the diagonal in it, its colptr and rows."""
+        S, uniq = self.S, self._pattern[3]
         d = np.arange(S, dtype=np.int64) * (S + 1)
         both = np.union1d(uniq, d)
         col_major = np.sort((both % S) * S + both // S)
-        self._sys_p = np.searchsorted(col_major, (uniq % S) * S + uniq // S)
-        self._sys_d = np.searchsorted(col_major, d)
-        self._sys_colptr = np.searchsorted(col_major // S, np.arange(S + 1)).astype(np.int32)
-        self._sys_rows = (col_major % S).astype(np.int32)
+        return (np.searchsorted(col_major, (uniq % S) * S + uniq // S),
+                np.searchsorted(col_major, d),
+                np.searchsorted(col_major // S, np.arange(S + 1)).astype(np.int32),
+                (col_major % S).astype(np.int32))
 
     def weights(self, pi1: np.ndarray) -> np.ndarray:
         """(n*n, 5): robot1's slot probabilities W[s, c1] under pi1 (S, 5)."""
@@ -317,34 +326,93 @@ class JointKernel:
         return np.matmul(p, self.slots1).reshape(n * n, N_ACTIONS)
 
     def matrix(self, q2: np.ndarray, pi1: np.ndarray) -> csr_matrix:
-        """P_pi1 (S, S) CSR under robot2's slot probabilities q2 (n*n, 5)."""
+        """P_pi1 (S, S) CSR under robot2's slot probabilities q2 (n*n, 5); its index
+        arrays are the kernel's (copy it before changing its pattern)."""
+        inv, indices, indptr, _ = self._pattern
         w = (self.weights(pi1)[:, :, None] * q2[:, None, :]).reshape(-1)
-        data = np.bincount(self._inv, weights=np.append(w, 1.0), minlength=len(self.indices))
-        return csr_matrix((data, self.indices, self.indptr), shape=(self.S, self.S))
+        data = np.bincount(inv, weights=np.append(w, 1.0), minlength=len(indices))
+        return csr_matrix((data, indices, indptr), shape=(self.S, self.S))
 
     def system(self, q2: np.ndarray, pi1: np.ndarray, gamma: float) -> csc_matrix:
         """I - gamma P_pi1 (S, S) as CSC without explicit zeros: the same arrays, bit for
         bit, as ``identity(S, format="csc") - gamma * matrix(q2, pi1).tocsc()``, at a third
         of the cost."""
-        w = np.empty(len(self._inv))
+        inv, indices = self._pattern[:2]
+        sys_p, sys_d, colptr, sys_rows = self._system_pattern
+        w = np.empty(len(inv))
         w[-1] = 1.0  # the collision sink
         np.einsum("sa,sb->sab", self.weights(pi1), q2, out=w[:-1].reshape(-1, N_ACTIONS,
                                                                           N_ACTIONS))
-        p = np.bincount(self._inv, weights=w, minlength=len(self.indices))
-        data = np.zeros(len(self._sys_rows))
-        data[self._sys_p] = -gamma * p  # 0 - gamma p, exactly
-        data[self._sys_d] += 1.0  # 1 - gamma p, exactly
-        M = csc_matrix((data, self._sys_rows.copy(), self._sys_colptr.copy()),
-                       shape=(self.S, self.S))
+        p = np.bincount(inv, weights=w, minlength=len(indices))
+        data = np.zeros(len(sys_rows))
+        data[sys_p] = -gamma * p  # 0 - gamma p, exactly
+        data[sys_d] += 1.0  # 1 - gamma p, exactly
+        M = csc_matrix((data, sys_rows.copy(), colptr.copy()), shape=(self.S, self.S))
         M.eliminate_zeros()  # the outcomes of robot1 actions pi1 never takes
         return M
 
     def expect(self, q2: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""
-        n = self.n
-        u = np.einsum("skc,sc->sk", v[self.dest], q2)  # (n*n, c1)
-        out = np.empty((self.S, N_ACTIONS))
-        q = np.matmul(self.slots1[np.arange(n * n) // n], u[:, :, None])[:, :, 0]
-        out[: n * n] = q
-        out[n * n] = v[n * n]
+        """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1.  A state two
+        robots cannot be in leads to the collision sink whatever they do: v(sink)."""
+        out = np.full((self.S, N_ACTIONS), v[self.C])
+        out[self.live] = self.expect_live(q2, v)
         return out
+
+    def expect_live(self, q2: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(L, 5): ``expect``'s rows at the live states."""
+        dest, slots = self._live_moves
+        u = np.einsum("skc,sc->sk", v[dest], q2[self.live])  # (L, c1)
+        return np.matmul(slots, u[:, :, None])[:, :, 0]
+
+    @cached_property
+    def dead(self) -> np.ndarray:
+        """(S,) bool: the states off ``live`` (the collision sink among them)."""
+        dead = np.ones(self.S, dtype=bool)
+        dead[self.live] = False
+        return dead
+
+    @cached_property
+    def _live_moves(self) -> tuple[np.ndarray, np.ndarray]:
+        """The live states' destinations (L, 5, 5) and robot1's slot probabilities
+        (L, 5, 5)."""
+        return self.dest[self.live], self.slots1[self.live // self.n]
+
+    @cached_property
+    def live(self) -> np.ndarray:
+        """(L,) the joint states two robots can be in (JointFloor.occupiable): a value
+        with no reward off them and none in the sink is 0 on every other state."""
+        return np.flatnonzero(self._occupiable)
+
+    @cached_property
+    def _live_columns(self) -> np.ndarray:
+        """(L, 5, 5) int32: each live state's destinations as live indices (-1: the
+        collision sink or a state two robots cannot be in, whose value is 0)."""
+        at = np.full(self.S, -1, dtype=np.int32)
+        at[self.live] = np.arange(len(self.live), dtype=np.int32)
+        return at[self._live_moves[0]]
+
+    def live_system(self, q2: np.ndarray, pi1: np.ndarray, gamma: float) -> csr_matrix:
+        """I - gamma P_pi1 (L, L) CSR on the live states: where the reward is 0 off them,
+        (live_system) V[live] = r[live] is the whole of (I - gamma P_pi1) V = r, V being 0
+        elsewhere.  A row holds robot2's five slots for each slot of robot1's that pi1
+        reaches, then the diagonal's 1, entries to one state unmerged (a product sums
+        them all the same)."""
+        live = self.live
+        L = len(live)
+        W = self.weights(pi1)[live]
+        s, c = np.nonzero(W)
+        cols = self._live_columns[s, c]  # (m, 5)
+        keep = cols >= 0
+        counts = np.bincount(np.repeat(s, N_ACTIONS)[keep.ravel()], minlength=L) + 1
+        indptr = np.zeros(L + 1, dtype=np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        diagonal = indptr[1:] - 1
+        off = np.ones(indptr[-1], dtype=bool)
+        off[diagonal] = False
+        indices = np.empty(indptr[-1], dtype=np.int32)
+        data = np.empty(indptr[-1])
+        indices[off] = cols[keep]
+        data[off] = ((-gamma * W[s, c])[:, None] * q2[live[s]])[keep]
+        indices[diagonal] = np.arange(L, dtype=np.int32)
+        data[diagonal] = 1.0
+        return csr_matrix((data, indices, indptr), shape=(L, L))
