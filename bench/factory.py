@@ -9,7 +9,8 @@ Seconds per batch are split as the loop times them: planning (the exploit plan, 
 voi its hypotheses, their optimal plans, the candidates' values and the lookahead),
 inference (robot1's belief), evaluation (the batch's exact task record); voi's own share
 of planning is the value-of-information step.  The ratio column is voi's batch over the
-passive one on the same floor.
+passive one on the same floor.  Value of information solves its hypotheses in
+proactive.threads.pool_threads() threads (``PROACTIVE_THREADS``, default: every CPU).
 """
 
 from __future__ import annotations
@@ -65,6 +66,9 @@ def main(argv=None) -> int:
     if args.one is not None:
         print(json.dumps(one(args.one, args.batches)))
         return 0
+    from proactive.threads import POOL_VAR, pool_threads
+
+    print(f"voi's hypotheses in {pool_threads()} threads ({POOL_VAR}), {os.cpu_count()} CPUs\n")
     print("| floor | joint states | arm | s per batch | planning | of it voi | inference | "
           "evaluation | x passive | explored | cumulative regret | peak GiB |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")

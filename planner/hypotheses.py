@@ -21,11 +21,12 @@ from proactive.sim.rollout import SwitchingPolicy, sample_categorical, sample_st
 LU_MAX_STATES = 1025
 """Joint floors up to this many states (32 cells) solve voi's policy evaluations by sparse
 LU in the natural order (the joint index keeps the system banded); larger ones by
-BiCGSTAB, one sparse mat-vec an iteration.  The LU's fill grows with the band (robot1's
-row stride times the floor's cells) and with slip (each robot1 action reaching three
-cells): ``python bench/solves.py`` has LU 1.2-18x faster on the scenarios up to 1,025
-states, and BiCGSTAB 11x faster on chaser's slippery 1,297, 1.5x on fire-doors' 6,562 and
-160x on warehouse's slippery 10,001."""
+BiCGSTAB (planner.krylov), on the live states only, one sparse mat-vec a half-step.  The
+LU's fill grows with the band (robot1's row stride times the floor's cells) and with slip
+(each robot1 action reaching three cells): ``python bench/solves.py`` has LU 2.3-4.4x
+faster on the scenarios of 730-1,025 states (even on ch4-multi's 626), and BiCGSTAB 16x
+faster on chaser's slippery 1,297, 2.4x on fire-doors' 6,562 and 73x on warehouse's
+slippery 10,001."""
 
 
 def solve_system(M, b: np.ndarray, tol: float = 1e-12, x0: np.ndarray | None = None
@@ -74,21 +75,30 @@ def improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
     known, x0 (S,) where its solve starts if not.  Each evaluation starts from the last."""
     V = plan_value(jk, q2, pi, R, gamma, x0) if V is None else V
     v0 = float(start @ V)
+    blocks = robot2_blocks(jk, q2)
     for _ in range(max_iterations):
-        new, gain = improvement(jk, q2, R, gamma, pi, V)
+        new, gain = improvement(jk, q2, R, gamma, pi, V, blocks)
         if gain <= 1e-10 * max(1.0, float(np.abs(V).max())):
             break
         pi, V = new, plan_value(jk, q2, new, R, gamma, V)
     return pi, v0, float(start @ V), V
 
 
+def robot2_blocks(jk: JointKernel, q2: np.ndarray):
+    """JointKernel.robot2_blocks above LU_MAX_STATES (for many backups), else None."""
+    return jk.robot2_blocks(q2) if jk.S > LU_MAX_STATES else None
+
+
 def improvement(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
-                pi: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, float]:
+                pi: np.ndarray, V: np.ndarray, blocks=None) -> tuple[np.ndarray, float]:
     """(pi', gain): pi (S, 5) made greedy on the backup R + gamma E[V] (ties to the
     earlier action) at the live states, where two robots can be (elsewhere every action
-    leads to the collision sink), and the largest gain of a state's backup over pi's."""
+    leads to the collision sink), and the largest gain of a state's backup over pi's;
+    blocks: robot2_blocks."""
     live = jk.live
-    Q = R[live] + gamma * jk.expect_live(q2, V)
+    Q = jk.expect_live(q2, V, blocks)
+    Q *= gamma
+    Q += R[live]
     best = greedy_policy(Q)
     new = pi.copy()
     new[live] = best
@@ -209,12 +219,9 @@ def optimal_plan(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
     value V under q2: when one policy-improvement step changes nothing, pi is optimal for
     the hypothesis (gain 0) at the cost of one backup; otherwise policy iteration to the
     hypothesis's optimum (a detour that becomes a shortcut needs several steps: each
-    improves the states before the last one's), its first solve started from V."""
-    new, gain = improvement(jk, q2, R, gamma, pi, V)
-    if gain <= 1e-10 * max(1.0, np.abs(V).max()):
-        return pi, 0.0, V
-    best, _, v_best, V_best = improve(jk, q2, R, gamma, start, new, x0=V)
-    return best, max(0.0, v_best - float(start @ V)), V_best
+    improves the states before the last one's)."""
+    best, v0, v_best, V_best = improve(jk, q2, R, gamma, start, pi, V=V)
+    return best, max(0.0, v_best - v0), V_best
 
 
 def look_states(world) -> np.ndarray:

@@ -358,11 +358,25 @@ class JointKernel:
         out[self.live] = self.expect_live(q2, v)
         return out
 
-    def expect_live(self, q2: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(L, 5): ``expect``'s rows at the live states."""
+    def expect_live(self, q2: np.ndarray, v: np.ndarray,
+                    blocks: csr_matrix | None = None) -> np.ndarray:
+        """(L, 5): ``expect``'s rows at the live states; ``blocks``: robot2_blocks(q2), for
+        many backups under one q2 (one sparse product instead of a gather)."""
         dest, slots = self._live_moves
-        u = np.einsum("skc,sc->sk", v[dest], q2[self.live])  # (L, c1)
+        if blocks is None:
+            u = np.einsum("skc,sc->sk", v[dest], q2[self.live])  # (L, c1)
+        else:
+            u = (blocks @ v).reshape(len(self.live), N_ACTIONS)
         return np.matmul(slots, u[:, :, None])[:, :, 0]
+
+    def robot2_blocks(self, q2: np.ndarray) -> csr_matrix:
+        """(5 L, S) CSR: row (s, c1) holds q2[s, c2] at the joint state robot1's slot c1
+        and robot2's slot c2 lead to from live state s."""
+        L = len(self.live)
+        data = np.repeat(q2[self.live], N_ACTIONS, axis=0).reshape(-1)
+        indices = self._live_moves[0].reshape(-1)
+        indptr = np.arange(0, len(indices) + 1, N_ACTIONS, dtype=indices.dtype)
+        return csr_matrix((data, indices, indptr), shape=(N_ACTIONS * L, self.S))
 
     @cached_property
     def dead(self) -> np.ndarray:
