@@ -56,14 +56,18 @@ def plan_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
         return solve_system(jk.system(q2, pi1, gamma), r, x0=x0)
     live = jk.live
     V = np.zeros(jk.S)
-    V[live] = solve_system(jk.live_system(q2, pi1, gamma), r[live],
-                           x0=None if x0 is None else x0[live])
+    V[live] = solve_system(jk.live_system(q2, pi1, gamma), r[live], x0=_on(x0, live))
     return V
 
 
 def _off_live(jk: JointKernel, r: np.ndarray) -> bool:
     """Whether the reward r (S,) has mass off the live states (then the whole system)."""
     return bool(np.any(r[jk.dead]))
+
+
+def _on(x: np.ndarray | None, idx: np.ndarray) -> np.ndarray | None:
+    """x's entries at idx (None stays None)."""
+    return None if x is None else x[idx]
 
 
 def improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
@@ -115,10 +119,11 @@ def switching_value(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy,
 
 def switching_start_value(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy,
                           V_after: np.ndarray, R: np.ndarray, gamma: float,
-                          start: np.ndarray) -> float:
+                          start: np.ndarray, x0: np.ndarray | None = None) -> float:
     """start . the switching plan's value (switching_value): (I - gamma D_n P) V =
     r + gamma D_t P V_after, P the ``first`` plan's transitions, D_t the trigger states'
-    diagonal and D_n = I - D_t; above LU_MAX_STATES on the live states, by start_value."""
+    diagonal and D_n = I - D_t; above LU_MAX_STATES on the live states, by start_value
+    from x0 (S,) (a nearby plan's value)."""
     r = (plan.first * R).sum(axis=1)
     if jk.S <= LU_MAX_STATES or _off_live(jk, r):
         return float(start @ switching_value(jk, q2, plan, V_after, R, gamma))
@@ -129,7 +134,8 @@ def switching_start_value(jk: JointKernel, q2: np.ndarray, plan: SwitchingPolicy
     M.data *= np.repeat(1.0 - t, np.diff(M.indptr))  # D_n (I - gamma P) + D_t
     M = (M + diags(t)).tocsr()
     M.eliminate_zeros()
-    return start_value(M, rhs, start[live])
+    return start_value(M, rhs, start[live], _on(x0, live))
+
 
 
 def reachable(M: csr_matrix, sources: np.ndarray) -> np.ndarray:
@@ -142,24 +148,26 @@ def reachable(M: csr_matrix, sources: np.ndarray) -> np.ndarray:
     return seen
 
 
-def start_value(M: csr_matrix, b: np.ndarray, start: np.ndarray) -> float:
+def start_value(M: csr_matrix, b: np.ndarray, start: np.ndarray,
+                x0: np.ndarray | None = None) -> float:
     """start . x with M x = b, M = I - gamma P_pi sparse without explicit zeros, solved
     on the states reachable from the start's support only (a closed set: the rest cannot
-    change start . x) where M is larger than LU_MAX_STATES."""
+    change start . x), from x0, where M is larger than LU_MAX_STATES."""
     if M.shape[0] <= LU_MAX_STATES:
         return float(start @ solve_system(M, b))
     idx = np.flatnonzero(reachable(M, np.flatnonzero(start)))
-    return float(start[idx] @ solve_system(M[idx][:, idx], b[idx]))
+    return float(start[idx] @ solve_system(M[idx][:, idx], b[idx], x0=_on(x0, idx)))
 
 
 def plan_start_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
-                     gamma: float, start: np.ndarray) -> float:
-    """start . plan_value: above LU_MAX_STATES on the live states, by start_value."""
+                     gamma: float, start: np.ndarray, x0: np.ndarray | None = None) -> float:
+    """start . plan_value: above LU_MAX_STATES on the live states, by start_value from
+    x0 (S,)."""
     r = (pi1 * R).sum(axis=1)
     if jk.S <= LU_MAX_STATES or _off_live(jk, r):
         return float(start @ solve_system(jk.system(q2, pi1, gamma), r))
     live = jk.live
-    return start_value(jk.live_system(q2, pi1, gamma), r[live], start[live])
+    return start_value(jk.live_system(q2, pi1, gamma), r[live], start[live], _on(x0, live))
 
 
 def goal_reach_under(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray | SwitchingPolicy,

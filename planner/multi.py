@@ -46,6 +46,7 @@ from proactive.planner.voi import (
 from proactive.planner.world import MultiWorld
 from proactive.sim.joint import JointRollout
 from proactive.sim.rollout import SwitchingPolicy, sample_starts
+from proactive.threads import map_threads
 
 PER_BATCH_LIMIT = 10_000
 """Joint floors up to this many states keep each batch's pi2_hat and Omega (float32), for
@@ -107,10 +108,10 @@ def rule_of(loop: LoopSettings) -> Rule:
 def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
                   rng: np.random.Generator) -> Hypotheses:
     """``count`` weighted hypotheses of robot2 from the belief (Belief.hypotheses), as
-    outcome-slot policies."""
+    outcome-slot policies (in threads, proactive.threads.map_threads)."""
     thetas, weights, keys = belief.hypotheses(count, rng)
-    q2 = np.stack([world.joint.robot2_slots(softmax_policy(world.F, th, kappa))
-                   for th in thetas])
+    q2 = np.stack(map_threads(
+        lambda th: world.joint.robot2_slots(softmax_policy(world.F, th, kappa)), thetas))
     return Hypotheses(q2, weights, keys)
 
 

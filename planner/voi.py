@@ -183,34 +183,36 @@ class Values:
 
 @dataclass
 class Solved:
-    """What hypothesis_plans solved, for candidate_values to reuse: the plan ``base``, its
-    value (S,) under each hypothesis, each hypothesis's optimal plan and that plan's value
-    at the start distribution under its own hypothesis (K,)."""
+    """What hypothesis_plans solved, for candidate_values to reuse and start from: the plan
+    ``base``, its value (S,) under each hypothesis, each hypothesis's optimal plan and
+    that plan's value (S,) under its own hypothesis."""
 
     base: np.ndarray
     values: list[np.ndarray]
     plans: list[np.ndarray]
-    own: np.ndarray
+    own: list[np.ndarray]
 
 
-def hypothesis_plans(world, hyp: Hypotheses, task: Task, base: np.ndarray
+def hypothesis_plans(world, hyp: Hypotheses, task: Task, base: np.ndarray,
+                     x0: np.ndarray | None = None
                      ) -> tuple[list[np.ndarray], np.ndarray, float, Solved]:
     """(plans pi_k, gains (K,), v, solved): each hypothesis's optimal plan (policy
     iteration from ``base``, the optimal plan against the predictive policy: where a
     hypothesis changes nothing, one backup shows it), its gain at the start distribution
-    over ``base``, base's Bayes value and what was solved (Solved).  The hypotheses are
-    solved in threads (proactive.threads.map_threads)."""
+    over ``base``, base's Bayes value and what was solved (Solved).  Base's value under
+    each hypothesis is solved from x0 (S,), its value under the predictive policy.  The
+    hypotheses are solved in threads (proactive.threads.map_threads)."""
     jk = world.joint.kernel
 
     def one(q2: np.ndarray):
-        V = plan_value(jk, q2, base, task.R, task.gamma)
+        V = plan_value(jk, q2, base, task.R, task.gamma, x0)
         pi_k, g, V_k = optimal_plan(jk, q2, task.R, task.gamma, task.start, base, V)
-        return pi_k, g, V, float(task.start @ V_k)
+        return pi_k, g, V, V_k
 
     out = map_threads(one, hyp.q2)
     plans, gains = [o[0] for o in out], np.array([o[1] for o in out])
     v = np.array([float(task.start @ o[2]) for o in out])
-    solved = Solved(base, [o[2] for o in out], plans, np.array([o[3] for o in out]))
+    solved = Solved(base, [o[2] for o in out], plans, [o[3] for o in out])
     return plans, gains, float(hyp.weights @ v), solved
 
 
@@ -220,27 +222,35 @@ def candidate_values(world, hyp: Hypotheses, task: Task, exploit: np.ndarray,
                      solved: Solved | None = None) -> Values:
     """Values (U, T) of the exploit plan, of a probe by ``look_plan`` (one that only goes
     and looks, when given) and of a probe by each candidate, and of the candidates
-    whole, under every hypothesis (in threads), reusing what ``solved`` holds: the exploit
-    plan's value where it is the base plan, a hypothesis's own plan's value."""
+    whole, under every hypothesis (in threads), reusing what ``solved`` holds (the exploit
+    plan's value where it is the base plan, a hypothesis's own plan's value) and solving
+    from it: a candidate from its value under the hypothesis it is optimal for, a probe
+    from the exploit plan's value."""
     jk, look = world.joint.kernel, look_states(world)
     probes = [exploit] + ([] if look_plan is None else [probe.policy(look_plan, exploit, look)])
     behind = [0] * len(probes)
     probes += [probe.policy(c, exploit, look) for c in candidates]
     behind += list(range(1, len(candidates) + 1))
     reuse = solved is not None and np.array_equal(solved.base, exploit)
+    origin = [None if solved is None else
+              next((k for k, p in enumerate(solved.plans) if np.array_equal(c, p)), None)
+              for c in candidates]  # the hypothesis a candidate is optimal for
     R, gamma, start = task.R, task.gamma, task.start
 
     def one(k: int) -> tuple[list[float], list[float]]:
         q2 = hyp.q2[k]
         V0 = solved.values[k] if reuse else plan_value(jk, q2, exploit, R, gamma)
         v0 = float(start @ V0)
-        whole = [v0] + [float(solved.own[k]) if solved is not None
-                        and np.array_equal(c, solved.plans[k])
-                        else plan_start_value(jk, q2, c, R, gamma, start) for c in candidates]
+        whole = [v0]
+        for c, o in zip(candidates, origin, strict=True):
+            whole.append(float(start @ solved.own[k]) if o is not None
+                         and np.array_equal(c, solved.plans[k]) else
+                         plan_start_value(jk, q2, c, R, gamma, start,
+                                          None if o is None else solved.own[o]))
         u = [v0]
         for p, i in zip(probes[1:], behind[1:], strict=True):
             u.append(whole[i] if not isinstance(p, SwitchingPolicy) else
-                     switching_start_value(jk, q2, p, V0, R, gamma, start))
+                     switching_start_value(jk, q2, p, V0, R, gamma, start, V0))
         return u, whole
 
     out = map_threads(one, range(len(hyp.q2)))
@@ -311,9 +321,9 @@ def value_of_information(world, hyp: Hypotheses, task: Task, exploit: Exploit, r
     whole = [(exploit.plan, task.trajectories)]
     if batches_left <= 0 or len(hyp.weights) == 0 or not rule.sizes:
         return Decision(whole, False, 0.0, seconds=time.perf_counter() - t0)
-    base = improve(world.joint.kernel, exploit.predictive, task.R, task.gamma, task.start,
-                   exploit.plan)[0]
-    plans, gains, v0, solved = hypothesis_plans(world, hyp, task, base)
+    base, _, _, V_base = improve(world.joint.kernel, exploit.predictive, task.R, task.gamma,
+                                 task.start, exploit.plan)
+    plans, gains, v0, solved = hypothesis_plans(world, hyp, task, base, V_base)
     evpi = float(hyp.weights @ gains)
     tol = rule.tolerance * max(v0, 1e-12)
     if batches_left * evpi <= tol:

@@ -1,6 +1,6 @@
 """voi's policy evaluations on large floors: BiCGSTAB with a random shadow residual, the
-live states' system, the start values on the reachable states, and the threads over
-hypotheses."""
+live states' system, the start values on the reachable states, solves that start from a
+value given, and the threads over hypotheses."""
 
 from __future__ import annotations
 
@@ -88,6 +88,42 @@ def test_start_values_on_the_reachable_states_are_the_whole_solves(factory, monk
     assert switching_start_value(jk, q2, switching, whole, w.R, gamma, start) == \
         pytest.approx(lu_switch, abs=1e-10)
     assert np.abs(plan_value(jk, q2, pi0, w.R, gamma) - whole).max() <= 1e-10
+
+
+def test_a_start_value_solve_starts_from_the_value_it_is_given(factory, monkeypatch):
+    # from the exact value a solve has nothing left to do but check its residual; from a
+    # near one, little
+    sc, w, pi0, q2 = factory
+    jk, gamma, start = w.joint.kernel, sc.robot1.gamma, np.append(w.starts, 0.0)
+    whole = _lu_value(w, q2, pi0, gamma)
+    switching = SwitchingPolicy(look_plan(w, w.pi2, gamma), pi0, look_states(w))
+    V_switch = switching_value(jk, q2, switching, whole, w.R, gamma)
+    products = []
+
+    def counted(M, b, atol, x0=None):
+        class Counted:
+            shape = M.shape
+
+            def __matmul__(self, x):
+                products.append(1)
+                return M @ x
+        return bicgstab(Counted(), b, atol, x0)
+
+    monkeypatch.setattr(hypotheses, "LU_MAX_STATES", 0)
+    monkeypatch.setattr(hypotheses, "bicgstab", counted)
+    counts, values = [], []
+    for x0 in (None, whole):
+        products.clear()
+        values.append(plan_start_value(jk, q2, pi0, w.R, gamma, start, x0))
+        counts.append(len(products))
+    assert values == pytest.approx([float(start @ whole)] * 2, abs=1e-10)
+    assert counts[0] > 10 and counts[1] <= 2  # the residual, before and after
+    for x0 in (None, V_switch):  # V_switch: to 1e-10, not to the solve's 1e-12
+        products.clear()
+        assert switching_start_value(jk, q2, switching, whole, w.R, gamma, start, x0) == \
+            pytest.approx(float(start @ V_switch), abs=1e-9)
+        counts.append(len(products))
+    assert counts[3] < counts[2] / 2
 
 
 def test_map_threads_keeps_the_order(monkeypatch):
