@@ -29,15 +29,20 @@ faster on chaser's slippery 1,297, 2.4x on fire-doors' 6,562 and 73x on warehous
 slippery 10,001."""
 
 
-def solve_system(M, b: np.ndarray, tol: float = 1e-12, x0: np.ndarray | None = None
-                 ) -> np.ndarray:
+SOLVE_TOL = 1e-12
+"""An iterative solve's residual 2-norm, relative to max(1, |b|) (solve_system)."""
+
+
+def solve_system(M, b: np.ndarray, tol: float = SOLVE_TOL, x0: np.ndarray | None = None,
+                 atol: float | None = None) -> np.ndarray:
     """x (S,) with M x = b, M = I - gamma P_pi (S, S) sparse: LU up to LU_MAX_STATES, else
     BiCGSTAB from x0 (planner.krylov; GMRES where it fails, the LU where both do) to a
-    residual 2-norm of tol * max(1, |b|): |x - x*| <= that / (1 - gamma), M's inverse
-    being at most 1 / (1 - gamma) in the max norm."""
+    residual 2-norm of ``atol``, by default tol * max(1, |b|): |x - x*| <= that /
+    (1 - gamma), M's inverse being at most 1 / (1 - gamma) in the max norm."""
     if M.shape[0] <= LU_MAX_STATES:
         return splu(M.tocsc(), permc_spec="NATURAL").solve(b)
-    atol = tol * max(1.0, float(np.linalg.norm(b)))
+    if atol is None:
+        atol = tol * max(1.0, float(np.linalg.norm(b)))
     x, done = bicgstab(M, b, atol, x0)
     if not done:
         x, info = gmres(M, b, x0=x, rtol=0.0, atol=atol, restart=50, maxiter=200)
@@ -60,6 +65,48 @@ def plan_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
     return V
 
 
+def corrected_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
+                    gamma: float, V: np.ndarray, changed: np.ndarray) -> np.ndarray:
+    """pi1's exact value (S,), from V (S,): the exact value of a plan that differs from
+    pi1 only at the live states ``changed`` (L,) bool, as in a policy-iteration step.
+    Above LU_MAX_STATES, V's residual under pi1 is its solve's leftover except at the
+    states that can reach a changed one (``upstream``), and no other state leads into
+    those, so the correction is solved on them only, to what that leftover leaves of the
+    whole solve's tolerance (SOLVE_TOL)."""
+    r = (pi1 * R).sum(axis=1)
+    if jk.S <= LU_MAX_STATES or _off_live(jk, r):
+        return plan_value(jk, q2, pi1, R, gamma, V)
+    live = jk.live
+    M = jk.live_system(q2, pi1, gamma)
+    x = V[live]
+    res = r[live] - M @ x
+    up = upstream(M, changed)
+    atol = SOLVE_TOL * max(1.0, float(np.linalg.norm(r[live])))
+    left = atol * atol - float(res[~up] @ res[~up])
+    if left <= 0.0:
+        return plan_value(jk, q2, pi1, R, gamma, V)
+    idx = np.flatnonzero(up)
+    if len(idx):
+        x[idx] += solve_system(M[idx][:, idx], res[idx], atol=float(np.sqrt(left)))
+    out = np.zeros(jk.S)
+    out[live] = x
+    return out
+
+
+def upstream(M: csr_matrix, sources: np.ndarray) -> np.ndarray:
+    """(L,) bool: the states from which M's entries (L, L) lead to a state of ``sources``
+    (L,) bool, those among them: one breadth-first search of M's transpose from a node
+    joined to every source."""
+    T = M.T.tocsr()
+    L = M.shape[0]
+    src = np.flatnonzero(sources).astype(T.indices.dtype)
+    G = csr_matrix((np.ones(T.nnz + len(src)), np.concatenate([T.indices, src]),
+                    np.append(T.indptr, T.nnz + len(src))), shape=(L + 1, L + 1))
+    seen = np.zeros(L + 1, dtype=bool)
+    seen[breadth_first_order(G, L, directed=True, return_predecessors=False)] = True
+    return seen[:L]
+
+
 def _off_live(jk: JointKernel, r: np.ndarray) -> bool:
     """Whether the reward r (S,) has mass off the live states (then the whole system)."""
     return bool(np.any(r[jk.dead]))
@@ -76,15 +123,18 @@ def improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
             ) -> tuple[np.ndarray, float, float, np.ndarray]:
     """Policy iteration from pi when robot2 moves by q2: (pi*, value of pi at start,
     value of pi* at start, pi*'s value (S,)); V (S,): pi's exact value under q2 when
-    known, x0 (S,) where its solve starts if not.  Each evaluation starts from the last."""
+    known, x0 (S,) where its solve starts if not.  Each evaluation corrects the last one
+    (corrected_value)."""
     V = plan_value(jk, q2, pi, R, gamma, x0) if V is None else V
     v0 = float(start @ V)
     blocks = robot2_blocks(jk, q2)
+    live = jk.live
     for _ in range(max_iterations):
         new, gain = improvement(jk, q2, R, gamma, pi, V, blocks)
         if gain <= 1e-10 * max(1.0, float(np.abs(V).max())):
             break
-        pi, V = new, plan_value(jk, q2, new, R, gamma, V)
+        changed = (new[live] != pi[live]).any(axis=1)
+        pi, V = new, corrected_value(jk, q2, new, R, gamma, V, changed)
     return pi, v0, float(start @ V), V
 
 
