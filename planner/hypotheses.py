@@ -15,6 +15,7 @@ from proactive.inference.policy import greedy_policy
 from proactive.planner.em import switched_value
 from proactive.planner.evaluation import reach_within
 from proactive.planner.krylov import bicgstab
+from proactive.planner.policy_iteration import STEPS, live_policy_iteration
 from proactive.sim.joint import JointKernel
 from proactive.sim.rollout import SwitchingPolicy, sample_categorical, sample_starts
 
@@ -65,48 +66,6 @@ def plan_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
     return V
 
 
-def corrected_value(jk: JointKernel, q2: np.ndarray, pi1: np.ndarray, R: np.ndarray,
-                    gamma: float, V: np.ndarray, changed: np.ndarray) -> np.ndarray:
-    """pi1's exact value (S,), from V (S,): the exact value of a plan that differs from
-    pi1 only at the live states ``changed`` (L,) bool, as in a policy-iteration step.
-    Above LU_MAX_STATES, V's residual under pi1 is its solve's leftover except at the
-    states that can reach a changed one (``upstream``), and no other state leads into
-    those, so the correction is solved on them only, to what that leftover leaves of the
-    whole solve's tolerance (SOLVE_TOL)."""
-    r = (pi1 * R).sum(axis=1)
-    if jk.S <= LU_MAX_STATES or _off_live(jk, r):
-        return plan_value(jk, q2, pi1, R, gamma, V)
-    live = jk.live
-    M = jk.live_system(q2, pi1, gamma)
-    x = V[live]
-    res = r[live] - M @ x
-    up = upstream(M, changed)
-    atol = SOLVE_TOL * max(1.0, float(np.linalg.norm(r[live])))
-    left = atol * atol - float(res[~up] @ res[~up])
-    if left <= 0.0:
-        return plan_value(jk, q2, pi1, R, gamma, V)
-    idx = np.flatnonzero(up)
-    if len(idx):
-        x[idx] += solve_system(M[idx][:, idx], res[idx], atol=float(np.sqrt(left)))
-    out = np.zeros(jk.S)
-    out[live] = x
-    return out
-
-
-def upstream(M: csr_matrix, sources: np.ndarray) -> np.ndarray:
-    """(L,) bool: the states from which M's entries (L, L) lead to a state of ``sources``
-    (L,) bool, those among them: one breadth-first search of M's transpose from a node
-    joined to every source."""
-    T = M.T.tocsr()
-    L = M.shape[0]
-    src = np.flatnonzero(sources).astype(T.indices.dtype)
-    G = csr_matrix((np.ones(T.nnz + len(src)), np.concatenate([T.indices, src]),
-                    np.append(T.indptr, T.nnz + len(src))), shape=(L + 1, L + 1))
-    seen = np.zeros(L + 1, dtype=bool)
-    seen[breadth_first_order(G, L, directed=True, return_predecessors=False)] = True
-    return seen[:L]
-
-
 def _off_live(jk: JointKernel, r: np.ndarray) -> bool:
     """Whether the reward r (S,) has mass off the live states (then the whole system)."""
     return bool(np.any(r[jk.dead]))
@@ -118,24 +77,28 @@ def _on(x: np.ndarray | None, idx: np.ndarray) -> np.ndarray | None:
 
 
 def improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
-            start: np.ndarray, pi: np.ndarray, max_iterations: int = 30,
-            V: np.ndarray | None = None, x0: np.ndarray | None = None
-            ) -> tuple[np.ndarray, float, float, np.ndarray]:
+            start: np.ndarray, pi: np.ndarray, V: np.ndarray | None = None,
+            x0: np.ndarray | None = None) -> tuple[np.ndarray, float, float, np.ndarray]:
     """Policy iteration from pi when robot2 moves by q2: (pi*, value of pi at start,
     value of pi* at start, pi*'s value (S,)); V (S,): pi's exact value under q2 when
-    known, x0 (S,) where its solve starts if not.  Each evaluation corrects the last one
-    (corrected_value)."""
+    known, x0 (S,) where its solve starts if not.  Above LU_MAX_STATES each step works on
+    the states it touches (planner.policy_iteration)."""
     V = plan_value(jk, q2, pi, R, gamma, x0) if V is None else V
     v0 = float(start @ V)
+    if jk.S > LU_MAX_STATES and not _off_live(jk, (pi * R).sum(axis=1)):
+        pi, V = live_policy_iteration(jk, q2, R, gamma, pi, V, _solve, SOLVE_TOL)
+        return pi, v0, float(start @ V), V
     blocks = robot2_blocks(jk, q2)
-    live = jk.live
-    for _ in range(max_iterations):
+    for _ in range(STEPS):
         new, gain = improvement(jk, q2, R, gamma, pi, V, blocks)
         if gain <= 1e-10 * max(1.0, float(np.abs(V).max())):
             break
-        changed = (new[live] != pi[live]).any(axis=1)
-        pi, V = new, corrected_value(jk, q2, new, R, gamma, V, changed)
+        pi, V = new, plan_value(jk, q2, new, R, gamma, V)
     return pi, v0, float(start @ V), V
+
+
+def _solve(M, b: np.ndarray, atol: float, x0: np.ndarray | None) -> np.ndarray:
+    return solve_system(M, b, x0=x0, atol=atol)
 
 
 def robot2_blocks(jk: JointKernel, q2: np.ndarray):

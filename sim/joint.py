@@ -155,6 +155,15 @@ class FactoredModel(Protocol):
         ...
 
 
+def entries_of(indptr: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The positions of the entries of ``rows`` (k,) in a CSR-like indptr, concatenated
+    in order."""
+    starts = indptr[rows]
+    counts = indptr[rows + 1] - starts
+    ends = np.cumsum(counts)
+    return np.arange(ends[-1] if len(ends) else 0) + np.repeat(starts - ends + counts, counts)
+
+
 @dataclass(frozen=True, eq=False)
 class SlotModel:
     """Robot1's view of the joint floor under a fixed pi2, factored by robot1's
@@ -411,14 +420,19 @@ class JointKernel:
         elsewhere.  A row holds robot2's five slots for each slot of robot1's that pi1
         reaches, then the diagonal's 1, entries to one state unmerged (a product sums
         them all the same)."""
-        live = self.live
-        L = len(live)
-        W = self.weights(pi1)[live]
+        L = len(self.live)
+        return self.live_rows(q2, self.weights(pi1)[self.live], np.arange(L), gamma)
+
+    def live_rows(self, q2: np.ndarray, W: np.ndarray, rows: np.ndarray,
+                  gamma: float) -> csr_matrix:
+        """live_system's rows ``rows`` (k,) (live indices), (k, L) CSR, the same entries
+        in the same order, from robot1's slot weights W (k, 5) there."""
+        L = len(self.live)
         s, c = np.nonzero(W)
-        cols = self._live_columns[s, c]  # (m, 5)
+        cols = self._live_columns[rows[s], c]  # (m, 5)
         keep = cols >= 0
-        counts = np.bincount(np.repeat(s, N_ACTIONS)[keep.ravel()], minlength=L) + 1
-        indptr = np.zeros(L + 1, dtype=np.int64)
+        counts = np.bincount(np.repeat(s, N_ACTIONS)[keep.ravel()], minlength=len(rows)) + 1
+        indptr = np.zeros(len(rows) + 1, dtype=np.int64)
         np.cumsum(counts, out=indptr[1:])
         diagonal = indptr[1:] - 1
         off = np.ones(indptr[-1], dtype=bool)
@@ -426,7 +440,47 @@ class JointKernel:
         indices = np.empty(indptr[-1], dtype=np.int32)
         data = np.empty(indptr[-1])
         indices[off] = cols[keep]
-        data[off] = ((-gamma * W[s, c])[:, None] * q2[live[s]])[keep]
-        indices[diagonal] = np.arange(L, dtype=np.int32)
+        data[off] = ((-gamma * W[s, c])[:, None] * q2[self.live[rows[s]]])[keep]
+        indices[diagonal] = rows
         data[diagonal] = 1.0
-        return csr_matrix((data, indices, indptr), shape=(L, L))
+        return csr_matrix((data, indices, indptr), shape=(len(rows), L))
+
+    def weights_at(self, pi1: np.ndarray, states: np.ndarray) -> np.ndarray:
+        """(k, 5): ``weights``' rows at the joint states ``states`` (k,): the same numbers
+        where pi1 is deterministic there, else one product a row."""
+        p = pi1[states]
+        a = p.argmax(axis=1)
+        if np.all(p[np.arange(len(p)), a] == 1.0):  # 1 x and 0 x the rest: exact
+            return self.slots1[states // self.n, a]
+        return np.matmul(p[:, None, :], self.slots1[states // self.n])[:, 0]
+
+    def backup_rows(self, q2: np.ndarray, v: np.ndarray, rows: np.ndarray | None,
+                    blocks: csr_matrix) -> np.ndarray:
+        """(k, 5): expect_live(q2, v, blocks)'s rows ``rows`` (k,) (None: all), computed
+        alike."""
+        if rows is None:
+            return self.expect_live(q2, v, blocks)
+        B = N_ACTIONS * N_ACTIONS
+        sub = csr_matrix((blocks.data.reshape(-1, B)[rows].ravel(),
+                          blocks.indices.reshape(-1, B)[rows].ravel(),
+                          np.arange(0, B * len(rows) + 1, N_ACTIONS, dtype=blocks.indptr.dtype)),
+                         shape=(N_ACTIONS * len(rows), blocks.shape[1]))
+        u = (sub @ v).reshape(len(rows), N_ACTIONS)
+        return np.matmul(self._live_moves[1][rows], u[:, :, None])[:, :, 0]
+
+    @cached_property
+    def live_predecessors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Who leads into each live state under any move: (indptr (L+1,), states (E,)
+        int32, slots (E,) int8): entries indptr[j]:indptr[j+1] are the (live state i,
+        robot1 slot c1) from which a robot2 slot leads to live state j, once a slot."""
+        L = len(self.live)
+        flat = self._live_columns.reshape(-1)
+        at = np.flatnonzero(flat >= 0)
+        j = flat[at]
+        order = np.argsort(j, kind="stable")
+        at = at[order]
+        B = N_ACTIONS * N_ACTIONS
+        indptr = np.zeros(L + 1, dtype=np.int64)
+        np.cumsum(np.bincount(j, minlength=L), out=indptr[1:])
+        return (indptr, (at // B).astype(np.int32),
+                ((at % B) // N_ACTIONS).astype(np.int8))

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.sparse import csr_matrix
 from scipy.sparse.linalg import bicgstab as scipy_bicgstab
 from scipy.sparse.linalg import splu
 
@@ -15,13 +14,10 @@ from proactive.generate import factory_floor
 from proactive.inference.fit import initial_belief
 from proactive.planner import hypotheses
 from proactive.planner.hypotheses import (
-    corrected_value,
-    improvement,
     plan_start_value,
     plan_value,
     switching_start_value,
     switching_value,
-    upstream,
 )
 from proactive.planner.krylov import bicgstab, shadow
 from proactive.planner.multi import hypotheses_of, plan, rule_of, task_of
@@ -128,44 +124,6 @@ def test_a_start_value_solve_starts_from_the_value_it_is_given(factory, monkeypa
             pytest.approx(float(start @ V_switch), abs=1e-9)
         counts.append(len(products))
     assert counts[3] < counts[2] / 2
-
-
-def test_upstream_finds_the_states_that_lead_to_the_sources():
-    # 0 -> 1 -> 2 <- 3, 4 -> 4: rows lead to their entries' columns
-    rows, cols = [0, 1, 3, 4, 2], [1, 2, 2, 4, 2]
-    M = csr_matrix((np.ones(5), (rows, cols)), shape=(5, 5))
-    at = np.zeros(5, dtype=bool)
-    at[2] = True
-    assert upstream(M, at).tolist() == [True, True, True, True, False]
-    at[:] = False
-    at[1] = True
-    assert upstream(M, at).tolist() == [True, True, False, False, False]
-
-
-@pytest.mark.parametrize("step", ["improvement", "one state"])
-def test_a_policy_iteration_step_corrects_only_upstream_of_its_changes(factory, monkeypatch,
-                                                                       step):
-    sc, w, pi0, q2 = factory
-    jk, gamma, live = w.joint.kernel, sc.robot1.gamma, w.joint.kernel.live
-    monkeypatch.setattr(hypotheses, "LU_MAX_STATES", 0)
-    V = _lu_value(w, q2, pi0, gamma)
-    if step == "improvement":
-        new, gain = improvement(jk, q2, w.R, gamma, pi0, V, hypotheses.robot2_blocks(jk, q2))
-        assert gain > 0
-    else:  # robot1's plan turned at the one live state with the fewest states upstream
-        M = jk.live_system(q2, pi0, gamma)
-        one = min(range(0, len(live), 97), key=lambda i: upstream(M, live == live[i]).sum())
-        new = pi0.copy()
-        new[live[one]] = np.roll(pi0[live[one]], 1)
-    changed = (new[live] != pi0[live]).any(axis=1)
-    sizes = []
-    solve = hypotheses.solve_system
-    monkeypatch.setattr(hypotheses, "solve_system",
-                        lambda M, b, **kw: sizes.append(M.shape[0]) or solve(M, b, **kw))
-    got = corrected_value(jk, q2, new, w.R, gamma, V, changed)
-    assert np.abs(got - _lu_value(w, q2, new, gamma)).max() <= 1e-10
-    if step == "one state":
-        assert sizes and sizes[0] < len(live) / 2  # a part of the live states' system
 
 
 def test_map_threads_keeps_the_order(monkeypatch):
