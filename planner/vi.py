@@ -62,9 +62,16 @@ def sparse_value_iteration(P, R: np.ndarray, gamma: float, tol: float = 1e-8,
 
 def _model_value_iteration(model, R: np.ndarray, gamma: float, tol: float,
                            max_iterations: int):
-    """sparse_value_iteration's sweeps through ``model.expect``."""
+    """sparse_value_iteration's sweeps through ``model.expect``; on its live block
+    (SlotModel.live_block) where the reward is 0 off it."""
     from proactive.inference.policy import greedy_policy
 
+    block = model.live_block() if hasattr(model, "live_block") else None
+    if block is not None:
+        off = np.ones(len(R), dtype=bool)
+        off[block.states] = False
+        if not np.any(R[off]):
+            return _block_value_iteration(block, R, gamma, tol, max_iterations)
     r = np.ascontiguousarray(R.T)  # (A, S): the action-major layout of model.expect_T
     V = np.zeros(R.shape[0])
     Q = r
@@ -77,3 +84,29 @@ def _model_value_iteration(model, R: np.ndarray, gamma: float, tol: float,
         change = np.max(np.abs(V_new - V))
         V, sweeps = V_new, sweeps + 1
     return V, np.ascontiguousarray(Q.T), greedy_policy(Q.T), sweeps
+
+
+def _block_value_iteration(block, R: np.ndarray, gamma: float, tol: float,
+                           max_iterations: int):
+    """_model_value_iteration's sweeps on the live block (sim.joint.LiveBlock) alone:
+    every other state's value and backups stay 0, the block's are the whole model's,
+    bit for bit (each entry computed alike), and so are the sweeps."""
+    from proactive.inference.policy import greedy_policy
+
+    k = len(block.states)
+    r = np.ascontiguousarray(R[block.states].T)  # (A, k)
+    V = np.zeros(k + 1)  # V[k]: every state off the block
+    Q = r
+    sweeps, change = 0, np.inf
+    while change >= tol and sweeps < max_iterations:
+        Q = block.expect_T(V)
+        Q *= gamma
+        Q += r
+        V_new = Q.max(axis=0)
+        change = np.max(np.abs(V_new - V[:k]))
+        V[:k], sweeps = V_new, sweeps + 1
+    V_all = np.zeros(len(R))
+    V_all[block.states] = V[:k]
+    Q_all = np.zeros(R.shape)
+    Q_all[block.states] = Q.T
+    return V_all, Q_all, greedy_policy(Q_all), sweeps

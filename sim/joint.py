@@ -126,7 +126,7 @@ class JointFloor:
         del cols, vals
         B.sum_duplicates()
         B.eliminate_zeros()
-        return SlotModel(B=B, slots1=self.floor1.outcome_slots, n=n)
+        return SlotModel(B=B, slots1=self.floor1.outcome_slots, n=n, occupiable=self.occupiable)
 
     def transitions(self, pi2: np.ndarray) -> list[csr_matrix]:
         """P[a1] (S, S) CSR for each robot1 action, robot2's action under pi2 (n*n, 5)."""
@@ -165,6 +165,30 @@ def entries_of(indptr: np.ndarray, rows: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
+class LiveBlock:
+    """A SlotModel on the joint states (s1, s2) of robot1's cells that some state two
+    robots can be in holds, times robot2's such cells (k = f1 x f2 states, s1-major),
+    where every other state leads only to the collision sink: its blocks' rows there,
+    ``B`` (5 k, k + 1) CSR, with their entries in order and column k for every state off
+    the block (value 0 wherever the reward is 0 off it).  A backup computes each entry as
+    SlotModel.expect_T does."""
+
+    B: csr_matrix
+    slots1: np.ndarray
+    """(f1, 5, 5): SlotModel.slots1 at robot1's cells."""
+    states: np.ndarray
+    """(k,) the joint states."""
+    f1: int
+    f2: int
+
+    def expect_T(self, v: np.ndarray) -> np.ndarray:
+        """(5, k): SlotModel.expect_T's entries at ``states``, of v (k + 1,) (v[k] = 0)."""
+        U = (self.B @ v).reshape(N_ACTIONS, self.f1, self.f2)
+        q = np.matmul(self.slots1, U.transpose(1, 0, 2))  # (f1, 5, f2)
+        return np.ascontiguousarray(q.transpose(1, 0, 2)).reshape(N_ACTIONS, -1)
+
+
+@dataclass(frozen=True, eq=False)
 class SlotModel:
     """Robot1's view of the joint floor under a fixed pi2, factored by robot1's
     outcome slot c (the five nominal neighbours of its cell, sim.motion.outcome_slots):
@@ -181,6 +205,8 @@ class SlotModel:
     slots1: np.ndarray
     """(n, 5, 5) P(robot1's outcome slot c | its cell, its action)."""
     n: int
+    occupiable: np.ndarray | None = None
+    """(n*n,) bool: the joint states two robots can be in (the rest lead to the sink)."""
 
     @property
     def S(self) -> int:
@@ -202,6 +228,32 @@ class SlotModel:
     def expect(self, v: np.ndarray) -> np.ndarray:
         """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""
         return np.ascontiguousarray(self.expect_T(v).T)
+
+    def live_block(self) -> LiveBlock | None:
+        """The model on the joint states of a cell robot1 can be in and one robot2 can
+        (LiveBlock), where every other state leads only to the collision sink (None
+        where that is not known)."""
+        if self.occupiable is None:
+            return None
+        n, S = self.n, self.S
+        s1, s2 = np.divmod(np.flatnonzero(self.occupiable), n)
+        cells1, cells2 = np.unique(s1), np.unique(s2)
+        states = (cells1[:, None] * n + cells2[None, :]).ravel()
+        k = len(states)
+        inside = np.zeros(S, dtype=bool)
+        inside[states] = True
+        B = self.B
+        rows_off = np.flatnonzero(~np.tile(inside, N_ACTIONS))
+        off = B.indices[entries_of(B.indptr, rows_off)]
+        if np.any(off != n * n):
+            return None
+        at = np.full(S, k, dtype=B.indices.dtype)  # k: every state off the block (value 0)
+        at[states] = np.arange(k)
+        rows = (np.arange(N_ACTIONS)[:, None] * S + states[None, :]).ravel()
+        sub = B[rows]
+        sub = csr_matrix((sub.data, at[sub.indices], sub.indptr), shape=(len(rows), k + 1))
+        return LiveBlock(sub, np.ascontiguousarray(self.slots1[cells1]), states,
+                         len(cells1), len(cells2))
 
     def weights(self, pi1: np.ndarray) -> np.ndarray:
         """(S, 5): W_pi[s, c] = sum_a1 pi1(a1|s) W[s, a1, c] for robot1's policy pi1 (S, 5)."""
