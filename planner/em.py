@@ -241,6 +241,31 @@ def _evaluate(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float) -> np.n
             return V
 
 
+def _evaluate_block(P_pi: csr_matrix, r: np.ndarray, gamma: float, tol: float,
+                    states: np.ndarray) -> np.ndarray:
+    """_evaluate's fixed-point steps on the joint states ``states`` (k,) alone, where
+    every other state leads only to the collision sink and has no reward (its value
+    stays 0): each entry computed as the whole steps compute it, so the same steps and
+    the same value (S,), bit for bit."""
+    k = len(states)
+    at = np.full(len(r), k, dtype=P_pi.indices.dtype)  # k: every other state (value 0)
+    at[states] = np.arange(k)
+    sub = P_pi[states]
+    sub = csr_matrix((sub.data, at[sub.indices], sub.indptr), shape=(k, k + 1))
+    rb = r[states]
+    V = np.append(rb, 0.0)
+    while True:
+        V_new = rb + gamma * (sub @ V)
+        step = np.max(np.abs(V_new - V[:k]))
+        if not np.isfinite(step):
+            raise ValueError("policy evaluation diverged (non-finite reward?)")
+        V[:k] = V_new
+        if gamma / (1.0 - gamma) * step <= tol * max(1.0, np.max(np.abs(V_new))):
+            out = np.zeros(len(r))
+            out[states] = V_new
+            return out
+
+
 def switched_value(P_first: csr_matrix, r_first: np.ndarray, V_after: np.ndarray,
                    trigger: np.ndarray, gamma: float, *, tol: float = 1e-10) -> np.ndarray:
     """Exact value (S,) of a policy that follows ``first`` until it has taken a step from a
@@ -282,6 +307,7 @@ class PolicyEvaluator:
 
     def __init__(self, P):
         self._m = _Messages(P)
+        self._block = P.block_states() if hasattr(P, "block_states") else None
 
     def transitions(self, pi: np.ndarray) -> csr_matrix:
         """P_pi (S, S) for pi (S, A); the returned matrix is refilled by the next call."""
@@ -292,7 +318,15 @@ class PolicyEvaluator:
         """Exact value (S,) of pi (S, A) under reward R (S, A), as policy_value."""
         if not 0.0 <= gamma < 1.0:
             raise ValueError("gamma must lie in [0, 1)")
-        return _evaluate(self.transitions(pi), (pi * R).sum(axis=1), gamma, tol)
+        r = (pi * R).sum(axis=1)
+        P_pi, states = self.transitions(pi), self._block
+        if states is None or len(r) <= DIRECT_MAX_STATES:
+            return _evaluate(P_pi, r, gamma, tol)
+        off = np.ones(len(r), dtype=bool)
+        off[states] = False
+        if np.any(r[off]):
+            return _evaluate(P_pi, r, gamma, tol)
+        return _evaluate_block(P_pi, r, gamma, tol, states)
 
 
 def em_plan(P: Sequence[csr_matrix], R: np.ndarray, gamma: float, *, horizon: int,

@@ -229,24 +229,30 @@ class SlotModel:
         """(S, 5): sum_s' P(s'|s, a1) v(s') for every robot1 action a1."""
         return np.ascontiguousarray(self.expect_T(v).T)
 
+    def block_states(self) -> np.ndarray | None:
+        """(k,) the joint states (s1, s2), s1-major, of robot1's cells that some state
+        two robots can be in holds times robot2's such cells, where every other state
+        leads only to the collision sink (None where that is not known)."""
+        if self.occupiable is None:
+            return None
+        n = self.n
+        s1, s2 = np.divmod(np.flatnonzero(self.occupiable), n)
+        states = (np.unique(s1)[:, None] * n + np.unique(s2)[None, :]).ravel()
+        inside = np.zeros(self.S, dtype=bool)
+        inside[states] = True
+        off = self.B.indices[entries_of(self.B.indptr, np.flatnonzero(~np.tile(inside, N_ACTIONS)))]
+        return None if np.any(off != n * n) else states
+
     def live_block(self) -> LiveBlock | None:
         """The model on the joint states of a cell robot1 can be in and one robot2 can
         (LiveBlock), where every other state leads only to the collision sink (None
         where that is not known)."""
-        if self.occupiable is None:
+        states = self.block_states()
+        if states is None:
             return None
         n, S = self.n, self.S
-        s1, s2 = np.divmod(np.flatnonzero(self.occupiable), n)
-        cells1, cells2 = np.unique(s1), np.unique(s2)
-        states = (cells1[:, None] * n + cells2[None, :]).ravel()
-        k = len(states)
-        inside = np.zeros(S, dtype=bool)
-        inside[states] = True
-        B = self.B
-        rows_off = np.flatnonzero(~np.tile(inside, N_ACTIONS))
-        off = B.indices[entries_of(B.indptr, rows_off)]
-        if np.any(off != n * n):
-            return None
+        cells1, cells2 = np.unique(states // n), np.unique(states % n)
+        k, B = len(states), self.B
         at = np.full(S, k, dtype=B.indices.dtype)  # k: every state off the block (value 0)
         at[states] = np.arange(k)
         rows = (np.arange(N_ACTIONS)[:, None] * S + states[None, :]).ravel()

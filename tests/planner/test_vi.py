@@ -1,5 +1,6 @@
-"""Value iteration on a joint floor's live block (sim.joint.LiveBlock): the whole model's
-values, backups, plan and sweeps, bit for bit, on floors without slip and with."""
+"""Value iteration and policy evaluation on a joint floor's live block (sim.joint.LiveBlock):
+the whole model's values, backups, plan and sweeps, bit for bit, on floors without slip
+and with."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 import proactive
 from proactive.generate import factory_floor, generate_floor
-from proactive.planner import vi
+from proactive.planner import em, vi
 from proactive.runs.assemble import multi_world
 
 FLOORS = {"factory 10x10, no slip": lambda: factory_floor(10).scenario,
@@ -66,3 +67,15 @@ def test_a_reward_off_the_block_takes_the_whole_model(monkeypatch):
     got = vi.sparse_value_iteration(P, R, sc.robot1.gamma)
     want = vi.sparse_value_iteration(whole(P), R, sc.robot1.gamma)
     assert np.array_equal(got[0], want[0]) and got[0][off[0]] > 0
+
+
+def test_a_plans_value_on_the_block_is_the_whole_models(model, monkeypatch):
+    w, P, gamma = model
+    plan = vi.sparse_value_iteration(P, w.R, gamma)[2]
+    used = []
+    steps = em._evaluate_block
+    monkeypatch.setattr(em, "_evaluate_block", lambda *a: used.append(1) or steps(*a))
+    got = em.PolicyEvaluator(P).value(w.R, gamma, plan)
+    want = em.PolicyEvaluator(whole(P)).value(w.R, gamma, plan)
+    assert np.array_equal(got, want) and got.any()
+    assert bool(used) == (P.S > em.DIRECT_MAX_STATES)  # the block above the direct solves
