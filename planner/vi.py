@@ -74,15 +74,7 @@ def _model_value_iteration(model, R: np.ndarray, gamma: float, tol: float,
             return _block_value_iteration(block, R, gamma, tol, max_iterations)
     r = np.ascontiguousarray(R.T)  # (A, S): the action-major layout of model.expect_T
     V = np.zeros(R.shape[0])
-    Q = r
-    sweeps, change = 0, np.inf
-    while change >= tol and sweeps < max_iterations:
-        Q = model.expect_T(V)
-        Q *= gamma
-        Q += r
-        V_new = Q.max(axis=0)
-        change = np.max(np.abs(V_new - V))
-        V, sweeps = V_new, sweeps + 1
+    Q, sweeps = _sweeps(model.expect_T, r, V, gamma, tol, max_iterations)
     return V, np.ascontiguousarray(Q.T), greedy_policy(Q.T), sweeps
 
 
@@ -96,17 +88,27 @@ def _block_value_iteration(block, R: np.ndarray, gamma: float, tol: float,
     k = len(block.states)
     r = np.ascontiguousarray(R[block.states].T)  # (A, k)
     V = np.zeros(k + 1)  # V[k]: every state off the block
-    Q = r
-    sweeps, change = 0, np.inf
-    while change >= tol and sweeps < max_iterations:
-        Q = block.expect_T(V)
-        Q *= gamma
-        Q += r
-        V_new = Q.max(axis=0)
-        change = np.max(np.abs(V_new - V[:k]))
-        V[:k], sweeps = V_new, sweeps + 1
+    Q, sweeps = _sweeps(block.expect_T, r, V, gamma, tol, max_iterations)
     V_all = np.zeros(len(R))
     V_all[block.states] = V[:k]
     Q_all = np.zeros(R.shape)
     Q_all[block.states] = Q.T
     return V_all, Q_all, greedy_policy(Q_all), sweeps
+
+
+def _sweeps(expect_T, r: np.ndarray, V: np.ndarray, gamma: float, tol: float,
+            max_iterations: int) -> tuple[np.ndarray, int]:
+    """(Q (A, k), sweeps): Bellman sweeps Q = r + gamma expect_T(V), V = max_a Q on V's
+    first k = r.shape[1] entries, in place, from V, until the sup-norm change of V is
+    below ``tol``; entries of V past k stay as they are."""
+    k = r.shape[1]
+    Q = r
+    sweeps, change = 0, np.inf
+    while change >= tol and sweeps < max_iterations:
+        Q = expect_T(V)
+        Q *= gamma
+        Q += r
+        V_new = Q.max(axis=0)
+        change = np.max(np.abs(V_new - V[:k]))
+        V[:k], sweeps = V_new, sweeps + 1
+    return Q, sweeps
