@@ -32,7 +32,6 @@ from proactive.inference.data import Transitions
 from proactive.inference.laplace import fit_laplace
 from proactive.inference.likelihood import derivatives, loglik_batch
 from proactive.inference.policy import softmax_policy
-from proactive.inference.prior import Coupling, coupled
 from proactive.inference.result import FitError, FitResult
 
 REACTION_WIDTHS = (0.0, 1.0, 3.0, 10.0, 30.0)
@@ -48,21 +47,18 @@ PROPOSALS = 256
 @dataclass(frozen=True)
 class ReactionPrior:
     """The scale mixture's settings: widths (C,) in logits, prior weights (C,) summing to
-    1, ``unit`` (B,), the weight of one logit for each interaction weight
-    (kappa / reaction_unit(mobile_sigma) of its kernel), and ``rho``, the correlation of
-    a kernel's five action weights in every component (inference.prior: a shared
-    strength of reaction; 0: independent)."""
+    1, and ``unit`` (B,), the weight of one logit for each interaction weight
+    (kappa / reaction_unit(mobile_sigma) of its kernel)."""
 
     widths: tuple[float, ...]
     weights: tuple[float, ...]
     unit: np.ndarray
-    rho: float = 0.0
 
     @classmethod
-    def uniform(cls, widths, unit, rho: float = 0.0) -> ReactionPrior:
+    def uniform(cls, widths, unit) -> ReactionPrior:
         widths = tuple(float(w) for w in widths)
         return cls(widths, tuple(1.0 / len(widths) for _ in widths),
-                   np.asarray(unit, dtype=float), float(rho))
+                   np.asarray(unit, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -83,8 +79,7 @@ class Belief:
 
     block: (5,) indices of the interaction weights in theta; mu0 (W,): the prior mean;
     data: the transitions it was fitted to (None: the prior); kind and kappa: the
-    likelihood and temperature; rho: the interaction weights' correlation within a kernel
-    (ReactionPrior.rho)."""
+    likelihood and temperature."""
 
     components: tuple[Component, ...]
     block: np.ndarray
@@ -92,13 +87,6 @@ class Belief:
     kappa: float
     kind: str
     data: Transitions | None = None
-    rho: float = 0.0
-
-    @property
-    def coupling(self) -> Coupling | None:
-        """The interaction block's prior correlation (None: independent)."""
-        c = Coupling(self.block, self.rho)
-        return c if coupled(c) else None
 
     @property
     def weights(self) -> np.ndarray:
@@ -194,16 +182,14 @@ class Belief:
         b, mu, cov = self.block, c.fit.mu, c.fit.covariance
         Cbb = _psd(_block(cov, b))
         L = np.linalg.cholesky(Cbb)
-        coupling = self.coupling
-        P = (np.diag(c.nu0[b]) if coupling is None
-             else coupling.factor(c.nu0)[np.ix_(b, b)])
+        P = np.diag(c.nu0[b])
         half = PROPOSALS // 2
         z = rng.standard_normal((PROPOSALS, len(b)))
         m = np.vstack([mu[b] + z[:half] @ L.T, self.mu0[b] + z[half:] @ P.T])
         logq = np.logaddexp(_log_normal(m, mu[b], L), _log_normal(m, self.mu0[b], P))
         thetas = _conditional(mu, cov, b, m)
         logp = (loglik_batch(self.data, thetas, self.kappa, self.kind)
-                - 0.5 * _quadratic(thetas - self.mu0, c.nu0, coupling))
+                - 0.5 * np.sum(((thetas - self.mu0) / c.nu0) ** 2, axis=1))
         logw = logp - logq
         w = np.exp(logw - logw.max())
         cum = np.cumsum(w / w.sum())
@@ -223,63 +209,29 @@ def component_widths(prior: ReactionPrior, nu0: np.ndarray, block: np.ndarray
     return out
 
 
-def _quadratic(d: np.ndarray, nu0: np.ndarray, coupling: Coupling | None) -> np.ndarray:
-    """|L^-1 d|^2 for rows d (m, W) (or one, (W,)): the prior's Mahalanobis norm, L its
-    covariance factor (inference.prior)."""
-    if coupling is None:
-        return np.sum((d / nu0) ** 2, axis=-1)
-    z = np.linalg.solve(coupling.factor(nu0), np.atleast_2d(d).T).T
-    return np.sum(z * z, axis=-1).reshape(np.shape(d)[:-1])
-
-
 def log_evidence(data: Transitions, res: FitResult, kappa: float, kind: str,
-                 mu0: np.ndarray, nu0: np.ndarray, coupling: Coupling | None = None
-                 ) -> float:
+                 mu0: np.ndarray, nu0: np.ndarray) -> float:
     """The Laplace evidence log Z of a fit under the prior N(mu0, diag(nu0^2)) (module
-    doc; its interaction weights correlated by ``coupling``, D^1/2 then its covariance
-    factor L); -inf where the posterior's Hessian is not positive definite."""
+    doc); -inf where the posterior's Hessian is not positive definite."""
     L, _, Hl = derivatives(data, res.mu, kappa, kind)
-    if coupling is not None:
-        F = coupling.factor(nu0)
-        M = np.eye(len(nu0)) - F.T @ Hl @ F
-        return _evidence(L, float(_quadratic(res.mu - mu0, nu0, coupling)), M)
     d = (res.mu - mu0) / nu0
     M = np.eye(len(nu0)) - nu0[:, None] * Hl * nu0[None, :]
-    return _evidence(L, float(d @ d), M)
-
-
-def _evidence(L: float, quadratic: float, M: np.ndarray) -> float:
-    """L - quadratic / 2 - log det(M) / 2; -inf where M is not positive definite."""
     try:
         chol = np.linalg.cholesky(0.5 * (M + M.T))
     except np.linalg.LinAlgError:
         return -np.inf
-    return float(L - 0.5 * quadratic - np.sum(np.log(np.diag(chol))))
+    return float(L - 0.5 * d @ d - np.sum(np.log(np.diag(chol))))
 
 
 def prior_belief(prior: ReactionPrior, mu0: np.ndarray, nu0: np.ndarray, block: np.ndarray,
                  kappa: float, kind: str) -> Belief:
     """The belief before any data: every component at its prior."""
-    coupling = _coupling(prior, block)
-
-    def cov(w: float, nu: np.ndarray) -> np.ndarray:
-        if coupling is None or w == 0.0:
-            return np.diag(nu ** 2)
-        F = coupling.factor(nu)
-        return F @ F.T
-
     comps = tuple(Component(w, FitResult(mu=mu0.copy(), nu=nu, loglik=0.0, iterations=0,
                                          converged=True, estimator="prior", likelihood=kind,
-                                         cov=cov(w, nu)), nu, 0.0, pw)
+                                         cov=np.diag(nu ** 2)), nu, 0.0, pw)
                   for w, pw, nu in zip(prior.widths, prior.weights,
                                        component_widths(prior, nu0, block), strict=True))
-    return Belief(comps, np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind,
-                  rho=prior.rho)
-
-
-def _coupling(prior: ReactionPrior, block: np.ndarray) -> Coupling | None:
-    c = Coupling(np.asarray(block), prior.rho)
-    return c if coupled(c) else None
+    return Belief(comps, np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind)
 
 
 def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np.ndarray,
@@ -291,7 +243,6 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
     prior mean; later ones from the component's own last MAP and the heaviest
     component's."""
     comps, logs = [], []
-    coupling = _coupling(prior, block)
     for i, (w, nu) in enumerate(zip(prior.widths, component_widths(prior, nu0, block),
                                     strict=True)):
         if last is None:  # the first fit: from the concave outcome fit and the prior mean
@@ -301,14 +252,13 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
             if last.top is not last.components[i] and w > 0.0:
                 starts.append(last.top.fit.mu)
         try:
-            res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, starts, cold,
-                                    coupling)
+            res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, starts, cold)
         except FitError:
             if cold:
                 raise
             # a warm start that reaches no maximum: refit as the first fit does
             res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, [mu0, *starts],
-                                    True, coupling)
+                                    True)
         res.info["nu0"] = nu
         logs.append(np.log(prior.weights[i]) + z)
         comps.append((w, res, nu, z))
@@ -317,19 +267,17 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
     post /= post.sum()
     return Belief(tuple(Component(w, r, nu, float(z), float(p))
                         for (w, r, nu, z), p in zip(comps, post, strict=True)),
-                  np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind, data,
-                  prior.rho)
+                  np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind, data)
 
 
 def _fit_component(data: Transitions, kappa: float, kind: str, mu0: np.ndarray,
                    nu: np.ndarray, block: np.ndarray, width: float, starts: list[np.ndarray],
-                   cold: bool, coupling: Coupling | None = None) -> tuple[FitResult, float]:
+                   cold: bool) -> tuple[FitResult, float]:
     """One component's Laplace fit and log evidence (the spike's when ``width`` is 0)."""
     if width == 0.0:
         return _fit_spike(data, kappa, kind, mu0, nu, block, starts, cold)
-    res = fit_laplace(data, kappa, kind, mu0=mu0, nu0=nu, starts=starts, outcome_start=cold,
-                      coupling=coupling)
-    return res, log_evidence(data, res, kappa, kind, mu0, nu, coupling)
+    res = fit_laplace(data, kappa, kind, mu0=mu0, nu0=nu, starts=starts, outcome_start=cold)
+    return res, log_evidence(data, res, kappa, kind, mu0, nu)
 
 
 def _fit_spike(data: Transitions, kappa: float, kind: str, mu0: np.ndarray, nu0: np.ndarray,

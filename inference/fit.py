@@ -38,7 +38,6 @@ class FitSettings(Protocol):
     mobile_sigma: float | tuple[float, ...]
     reaction_prior: str
     reaction_widths: tuple[float, ...]
-    reaction_correlation: float
     samples: int
     step: float | str
     step_scale: float
@@ -158,8 +157,7 @@ def reaction_prior(settings: FitSettings) -> ReactionPrior | None:
             or settings.estimator != "laplace"):
         return None
     unit = settings.temperature / np.atleast_1d(reaction_unit(settings.mobile_sigma))
-    return ReactionPrior.uniform(settings.reaction_widths, np.repeat(unit, 5),
-                                 settings.reaction_correlation)
+    return ReactionPrior.uniform(settings.reaction_widths, np.repeat(unit, 5))
 
 
 def initial_belief(settings: FitSettings, W: int) -> Belief:

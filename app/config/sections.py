@@ -281,10 +281,6 @@ class Inference(_Section):
     preference between staying next to robot1 and stepping away from it may shift --
     whatever the temperature and mobile_sigma, each >= 0 (0: the spike); equally likely
     before any data."""
-    reaction_correlation: number(ge=0, lt=1) = 0.0
-    """reaction_prior = "mixture": the correlation, in every component, of a mobile kernel's
-    five action weights -- a strength of reaction that robot2's moves share (how much it
-    avoids or seeks robot1), with per-action offsets -- in [0, 1) (0: independent)."""
     prior_width: choice(*PRIOR_WIDTHS) = "fixed"
     """reaction_prior = "gaussian": fixed (the prior is N(mu0, nu0^2), the thesis's) |
     evidence (laplace: the width of the fixed kernels' weights is re-estimated from the
