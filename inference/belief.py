@@ -166,6 +166,19 @@ class Belief:
         w = np.concatenate(weights)
         return np.vstack(thetas), w / w.sum(), keys
 
+    def draws(self, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """``count`` draws theta (count, W) of all of robot2's weights -- its own motion's as
+        well as its reaction's -- from the components' Laplace posteriors (the prior's
+        widths before any data), stratified by component as ``hypotheses`` is, and their
+        weights (count,) summing to 1."""
+        thetas, weights = [], []
+        for c, k in zip(self.components, self.allocation(count), strict=True):
+            if k:
+                thetas.append(_gaussian(c.fit.mu, c.fit.covariance, int(k), rng))
+                weights.append(np.full(int(k), c.weight / k))
+        w = np.concatenate(weights)
+        return np.vstack(thetas), w / w.sum()
+
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """One draw theta (W,) from the mixture (its Laplace components)."""
         one = len(self.components) == 1

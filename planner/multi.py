@@ -21,6 +21,7 @@ from proactive.inference.data import joint_transitions
 from proactive.inference.fit import initial_belief, update_belief
 from proactive.inference.policy import softmax_policy
 from proactive.inference.result import FitResult
+from proactive.planner.bayes import bayes_plan
 from proactive.planner.em import em_plan
 from proactive.planner.evaluation import TaskOracle, decision_error, task_oracle
 from proactive.planner.loops import (
@@ -141,12 +142,15 @@ def choose_plan(world: MultiWorld, r1: Robot1Settings, loop: LoopSettings, kappa
     D = loop.trajectories
     if design in ("passive", "bonus"):
         pi1, _, info = plan(world, pi2_hat, r1, bonus if design == "bonus" else None)
+        if design == "passive":
+            pi1, info = first_plan(world, r1, loop, kappa, belief, pi1, info, rng)
         return [(pi1, D)], {"planning": info, "explored": design == "bonus"}
     if design == "thompson":
         theta = belief.sample(rng)
         pi1, _, info = plan(world, softmax_policy(world.F, theta, kappa), r1)
         return [(pi1, D)], {"planning": info, "explored": True}
     pi0, _, info = plan(world, pi2_hat, r1)
+    pi0, info = first_plan(world, r1, loop, kappa, belief, pi0, info, rng)
     t0 = time.perf_counter()
     if world.F.mobile is None:  # nothing robot1 could provoke
         return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
@@ -159,6 +163,20 @@ def choose_plan(world: MultiWorld, r1: Robot1Settings, loop: LoopSettings, kappa
     return choice.plans, {"planning": info, "explored": choice.explored, "evpi": choice.evpi,
                           "probes": choice.option[1], "exploit": pi0,
                           "voi_seconds": time.perf_counter() - t0}
+
+
+def first_plan(world: MultiWorld, r1: Robot1Settings, loop: LoopSettings, kappa: float,
+               belief: Belief, pi: np.ndarray, info: dict, rng: np.random.Generator
+               ) -> tuple[np.ndarray, dict]:
+    """The plan pi against the predictive policy, or, before any data with
+    loop.first_plan = "bayes", the Bayes act over draws of robot2 (planner.bayes), and
+    its planning info (the Bayes act's seconds added)."""
+    if loop.first_plan != "bayes" or belief.data is not None:
+        return pi, info
+    t0 = time.perf_counter()
+    best, scores = bayes_plan(world, belief, pi, r1.gamma, kappa, rng)
+    return best, dict(info, seconds=info["seconds"] + time.perf_counter() - t0,
+                      first_plan=scores)
 
 
 def probe_cap(loop: LoopSettings) -> int:

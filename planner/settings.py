@@ -59,6 +59,7 @@ class LoopSettings(Protocol):
     length: int
     active: bool
     exploration: str
+    first_plan: str
     hypotheses: int
     probes: int | str
     probe: str

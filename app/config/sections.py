@@ -326,6 +326,13 @@ class Loop(_Section):
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a few trajectories probe robot2 only while what they could
     reveal may change robot1's plan and is worth more than it costs; planner/voi.py)."""
+    first_plan: choice("predictive", "bayes") = "predictive"
+    """multi, passive and voi: robot1's plan before any data: predictive (the plan against
+    the prior's predictive policy, the uniform one for mu0 = 0: the thesis's) | bayes (the
+    plan best on average over draws of robot2 from the prior -- its own motion's weights
+    as well as its reaction's -- among that plan and the draws' own optimal plans;
+    planner/bayes.py: the first batch is safer, but it no longer shows voi robot2's
+    reaction by chance)."""
     hypotheses: COUNT = 8
     """voi: weighted hypotheses of robot2 drawn from robot1's belief, stratified by the
     scale mixture's components, that the value of information is computed over, >= 1."""
