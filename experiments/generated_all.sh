@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The generated floors' numbers (docs/results/active.md): the test split with the defaults,
 # version 0.2.0 (a Gaussian prior of the reaction) on the same floors (another checkout, OLD),
-# and the inference temperature x mobile_sigma grid on the test split's first 120 floors.
+# the first batch by the Bayes act (loop.first_plan = "bayes"), and the inference
+# temperature x mobile_sigma grid on the test split's first 120 floors.
 # Usage: experiments/generated_all.sh [OLD]   (OLD: a checkout of version 0.2.0, git tag
 # v0.2.0, with its own .venv; skipped when not given)
 set -euo pipefail
@@ -14,6 +15,8 @@ if [ -n "${1:-}" ]; then
   (cd "$1" && .venv/bin/python "$OLDPWD/experiments/old_default.py" \
      --run "$OLDPWD/runs/generated/floors-old" --out "$OLDPWD/runs/generated/old.json")
 fi
+$PY experiments/generated.py --seeds $TEST --out runs/generated/first-plan.json \
+  --set 'loop.first_plan="bayes"'
 for t in 0.1 0.5; do for s in 1.0 2.0; do
   $PY experiments/generated.py --seeds 100000:100120 --out runs/generated/grid.json \
     --set inference.temperature=$t --set inference.mobile_sigma=$s
