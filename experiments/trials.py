@@ -1,0 +1,80 @@
+"""How much of a difference between two designs on generated floors is the run's seed.
+
+    python experiments/trials.py FILE [FILE ...] [--set K=V ...] [--versus K=V ...]
+        [--trial '' --trial seed=1 --trial seed=2]
+
+Each ``--trial`` is an override appended last to the keys of experiments/generated.py's
+files ('' for the floor's own seed; ``--set seed=1`` for another trial of the same floors;
+both arms of a trial share it).  For each trial: floor_stats' numbers of the design
+(``--set``), and their spread over the trials; then, floor by floor, each arm's summed
+regret (% of the summed oracle value) averaged over the trials, and with ``--versus``
+(a second design's overrides, trials appended the same way) the paired difference of each
+arm's trial mean, design minus versus, with a bootstrap 95% band over floors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+from floor_stats import bootstrap, pairs, summarize
+
+SHOWN = ("trapped", "median", "pooled", "excess_mean%", "excess_worst_decile%",
+         "goal_drop>0.1")
+
+
+def key_sets(sets: list[str], trial: str) -> str:
+    return " ".join(x for x in [*sets, trial] if x)
+
+
+def regrets(doc: dict, sets: list[str], trials: list[str]) -> dict[int, np.ndarray]:
+    """{floor seed: (arm: passive, voi) summed regret % of the summed oracle value, the
+    mean over the trials} for the floors every trial has."""
+    per: dict[int, list] = {}
+    for t in trials:
+        for d in pairs(doc, "voi", key_sets(sets, t)):
+            total = d["p"]["oracle"] * len(d["p"]["regret"])
+            per.setdefault(d["seed"], []).append(
+                [100 * np.sum(d["p"]["regret"]) / total, 100 * np.sum(d["a"]["regret"]) / total])
+    return {s: np.mean(v, axis=0) for s, v in per.items() if len(v) == len(trials)}
+
+
+def value(res: dict, k: str) -> float:
+    v = res.get(k, float("nan"))
+    return float(v[0] if isinstance(v, tuple) else v)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("files", nargs="+")
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--versus", action="append", default=None)
+    ap.add_argument("--trial", action="append", default=None)
+    a = ap.parse_args(argv)
+    doc: dict = {}
+    for f in a.files:
+        doc.update(json.loads(open(f).read()))
+    trials = a.trial or [""]
+    rows = {t: summarize(pairs(doc, "voi", key_sets(a.set, t))) for t in trials}
+    print("trial       " + " ".join(f"{k:>20s}" for k in SHOWN))
+    for t, res in rows.items():
+        print(f"{t or '(own)':11s} " + " ".join(f"{value(res, k):20.2f}" for k in SHOWN))
+    spread = [np.ptp([value(r, k) for r in rows.values()]) for k in SHOWN]
+    print("spread      " + " ".join(f"{s:20.2f}" for s in spread))
+    mine = regrets(doc, a.set, trials)
+    print(f"{len(mine)} floors, trial means: passive {np.mean([v[0] for v in mine.values()]):.2f}%"
+          f", voi {np.mean([v[1] for v in mine.values()]):.2f}% of the summed oracle value")
+    if a.versus is None:
+        return
+    other = regrets(doc, a.versus, trials)
+    both = sorted(set(mine) & set(other))
+    for i, arm in enumerate(("passive", "voi")):
+        d = np.array([mine[s][i] - other[s][i] for s in both])
+        lo, hi = bootstrap(d, np.mean)
+        print(f"{arm:8s} design - versus, mean over {len(both)} floors: {d.mean():+.2f} "
+              f"[{lo:+.2f}, {hi:+.2f}] points")
+
+
+if __name__ == "__main__":
+    main()
