@@ -10,7 +10,10 @@ of every weight of robot2 (its own motion's and its reaction's) from the belief:
 
 pi_i the plan against the predictive policy (i = 0, the first of equals) and the optimal
 plans of ``CANDIDATES`` of the draws (policy iteration from it), V_d a plan's exact value at
-the start distribution when robot2 follows draw d.
+the start distribution when robot2 follows draw d.  Value of information then weighs its
+first probes against the same kind of draws (planner.multi.hypotheses_of's
+``every_weight``): held at the prior mean, robot2's own motion is a uniform wanderer that
+no draw behind the Bayes act resembles.
 """
 
 from __future__ import annotations

@@ -107,10 +107,16 @@ def rule_of(loop: LoopSettings) -> Rule:
 
 
 def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,
-                  rng: np.random.Generator) -> Hypotheses:
-    """``count`` weighted hypotheses of robot2 from the belief (Belief.hypotheses), as
-    outcome-slot policies (in threads, proactive.threads.map_threads)."""
-    thetas, weights, keys = belief.hypotheses(count, rng)
+                  rng: np.random.Generator, every_weight: bool = False) -> Hypotheses:
+    """``count`` weighted hypotheses of robot2 from the belief, as outcome-slot policies
+    (in threads, proactive.threads.map_threads): draws of its reaction's weights, the rest
+    at their conditional mean (Belief.hypotheses), or with ``every_weight`` draws of all of
+    its weights (Belief.draws, keyed (component, draw) the same way)."""
+    if every_weight:
+        thetas, weights = belief.draws(count, rng)
+        keys = [(i, j) for i, k in enumerate(belief.allocation(count)) for j in range(k)]
+    else:
+        thetas, weights, keys = belief.hypotheses(count, rng)
     q2 = np.stack(map_threads(
         lambda th: world.joint.robot2_slots(softmax_policy(world.F, th, kappa)), thetas))
     return Hypotheses(q2, weights, keys)
@@ -154,7 +160,8 @@ def choose_plan(world: MultiWorld, r1: Robot1Settings, loop: LoopSettings, kappa
     t0 = time.perf_counter()
     if world.F.mobile is None:  # nothing robot1 could provoke
         return [(pi0, D)], {"planning": info, "explored": False, "evpi": 0.0, "probes": 0}
-    hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng)
+    prior = loop.first_plan == "bayes" and belief.data is None  # the Bayes act's own draws
+    hyp = hypotheses_of(world, belief, loop.hypotheses, kappa, rng, every_weight=prior)
     exploit = Exploit(pi0, world.joint.robot2_slots(pi2_hat),
                       lambda: look_plan(world, pi2_hat, r1.gamma))
     choice = value_of_information(world, hyp, task_of(world, r1.gamma, loop), exploit,

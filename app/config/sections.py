@@ -331,8 +331,8 @@ class Loop(_Section):
     the prior's predictive policy, the uniform one for mu0 = 0: the thesis's) | bayes (the
     plan best on average over draws of robot2 from the prior -- its own motion's weights
     as well as its reaction's -- among that plan and the draws' own optimal plans;
-    planner/bayes.py: the first batch is safer, but it no longer shows voi robot2's
-    reaction by chance)."""
+    planner/bayes.py; voi's first hypotheses are draws of every weight too: the first
+    batch is safer, but it no longer shows voi robot2's reaction by chance)."""
     hypotheses: COUNT = 8
     """voi: weighted hypotheses of robot2 drawn from robot1's belief, stratified by the
     scale mixture's components, that the value of information is computed over, >= 1."""

@@ -11,9 +11,11 @@ import pytest
 from proactive.config import ScenarioError, apply_overrides, scenario_from_dict
 from proactive.generate import generate_floor
 from proactive.inference.fit import initial_belief
+from proactive.inference.policy import softmax_policy
+from proactive.planner import multi
 from proactive.planner.bayes import bayes_act, bayes_plan
 from proactive.planner.hypotheses import plan_start_value
-from proactive.planner.multi import plan
+from proactive.planner.multi import hypotheses_of, plan
 from proactive.runs.assemble import multi_steps, run_scenario
 
 PARKED = 6
@@ -96,6 +98,34 @@ def test_the_beliefs_draws_cover_every_weight_stratified_by_component():
     assert np.abs(thetas[:, own].std(axis=0) - sc.inference.nu0).max() < 0.06
     spike = np.repeat(np.arange(len(counts)), counts) == 0
     assert np.abs(thetas[spike][:, belief.block]).max() < 1e-6  # the spike: no reaction
+
+
+@pytest.mark.parametrize("first", ["predictive", "bayes"])
+def test_before_any_data_voi_weighs_the_bayes_acts_own_kind_of_draws(first, monkeypatch):
+    """With the Bayes act as the first exploit plan, voi's first hypotheses draw robot2's
+    own motion too (as the Bayes act's draws do); otherwise they hold it at the prior
+    mean and draw only the reaction."""
+    sc = _floor(first_plan=first)
+    steps = multi_steps(sc)
+    seen = []
+
+    def spy(*args, **kw):
+        seen.append(kw.get("every_weight", False))
+        return hypotheses_of(*args, **kw)
+
+    monkeypatch.setattr(multi, "hypotheses_of", spy)
+    run_scenario(sc, None)
+    assert seen == [first == "bayes"]  # one batch: before any data
+    kappa, belief, w = sc.inference.temperature, steps.belief, steps.world
+    own = np.setdiff1d(np.arange(belief.mu0.size), belief.block)
+    held = belief.hypotheses(8, np.random.default_rng(0))[0]
+    drawn = belief.draws(8, np.random.default_rng(0))[0]
+    assert np.abs(held[:, own]).max() == 0.0  # the prior mean: a robot2 that wanders
+    assert np.abs(drawn[:, own]).min(axis=0).max() > 0.0 and np.abs(drawn[:, own]).max() > 0.5
+    hyp = hypotheses_of(w, belief, 8, kappa, np.random.default_rng(0), every_weight=True)
+    assert len(hyp.keys) == 8 and hyp.weights.sum() == pytest.approx(1.0)
+    q2 = np.stack([w.joint.robot2_slots(softmax_policy(w.F, th, kappa)) for th in drawn])
+    assert np.array_equal(hyp.q2, q2)
 
 
 def test_first_plan_is_checked():
