@@ -1,7 +1,7 @@
 """How much of a difference between two designs on generated floors is the run's seed.
 
     python experiments/trials.py FILE [FILE ...] [--set K=V ...] [--versus K=V ...]
-        [--trial '' --trial seed=1 --trial seed=2]
+        [--trial '' --trial seed=1 --trial seed=2] [--groups experiments/dev-subset.json]
 
 Each ``--trial`` is an override appended last to the keys of experiments/generated.py's
 files ('' for the floor's own seed; ``--set seed=1`` for another trial of the same floors;
@@ -9,7 +9,9 @@ both arms of a trial share it).  For each trial: floor_stats' numbers of the des
 (``--set``), and their spread over the trials; then, floor by floor, each arm's summed
 regret (% of the summed oracle value) averaged over the trials, and with ``--versus``
 (a second design's overrides, trials appended the same way) the paired difference of each
-arm's trial mean, design minus versus, with a bootstrap 95% band over floors.
+arm's trial mean, design minus versus, with a bootstrap 95% band over floors: over every
+floor, and over each group of ``--groups`` ({"name": [seeds]}, as the development subset's
+floors trapped and not when screened).
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ def main(argv=None) -> None:
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--versus", action="append", default=None)
     ap.add_argument("--trial", action="append", default=None)
+    ap.add_argument("--groups", default=None)
     a = ap.parse_args(argv)
     doc: dict = {}
     for f in a.files:
@@ -69,12 +72,17 @@ def main(argv=None) -> None:
         return
     other = regrets(doc, a.versus, trials)
     both = sorted(set(mine) & set(other))
-    for i, arm in enumerate(("passive", "voi")):
-        d = np.array([mine[s][i] - other[s][i] for s in both])
-        lo, hi = bootstrap(d, np.mean)
-        print(f"{arm:8s} design - versus, mean over {len(both)} floors: {d.mean():+.2f} "
-              f"[{lo:+.2f}, {hi:+.2f}] points")
-
+    groups = {"every floor": both}
+    if a.groups:
+        groups |= {g: [s for s in v if s in both]
+                   for g, v in json.loads(open(a.groups).read()).items()}
+    for name, seeds in groups.items():
+        for i, arm in enumerate(("passive", "voi")):
+            d = np.array([mine[s][i] - other[s][i] for s in seeds])
+            lo, hi = bootstrap(d, np.mean)
+            print(f"{name:12s} {arm:8s} {np.mean([mine[s][i] for s in seeds]):6.2f}% against "
+                  f"{np.mean([other[s][i] for s in seeds]):6.2f}%, paired over {len(seeds)} "
+                  f"floors {d.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] points")
 
 if __name__ == "__main__":
     main()
