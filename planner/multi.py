@@ -103,7 +103,8 @@ def task_of(world: MultiWorld, gamma: float, loop: LoopSettings) -> Task:
 
 def rule_of(loop: LoopSettings) -> Rule:
     """Value of information's rule from the loop's keys."""
-    return Rule(loop.voi_tolerance, PROBES[loop.probe], probe_counts(loop, loop.trajectories))
+    return Rule(loop.voi_tolerance, PROBES[loop.probe], probe_counts(loop, loop.trajectories),
+                goal_drop=loop.goal_drop)
 
 
 def hypotheses_of(world: MultiWorld, belief: Belief, count: int, kappa: float,

@@ -65,5 +65,6 @@ class LoopSettings(Protocol):
     probe: str
     exploit_share: float
     voi_tolerance: float
+    goal_drop: float | None
     bonus: str
     bonus_weight: float

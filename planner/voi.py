@@ -39,6 +39,7 @@ import numpy as np
 
 from proactive.inference.policy import greedy_policy
 from proactive.planner.hypotheses import (
+    goal_reach_under,
     improve,
     look_states,
     optimal_plan,
@@ -151,13 +152,15 @@ class Exploit:
 class Rule:
     """How value of information decides: the gate's and the candidates' ``tolerance``
     (a share of the exploit plan's value), the probe style, the numbers of a batch's
-    trajectories that may probe (``sizes``, after the caps), and the simulated batches
-    per hypothesis and option in the lookahead."""
+    trajectories that may probe (``sizes``, after the caps), the simulated batches
+    per hypothesis and option in the lookahead, and ``goal_drop``: the most the probes
+    may lower the batch's chance of robot1's goal under any hypothesis (None: no limit)."""
 
     tolerance: float
     probe: Probe
     sizes: Sequence[int]
     simulations: int = SIMULATIONS
+    goal_drop: float | None = None
 
 
 def probe_sizes(trajectories: int) -> list[int]:
@@ -334,12 +337,35 @@ def value_of_information(world, hyp: Hypotheses, task: Task, exploit: Exploit, r
                             rule.probe, looks, solved)
     (j, m), scores = lookahead(world, hyp, vals, task.trajectories, task.length, batches_left,
                                rng, rule.simulations, rule.sizes)
+    if rule.goal_drop is not None:
+        j, m = safest_best(scores, goal_reach(world, hyp, vals.probes, task),
+                           task.trajectories, rule.goal_drop)
     if j == 0:
         return Decision(whole, False, evpi, (0, 0), scores, time.perf_counter() - t0)
     D = task.trajectories
     plans_out = [(p, c) for p, c in [(exploit.plan, D - m), (vals.probes[j], m)] if c > 0]
     return Decision(plans_out, True, evpi, (j, m), scores, time.perf_counter() - t0,
                     vals.wholes[vals.behind[j]] if vals.behind[j] else None)
+
+
+def safest_best(scores: dict, G: np.ndarray, trajectories: int, drop: float
+                ) -> tuple[int, int]:
+    """The option (j, m) of the best score (lookahead's order) among those whose m probes
+    lower the batch's chance of robot1's goal, (m / trajectories) x (G[k, 0] - G[k, j]),
+    by at most ``drop`` under every hypothesis k; G (K, J) each probe's goal chance
+    (goal_reach, column 0 the exploit plan's).  The exploit batch always qualifies."""
+    ok = [o for o in scores if o == (0, 0) or
+          np.all(o[1] / trajectories * (G[:, 0] - G[:, o[0]]) <= drop + 1e-12)]
+    return max(ok, key=lambda o: (scores[o][0], -o[1], -o[0]))
+
+
+def goal_reach(world, hyp: Hypotheses, plans: Sequence[Plan], task: Task) -> np.ndarray:
+    """(K, J): P(robot1 reaches its goal within a trajectory) by each plan (J) when robot2
+    follows each hypothesis (K) (hypotheses.goal_reach_under), in threads."""
+    jk = world.joint.kernel
+    return np.array(map_threads(
+        lambda q2: [goal_reach_under(jk, q2, p, task.start, task.goal, task.length)
+                    for p in plans], hyp.q2))
 
 
 def look_plan(world, pi2: np.ndarray, gamma: float, tol: float = 1e-8) -> np.ndarray:

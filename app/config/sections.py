@@ -355,6 +355,11 @@ class Loop(_Section):
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
     batches left, exceeds this fraction of one batch's exploit value, >= 0."""
+    goal_drop: maybe(number(ge=0, le=1)) = None
+    """voi: the most an exploring batch's probes may lower its chance of reaching robot1's
+    goal below the exploit plan's, under any of the hypotheses, in [0, 1] (0.1: a tenth of
+    the batch's trajectories); None (absent): no limit (the default; measured with
+    loop.first_plan = "bayes" on the development floors, docs/results/active.md)."""
     bonus: choice(*BONUSES) = "variance"
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |

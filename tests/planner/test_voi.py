@@ -19,8 +19,10 @@ from proactive.planner.voi import (
     Exploit,
     Glance,
     Look,
+    goal_reach,
     look_plan,
     probe_sizes,
+    safest_best,
     value_of_information,
 )
 from proactive.runs.assemble import multi_world, run_scenario
@@ -93,6 +95,43 @@ def test_at_the_prior_a_corridor_robot1_has_never_looked_into_is_worth_a_look():
     assert 1 <= m <= probe_counts(sc.loop, 5)[-1] == 2  # exploit_share 0.6 keeps 3 of 5
     assert choice.plans[0] == (pi0, 5 - m)
     assert isinstance(probe, SwitchingPolicy) and np.array_equal(probe.after, pi0)
+
+
+def test_safest_best_takes_the_best_option_whose_probes_cost_the_goal_at_most_the_drop():
+    scores = {(0, 0): (1.0, 0.0), (1, 1): (3.0, 0.1), (1, 2): (4.0, 0.2), (2, 1): (2.0, 0.1)}
+    G = np.array([[0.9, 0.4, 0.9],    # hypothesis 0: probe 1 loses half the goal
+                  [0.8, 0.8, 0.7]])   # hypothesis 1: probe 2 loses a tenth
+    assert safest_best(scores, G, 5, 1.0) == (1, 2)  # no limit binds
+    assert safest_best(scores, G, 5, 0.1) == (1, 1)  # 1/5 x 0.5 = 0.1; 2/5 x 0.5 too much
+    assert safest_best(scores, G, 5, 0.05) == (2, 1)  # 1/5 x 0.1 = 0.02
+    assert safest_best(scores, G, 5, 0.0) == (0, 0)  # the exploit batch always qualifies
+
+
+def test_goal_drop_bounds_the_probes_cost_to_the_goal_under_every_hypothesis():
+    sc, w, belief = _corridor()
+    kappa, D = sc.inference.temperature, sc.loop.trajectories
+    task = task_of(w, sc.robot1.gamma, sc.loop)
+    pi2_hat = belief.policy(w.F)
+    pi0, _, _ = plan(w, pi2_hat, sc.robot1)
+    exploit = Exploit(pi0, w.joint.robot2_slots(pi2_hat),
+                      lambda: look_plan(w, pi2_hat, sc.robot1.gamma))
+
+    def decide(drop):
+        rng = np.random.default_rng(0)
+        hyp = hypotheses_of(w, belief, 8, kappa, rng)
+        rule = dataclasses.replace(rule_of(sc.loop), goal_drop=drop)
+        choice = value_of_information(w, hyp, task, exploit, rule, batches_left=29, rng=rng)
+        if not choice.explored:
+            return choice, 0.0
+        G = goal_reach(w, hyp, [pi0, choice.plans[-1][0]], task)
+        return choice, float((choice.option[1] / D * (G[:, 0] - G[:, 1])).max())
+
+    free, cost = decide(None)
+    assert free.explored and cost > 0.05  # the unbounded probes cost some robot2 its goal
+    for drop in (0.05, 0.0):
+        bounded, c = decide(drop)
+        assert c <= drop + 1e-12
+        assert bounded.option != free.option
 
 
 def test_probes_plan_look_and_glance():
