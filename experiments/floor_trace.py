@@ -1,4 +1,5 @@
-"""One generated floor's run, batch by batch: what voi decided and what it cost.
+"""One generated floor's run, batch by batch: what voi decided and what it cost, how often
+robot1 stood next to robot2 and robot2 left its cell then, and the mixture's weights.
 
     python experiments/floor_trace.py SEED [--arm voi|passive] [--set key=value ...]
 """
@@ -45,6 +46,17 @@ def path(world, pi1, pi2, s1, s2, steps):
     return out
 
 
+def next_to(states: np.ndarray, cols: int, per_batch: int) -> tuple[list[int], list[int]]:
+    """Per batch: the steps robot1 stood next to robot2 (a cell apart, 4-neighbours) and,
+    of them, those robot2 left its cell in; states (B*D, T+1, 2) (robot1, robot2) cells."""
+    r, c = np.divmod(states, cols)
+    near = (np.abs(r[..., 0] - r[..., 1]) + np.abs(c[..., 0] - c[..., 1]) == 1)[:, :-1]
+    left = near & (states[:, 1:, 1] != states[:, :-1, 1])
+    split = np.arange(per_batch, len(states), per_batch)
+    return ([int(x.sum()) for x in np.split(near, split)],
+            [int(x.sum()) for x in np.split(left, split)])
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("seed", type=int)
@@ -65,11 +77,13 @@ def main(argv=None) -> None:
     print("oracle value", round(orc.value, 4), "oracle path",
           path(w, orc.pi, w.pi2, sc.robot1.start, sc.robot2.start, sc.loop.length))
     out = run_loop(steps, sc.loop.batches)
-    for r in out.batches:
+    near, moved = next_to(out.states, sc.floor.cols, sc.loop.trajectories)
+    for r, k, m in zip(out.batches, near, moved, strict=True):
         wts = r.get("reaction_weights")
         print(f"b{r['batch']:2d} regret {r['regret']:.3f} goal {r['goal_probability']:.2f} "
               f"explored {r['explored']!s:5s} probes {r.get('probes')} evpi "
-              f"{(r.get('evpi') or 0):.4f} w {np.round(wts, 2) if wts else ''}")
+              f"{(r.get('evpi') or 0):.4f} next {k:2d} left {m:2d} "
+              f"w {np.round(wts, 2) if wts else ''}")
     pi1 = plan(w, steps.pi2_hat, sc.robot1)[0]
     print("final exploit path", path(w, pi1, w.pi2, sc.robot1.start, sc.robot2.start,
                                      sc.loop.length))

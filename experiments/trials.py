@@ -33,12 +33,21 @@ def key_sets(sets: list[str], trial: str) -> str:
 def regrets(doc: dict, sets: list[str], trials: list[str]) -> dict[int, np.ndarray]:
     """{floor seed: (arm: passive, voi) summed regret % of the summed oracle value, the
     mean over the trials} for the floors every trial has."""
+    return per_floor(doc, sets, trials, lambda r: 100 * np.sum(r["regret"]) / (
+        r["oracle"] * len(r["regret"])))
+
+
+def least_goals(doc: dict, sets: list[str], trials: list[str]) -> dict[int, np.ndarray]:
+    """{floor seed: (arm: passive, voi) least batch goal probability, the mean over the
+    trials} for the floors every trial has."""
+    return per_floor(doc, sets, trials, lambda r: min(r["goal"]))
+
+
+def per_floor(doc: dict, sets: list[str], trials: list[str], of) -> dict[int, np.ndarray]:
     per: dict[int, list] = {}
     for t in trials:
         for d in pairs(doc, "voi", key_sets(sets, t)):
-            total = d["p"]["oracle"] * len(d["p"]["regret"])
-            per.setdefault(d["seed"], []).append(
-                [100 * np.sum(d["p"]["regret"]) / total, 100 * np.sum(d["a"]["regret"]) / total])
+            per.setdefault(d["seed"], []).append([of(d["p"]), of(d["a"])])
     return {s: np.mean(v, axis=0) for s, v in per.items() if len(v) == len(trials)}
 
 
@@ -76,13 +85,22 @@ def main(argv=None) -> None:
     if a.groups:
         groups |= {g: [s for s in v if s in both]
                    for g, v in json.loads(open(a.groups).read()).items()}
+    paired(groups, mine, other, "%", "points")
+    print("least batch goal probability:")
+    paired(groups, least_goals(doc, a.set, trials), least_goals(doc, a.versus, trials), "", "")
+
+
+def paired(groups: dict[str, list[int]], mine: dict, other: dict, unit: str, diff: str
+           ) -> None:
+    """Each group's and arm's mean of mine and other, and their paired difference with a
+    bootstrap 95% band over the group's floors."""
     for name, seeds in groups.items():
         for i, arm in enumerate(("passive", "voi")):
             d = np.array([mine[s][i] - other[s][i] for s in seeds])
             lo, hi = bootstrap(d, np.mean)
-            print(f"{name:12s} {arm:8s} {np.mean([mine[s][i] for s in seeds]):6.2f}% against "
-                  f"{np.mean([other[s][i] for s in seeds]):6.2f}%, paired over {len(seeds)} "
-                  f"floors {d.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] points")
+            print(f"{name:12s} {arm:8s} {np.mean([mine[s][i] for s in seeds]):6.2f}{unit} "
+                  f"against {np.mean([other[s][i] for s in seeds]):6.2f}{unit}, paired over "
+                  f"{len(seeds)} floors {d.mean():+.2f} [{lo:+.2f}, {hi:+.2f}] {diff}".rstrip())
 
 if __name__ == "__main__":
     main()
