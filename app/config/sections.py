@@ -347,14 +347,16 @@ class Loop(_Section):
     (until it has taken a step next to robot2, then the exploit plan: a failed look
     costs the way there and back, not the trajectory) | glance (a look whose step next to
     robot2 is already the exploit plan's: robot2's reaction shows all the same, and
-    robot1 never bets on it by stepping towards robot2)."""
+    robot1 never bets on it by stepping towards robot2; on the development floors look
+    lost to it)."""
     exploit_share: number(ge=0, le=1) = 0.6
     """voi: the least share of an exploring batch's trajectories that follow the exploit
     plan (the task), in [0, 1]: caps the probes (a fixed number and "auto"'s choice) at
     trajectories - ceil(share x trajectories), so that 0.6 keeps 3 of 5 on the task."""
     voi_tolerance: NONNEG = 0.1
     """voi: explore only while the expected value of perfect information, summed over the
-    batches left, exceeds this fraction of one batch's exploit value, >= 0."""
+    batches left, exceeds this fraction of one batch's exploit value, >= 0 (on the
+    development floors 0.02 and 0.3 both lost to 0.1; docs/results/active.md)."""
     goal_drop: maybe(number(ge=0, le=1)) = None
     """voi: the most an exploring batch's probes may lower its chance of reaching robot1's
     goal below the exploit plan's, under any of the hypotheses, in [0, 1] (0.1: a tenth of
