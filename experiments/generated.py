@@ -1,9 +1,12 @@
 """Passive against active on generated floors (proactive.generate), one trial a floor.
 
     python experiments/generated.py --seeds 0:60 --out runs/gen-dev.json [--set key=value ...]
+        [--tag NAME]
 
 Each floor's runs are cached in the output file by (seed, arm, settings), so a rerun adds
 only what is missing; the summary is printed at the end (experiments/floor_stats.py).
+``--tag NAME`` files the runs as if NAME were one more setting, for a variant of the code
+itself (experiments/patch_trials.sh): the other scripts then select it as ``--set NAME``.
 """
 
 from __future__ import annotations
@@ -43,6 +46,10 @@ def key(seed: int, arm: str, overrides) -> str:
     return f"{seed}|{arm}|{' '.join(overrides)}"
 
 
+def named(tag: str, overrides: tuple[str, ...]) -> tuple[str, ...]:
+    return (tag, *overrides) if tag else overrides
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", default="0:60")
@@ -50,6 +57,7 @@ def main(argv=None) -> None:
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--passive-set", action="append", default=None,
                     help="overrides of the passive arm (default: --set)")
+    ap.add_argument("--tag", default="", help="a name filed first among the settings")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/generated.json")
     a = ap.parse_args(argv)
@@ -65,14 +73,15 @@ def main(argv=None) -> None:
     tasks = []
     for arm in a.arms.split(","):
         sets = tuple(a.set if arm != "passive" or a.passive_set is None else a.passive_set)
-        tasks += [(s, arm, sets) for s in seeds if key(s, arm, sets) not in done]
+        tasks += [(s, arm, sets) for s in seeds if key(s, arm, named(a.tag, sets)) not in done]
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     t0 = time.time()
     with ProcessPoolExecutor(a.workers) as ex:
         futs = {ex.submit(run_floor, *t): t for t in tasks}
         for i, f in enumerate(futs, 1):
             try:
-                done[key(*futs[f])] = f.result()
+                s, arm, sets = futs[f]
+                done[key(s, arm, named(a.tag, sets))] = f.result()
             except Exception as err:  # noqa: BLE001 -- one floor's failure is a result too
                 print(f"floor {futs[f]}: {type(err).__name__}: {err}", file=sys.stderr)
             if i % 10 == 0 or i == len(tasks):
