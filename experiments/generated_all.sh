@@ -2,7 +2,7 @@
 # The generated floors' numbers (docs/results/active.md): the test split with the defaults,
 # version 0.2.0 (a Gaussian prior of the reaction) on the same floors (another checkout, OLD),
 # the first batch by the Bayes act (loop.first_plan = "bayes"; and with loop.goal_drop = 0.1),
-# and the inference temperature x mobile_sigma grid on the test split's first 120 floors.
+# and the inference temperature x mobile_sigma grid on the test split.
 # Usage: experiments/generated_all.sh [OLD]   (OLD: a checkout of version 0.2.0, git tag
 # v0.2.0, with its own .venv; skipped when not given)
 set -euo pipefail
@@ -20,6 +20,6 @@ $PY experiments/generated.py --seeds $TEST --out runs/generated/first-plan.json 
 $PY experiments/generated.py --seeds $TEST --out runs/generated/goal-drop.json \
   --set 'loop.first_plan="bayes"' --set loop.goal_drop=0.1
 for t in 0.1 0.5; do for s in 1.0 2.0; do
-  $PY experiments/generated.py --seeds 100000:100120 --out runs/generated/grid.json \
+  $PY experiments/generated.py --seeds $TEST --out runs/generated/grid.json \
     --set inference.temperature=$t --set inference.mobile_sigma=$s
 done; done
