@@ -56,13 +56,18 @@ def stuck(trapped_rows: list) -> dict:
     value lost in each of the last five batches): how many, active's last five batches'
     regret (median, % of the oracle value), its summed regret over passive's (median, and
     the share at or under 0.15x); and over every trapped floor batch 1's share of passive's
-    summed regret (median); where passive learns late, the batches active explores among
-    the first five (mean) and batch 1's share there."""
+    summed regret (median, pooled and the share of floors at or under 0.15: what a design
+    that shares batch 1 with passive and loses nothing after it would score); where passive
+    learns late, the batches active explores among the first five (mean) and batch 1's share
+    there."""
     last = [t for t in trapped_rows
             if np.all(np.array(t[0]["p"]["regret"][-5:]) > TRAPPED * t[0]["p"]["oracle"])]
     first = [t[0]["p"]["regret"][0] / t[2] for t in trapped_rows]
     late = [t for t in trapped_rows if not any(t is u for u in last)]
-    out = {"stuck": len(last), "batch1_share_median": float(np.median(first))}
+    out = {"stuck": len(last), "batch1_share_median": float(np.median(first)),
+           "batch1_share_pooled": float(sum(t[0]["p"]["regret"][0] for t in trapped_rows)
+                                        / sum(t[2] for t in trapped_rows)),
+           "batch1_share<=0.15": float(np.mean(np.array(first) <= 0.15))}
     if late:  # passive learns late: does active explore early there?
         out["late_explored_first5_mean"] = float(np.mean(
             [sum(t[0]["a"]["explored"][:5]) for t in late]))
