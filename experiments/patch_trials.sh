@@ -1,30 +1,36 @@
 #!/usr/bin/env bash
-# A variant of the code itself on the development subset: a patch of experiments/patches/,
-# switched on by an environment variable, run for both arms over three trials (the floors'
-# own seeds, then seed = 1 and 2) and paired with the defaults' same three trials
+# A variant of the code itself on the development subset: patches of experiments/patches/
+# (comma-separated), switched on by environment variables, run for both arms over three
+# trials (the floors' own seeds, then seed = 1 and 2) and paired with the defaults' same
+# three trials
 # (experiments/trials.py; the defaults run first where runs/generated/dev.json lacks them).
-# The patch is applied for the runs only and taken back after, also when they fail.
+# The patches are applied for the runs only and taken back after, also when they fail.
 #
-#   experiments/patch_trials.sh PATCH NAME VAR=VALUE
+#   experiments/patch_trials.sh PATCH[,PATCH...] NAME VAR=VALUE [VAR=VALUE ...]
 #   experiments/patch_trials.sh experiments/patches/voi-multi-batch.patch multi-batch PROACTIVE_KGSTAR=1,2,4
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-exploit PROACTIVE_BAYES_EXPLOIT=1
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-first PROACTIVE_BAYES_EXPLOIT=first
 #   experiments/patch_trials.sh experiments/patches/reach-components.patch reach PROACTIVE_REACH=nested
+#   experiments/patch_trials.sh experiments/patches/reach-components.patch,experiments/patches/voi-bayes-exploit.patch \
+#     combo PROACTIVE_REACH=nested PROACTIVE_BAYES_EXPLOIT=first
 #
 # About 15 minutes a variant on 2 cores (and 13 a trial for the defaults when missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PATCH=$1 NAME=$2 SWITCH=$3
+IFS=, read -ra PATCHES <<< "$1"
+NAME=$2
+shift 2
+SWITCHES=("$@")
 PY=.venv/bin/python
 OUT=runs/generated/dev.json
 TRIALS=("" seed=1 seed=2)
 for t in "${TRIALS[@]}"; do
   $PY experiments/generated.py --seeds experiments/dev-subset.json --out $OUT ${t:+--set "$t"}
 done
-git apply "$PATCH"
-trap 'git apply -R "$PATCH"' EXIT
+git apply "${PATCHES[@]}"
+trap 'git apply -R "${PATCHES[@]}"' EXIT
 for t in "${TRIALS[@]}"; do
-  env "$SWITCH" $PY experiments/generated.py --seeds experiments/dev-subset.json --out $OUT \
+  env "${SWITCHES[@]}" $PY experiments/generated.py --seeds experiments/dev-subset.json --out $OUT \
     --tag "$NAME" ${t:+--set "$t"}
 done
 $PY experiments/trials.py $OUT --set "$NAME" --versus '' --trial '' --trial seed=1 \
