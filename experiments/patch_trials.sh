@@ -13,6 +13,8 @@
 #   experiments/patch_trials.sh experiments/patches/reach-components.patch reach PROACTIVE_REACH=nested
 #   experiments/patch_trials.sh experiments/patches/reach-components.patch,experiments/patches/voi-bayes-exploit.patch \
 #     combo PROACTIVE_REACH=nested PROACTIVE_BAYES_EXPLOIT=first
+#   experiments/patch_trials.sh experiments/patches/shared-strength.patch shared99 \
+#     PROACTIVE_SHARED=3,10,30 PROACTIVE_SHARED_RHO=0.99
 #
 # About 15 minutes a variant on 2 cores (and 13 a trial for the defaults when missing).
 set -euo pipefail
