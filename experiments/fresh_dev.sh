@@ -9,21 +9,30 @@
 #                                                  # on by VAR (applied for the run only)
 #   experiments/fresh_dev.sh experiments/patches/shared-strength.patch shared99 \
 #     PROACTIVE_SHARED=3,10,30 PROACTIVE_SHARED_RHO=0.99
+#
+# A switch whose name has a dot is a scenario override for both arms (as patch_trials.sh).
+# SEEDS=A:B and OUT=FILE choose another set of floors (the second fresh set: 1120:1240,
+# runs/generated/fresh-dev2.json).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
-OUT=runs/generated/fresh-dev.json
-$PY experiments/generated.py --seeds 1000:1120 --out $OUT
+SEEDS=${SEEDS:-1000:1120}
+OUT=${OUT:-runs/generated/fresh-dev.json}
+$PY experiments/generated.py --seeds "$SEEDS" --out "$OUT"
 if [ $# -eq 0 ]; then
-  VARIANT='loop.first_plan="bayes"'
-  $PY experiments/generated.py --seeds 1000:1120 --out $OUT --set "$VARIANT"
+  NAMED=(--set 'loop.first_plan="bayes"')
+  $PY experiments/generated.py --seeds "$SEEDS" --out "$OUT" "${NAMED[@]}"
 else
-  PATCH=$1 VARIANT=$2
+  PATCH=$1 NAMED=(--set "$2") SWITCHES=() SETS=()
   shift 2
+  for s in "$@"; do
+    if [[ ${s%%=*} == *.* ]]; then SETS+=(--set "$s"); NAMED+=(--set "$s"); else SWITCHES+=("$s"); fi
+  done
   git apply "$PATCH"
   trap 'git apply -R "$PATCH"' EXIT
-  env "$@" $PY experiments/generated.py --seeds 1000:1120 --out $OUT --tag "$VARIANT"
+  env "${SWITCHES[@]}" $PY experiments/generated.py --seeds "$SEEDS" --out "$OUT" \
+    --tag "${NAMED[1]}" "${SETS[@]}"
 fi
-$PY experiments/floor_stats.py $OUT
-$PY experiments/floor_stats.py $OUT --set "$VARIANT"
-$PY experiments/trials.py $OUT --set "$VARIANT" --versus ''
+$PY experiments/floor_stats.py "$OUT"
+$PY experiments/floor_stats.py "$OUT" "${NAMED[@]}"
+$PY experiments/trials.py "$OUT" "${NAMED[@]}" --versus ''

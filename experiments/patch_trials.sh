@@ -7,6 +7,10 @@
 # The patches are applied for the runs only and taken back after, also when they fail.
 #
 #   experiments/patch_trials.sh PATCH[,PATCH...] NAME VAR=VALUE [VAR=VALUE ...]
+#
+# A switch whose name has a dot (loop.hypotheses=12) is a scenario override, given to both
+# arms as generated.py's --set, ahead of the trial's seed; the others are environment
+# variables.
 #   experiments/patch_trials.sh experiments/patches/voi-multi-batch.patch multi-batch PROACTIVE_KGSTAR=1,2,4
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-exploit PROACTIVE_BAYES_EXPLOIT=1
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-first PROACTIVE_BAYES_EXPLOIT=first
@@ -22,7 +26,10 @@ cd "$(dirname "$0")/.."
 IFS=, read -ra PATCHES <<< "$1"
 NAME=$2
 shift 2
-SWITCHES=("$@")
+SWITCHES=() SETS=() NAMED=(--set "$NAME")
+for s in "$@"; do
+  if [[ ${s%%=*} == *.* ]]; then SETS+=(--set "$s"); NAMED+=(--set "$s"); else SWITCHES+=("$s"); fi
+done
 PY=.venv/bin/python
 OUT=runs/generated/dev.json
 TRIALS=("" seed=1 seed=2)
@@ -33,7 +40,7 @@ git apply "${PATCHES[@]}"
 trap 'git apply -R "${PATCHES[@]}"' EXIT
 for t in "${TRIALS[@]}"; do
   env "${SWITCHES[@]}" $PY experiments/generated.py --seeds experiments/dev-subset.json --out $OUT \
-    --tag "$NAME" ${t:+--set "$t"}
+    --tag "$NAME" "${SETS[@]}" ${t:+--set "$t"}
 done
-$PY experiments/trials.py $OUT --set "$NAME" --versus '' --trial '' --trial seed=1 \
+$PY experiments/trials.py $OUT "${NAMED[@]}" --versus '' --trial '' --trial seed=1 \
   --trial seed=2 --groups experiments/dev-subset.json
