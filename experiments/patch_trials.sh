@@ -19,6 +19,8 @@
 #     combo PROACTIVE_REACH=nested PROACTIVE_BAYES_EXPLOIT=first
 #   experiments/patch_trials.sh experiments/patches/shared-strength.patch shared99 \
 #     PROACTIVE_SHARED=3,10,30 PROACTIVE_SHARED_RHO=0.99
+#   experiments/patch_trials.sh experiments/patches/shared-strength.patch shared99 \
+#     PROACTIVE_SHARED=3,10,30 PROACTIVE_SHARED_RHO=0.99 'loop.first_plan="bayes"' loop.goal_drop=0.1
 #
 # About 15 minutes a variant on 2 cores (and 13 a trial for the defaults when missing).
 set -euo pipefail
