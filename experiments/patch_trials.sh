@@ -14,13 +14,6 @@
 #   experiments/patch_trials.sh experiments/patches/voi-multi-batch.patch multi-batch PROACTIVE_KGSTAR=1,2,4
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-exploit PROACTIVE_BAYES_EXPLOIT=1
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-first PROACTIVE_BAYES_EXPLOIT=first
-#   experiments/patch_trials.sh experiments/patches/reach-components.patch reach PROACTIVE_REACH=nested
-#   experiments/patch_trials.sh experiments/patches/reach-components.patch,experiments/patches/voi-bayes-exploit.patch \
-#     combo PROACTIVE_REACH=nested PROACTIVE_BAYES_EXPLOIT=first
-#   experiments/patch_trials.sh experiments/patches/shared-strength.patch shared99 \
-#     PROACTIVE_SHARED=3,10,30 PROACTIVE_SHARED_RHO=0.99
-#   experiments/patch_trials.sh experiments/patches/shared-strength.patch shared99 \
-#     PROACTIVE_SHARED=3,10,30 PROACTIVE_SHARED_RHO=0.99 'loop.first_plan="bayes"' loop.goal_drop=0.1
 #
 # About 15 minutes a variant on 2 cores (and 13 a trial for the defaults when missing).
 set -euo pipefail

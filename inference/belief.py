@@ -5,6 +5,10 @@ robot1's cell -- are what passive observation cannot see.  Their prior is a scal
 mixture: component c gives m ~ N(0, (w_c u)^2 I), with w_c in logits (``widths``; 0 is a
 spike: robot2 ignores robot1) and u = kappa / reaction_unit(mobile_sigma) the weight of
 one logit, so the widths mean the same whatever the temperature and the kernel's width.
+In the shared-strength components (``rho`` > 0) a mobile kernel's five action weights are
+correlated rho (inference.prior): one strength of avoiding or seeking robot1 that every
+move of robot2 shares, with small per-action offsets -- the robot2 that steps out of
+robot1's way move after move, which independent weights almost never draw.
 The other weights keep their Gaussian prior N(mu0, nu0^2).
 
 Each component is fitted by Laplace (MAP and curvature) and weighed by its marginal
@@ -32,6 +36,7 @@ from proactive.inference.data import Transitions
 from proactive.inference.laplace import fit_laplace
 from proactive.inference.likelihood import derivatives, loglik_batch
 from proactive.inference.policy import softmax_policy
+from proactive.inference.prior import Coupling, coupling_of
 from proactive.inference.result import FitError, FitResult
 
 REACTION_WIDTHS = (0.0, 1.0, 3.0, 10.0, 30.0)
@@ -47,30 +52,41 @@ PROPOSALS = 256
 @dataclass(frozen=True)
 class ReactionPrior:
     """The scale mixture's settings: widths (C,) in logits, prior weights (C,) summing to
-    1, and ``unit`` (B,), the weight of one logit for each interaction weight
-    (kappa / reaction_unit(mobile_sigma) of its kernel)."""
+    1, ``unit`` (B,), the weight of one logit for each interaction weight
+    (kappa / reaction_unit(mobile_sigma) of its kernel), and ``rho`` (C,) (or () for
+    all 0), each component's correlation of a kernel's five action weights
+    (inference.prior: a shared strength of reaction; 0: independent)."""
 
     widths: tuple[float, ...]
     weights: tuple[float, ...]
     unit: np.ndarray
+    rho: tuple[float, ...] = ()
 
     @classmethod
-    def uniform(cls, widths, unit) -> ReactionPrior:
+    def uniform(cls, widths, unit, rho=0.0) -> ReactionPrior:
+        """Equal prior weights; ``rho`` one correlation for all or one per component."""
         widths = tuple(float(w) for w in widths)
         return cls(widths, tuple(1.0 / len(widths) for _ in widths),
-                   np.asarray(unit, dtype=float))
+                   np.asarray(unit, dtype=float),
+                   tuple(float(r) for r in np.broadcast_to(rho, (len(widths),))))
+
+    def rho_of(self, i: int) -> float:
+        """Component i's correlation of a kernel's five action weights."""
+        return self.rho[i] if self.rho else 0.0
 
 
 @dataclass(frozen=True)
 class Component:
     """One mixture component: its width (logits), the Laplace fit under its prior, the
-    prior's widths (W,), its log evidence and its posterior weight."""
+    prior's widths (W,), its log evidence, its posterior weight and the correlation rho of
+    a kernel's five action weights in its prior (0: independent)."""
 
     width: float
     fit: FitResult
     nu0: np.ndarray
     log_evidence: float
     weight: float
+    rho: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -87,6 +103,10 @@ class Belief:
     kappa: float
     kind: str
     data: Transitions | None = None
+
+    def coupling(self, c: Component) -> Coupling | None:
+        """Component c's interaction block's prior correlation (None: independent)."""
+        return coupling_of(self.block, c.rho)
 
     @property
     def weights(self) -> np.ndarray:
@@ -195,14 +215,16 @@ class Belief:
         b, mu, cov = self.block, c.fit.mu, c.fit.covariance
         Cbb = _psd(_block(cov, b))
         L = np.linalg.cholesky(Cbb)
-        P = np.diag(c.nu0[b])
+        coupling = self.coupling(c)
+        P = (np.diag(c.nu0[b]) if coupling is None
+             else coupling.factor(c.nu0)[np.ix_(b, b)])
         half = PROPOSALS // 2
         z = rng.standard_normal((PROPOSALS, len(b)))
         m = np.vstack([mu[b] + z[:half] @ L.T, self.mu0[b] + z[half:] @ P.T])
         logq = np.logaddexp(_log_normal(m, mu[b], L), _log_normal(m, self.mu0[b], P))
         thetas = _conditional(mu, cov, b, m)
         logp = (loglik_batch(self.data, thetas, self.kappa, self.kind)
-                - 0.5 * np.sum(((thetas - self.mu0) / c.nu0) ** 2, axis=1))
+                - 0.5 * _quadratic(thetas - self.mu0, c.nu0, coupling))
         logw = logp - logq
         w = np.exp(logw - logw.max())
         cum = np.cumsum(w / w.sum())
@@ -222,28 +244,56 @@ def component_widths(prior: ReactionPrior, nu0: np.ndarray, block: np.ndarray
     return out
 
 
+def _quadratic(d: np.ndarray, nu0: np.ndarray, coupling: Coupling | None) -> np.ndarray:
+    """|L^-1 d|^2 for rows d (m, W) (or one, (W,)): the prior's Mahalanobis norm, L its
+    covariance factor (inference.prior)."""
+    if coupling is None:
+        return np.sum((d / nu0) ** 2, axis=-1)
+    z = np.linalg.solve(coupling.factor(nu0), np.atleast_2d(d).T).T
+    return np.sum(z * z, axis=-1).reshape(np.shape(d)[:-1])
+
+
 def log_evidence(data: Transitions, res: FitResult, kappa: float, kind: str,
-                 mu0: np.ndarray, nu0: np.ndarray) -> float:
+                 mu0: np.ndarray, nu0: np.ndarray, coupling: Coupling | None = None
+                 ) -> float:
     """The Laplace evidence log Z of a fit under the prior N(mu0, diag(nu0^2)) (module
-    doc); -inf where the posterior's Hessian is not positive definite."""
+    doc; its interaction weights correlated by ``coupling``, D^1/2 then its covariance
+    factor L); -inf where the posterior's Hessian is not positive definite."""
     L, _, Hl = derivatives(data, res.mu, kappa, kind)
+    if coupling is not None:
+        F = coupling.factor(nu0)
+        M = np.eye(len(nu0)) - F.T @ Hl @ F
+        return _evidence(L, float(_quadratic(res.mu - mu0, nu0, coupling)), M)
     d = (res.mu - mu0) / nu0
     M = np.eye(len(nu0)) - nu0[:, None] * Hl * nu0[None, :]
+    return _evidence(L, float(d @ d), M)
+
+
+def _evidence(L: float, quadratic: float, M: np.ndarray) -> float:
+    """L - quadratic / 2 - log det(M) / 2; -inf where M is not positive definite."""
     try:
         chol = np.linalg.cholesky(0.5 * (M + M.T))
     except np.linalg.LinAlgError:
         return -np.inf
-    return float(L - 0.5 * d @ d - np.sum(np.log(np.diag(chol))))
+    return float(L - 0.5 * quadratic - np.sum(np.log(np.diag(chol))))
 
 
 def prior_belief(prior: ReactionPrior, mu0: np.ndarray, nu0: np.ndarray, block: np.ndarray,
                  kappa: float, kind: str) -> Belief:
     """The belief before any data: every component at its prior."""
+    def cov(i: int, w: float, nu: np.ndarray) -> np.ndarray:
+        coupling = coupling_of(block, prior.rho_of(i))
+        if coupling is None or w == 0.0:
+            return np.diag(nu ** 2)
+        F = coupling.factor(nu)
+        return F @ F.T
+
     comps = tuple(Component(w, FitResult(mu=mu0.copy(), nu=nu, loglik=0.0, iterations=0,
                                          converged=True, estimator="prior", likelihood=kind,
-                                         cov=np.diag(nu ** 2)), nu, 0.0, pw)
-                  for w, pw, nu in zip(prior.widths, prior.weights,
-                                       component_widths(prior, nu0, block), strict=True))
+                                         cov=cov(i, w, nu)), nu, 0.0, pw, prior.rho_of(i))
+                  for i, (w, pw, nu) in enumerate(zip(
+                      prior.widths, prior.weights, component_widths(prior, nu0, block),
+                      strict=True)))
     return Belief(comps, np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind)
 
 
@@ -258,6 +308,7 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
     comps, logs = [], []
     for i, (w, nu) in enumerate(zip(prior.widths, component_widths(prior, nu0, block),
                                     strict=True)):
+        coupling = coupling_of(block, prior.rho_of(i))
         if last is None:  # the first fit: from the concave outcome fit and the prior mean
             starts, cold = ([mu0] if prior_start else []), True
         else:  # from where this component and the heaviest one were
@@ -265,32 +316,34 @@ def fit_belief(data: Transitions, prior: ReactionPrior, mu0: np.ndarray, nu0: np
             if last.top is not last.components[i] and w > 0.0:
                 starts.append(last.top.fit.mu)
         try:
-            res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, starts, cold)
+            res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, starts, cold,
+                                    coupling)
         except FitError:
             if cold:
                 raise
             # a warm start that reaches no maximum: refit as the first fit does
             res, z = _fit_component(data, kappa, kind, mu0, nu, block, w, [mu0, *starts],
-                                    True)
+                                    True, coupling)
         res.info["nu0"] = nu
         logs.append(np.log(prior.weights[i]) + z)
-        comps.append((w, res, nu, z))
+        comps.append((w, res, nu, z, prior.rho_of(i)))
     logs = np.array(logs)
     post = np.exp(logs - logs.max())
     post /= post.sum()
-    return Belief(tuple(Component(w, r, nu, float(z), float(p))
-                        for (w, r, nu, z), p in zip(comps, post, strict=True)),
+    return Belief(tuple(Component(w, r, nu, float(z), float(p), rho)
+                        for (w, r, nu, z, rho), p in zip(comps, post, strict=True)),
                   np.asarray(block), np.asarray(mu0, dtype=float), kappa, kind, data)
 
 
 def _fit_component(data: Transitions, kappa: float, kind: str, mu0: np.ndarray,
                    nu: np.ndarray, block: np.ndarray, width: float, starts: list[np.ndarray],
-                   cold: bool) -> tuple[FitResult, float]:
+                   cold: bool, coupling: Coupling | None = None) -> tuple[FitResult, float]:
     """One component's Laplace fit and log evidence (the spike's when ``width`` is 0)."""
     if width == 0.0:
         return _fit_spike(data, kappa, kind, mu0, nu, block, starts, cold)
-    res = fit_laplace(data, kappa, kind, mu0=mu0, nu0=nu, starts=starts, outcome_start=cold)
-    return res, log_evidence(data, res, kappa, kind, mu0, nu)
+    res = fit_laplace(data, kappa, kind, mu0=mu0, nu0=nu, starts=starts, outcome_start=cold,
+                      coupling=coupling)
+    return res, log_evidence(data, res, kappa, kind, mu0, nu, coupling)
 
 
 def _fit_spike(data: Transitions, kappa: float, kind: str, mu0: np.ndarray, nu0: np.ndarray,

@@ -38,6 +38,8 @@ class FitSettings(Protocol):
     mobile_sigma: float | tuple[float, ...]
     reaction_prior: str
     reaction_widths: tuple[float, ...]
+    shared_widths: tuple[float, ...]
+    shared_correlation: float
     samples: int
     step: float | str
     step_scale: float
@@ -149,15 +151,19 @@ def interaction_block(settings: FitSettings, W: int) -> np.ndarray:
 
 
 def reaction_prior(settings: FitSettings) -> ReactionPrior | None:
-    """The scale mixture of robot2's reaction (inference.reaction_widths, in logits: one
-    logit is a weight of kappa / reaction_unit(sigma) for a mobile kernel of width sigma);
+    """The scale mixture of robot2's reaction (inference.reaction_widths, then the
+    shared-strength inference.shared_widths, in logits: one logit is a weight of
+    kappa / reaction_unit(sigma) for a mobile kernel of width sigma);
     None where the prior is one Gaussian (reaction_prior = "gaussian", no mobile kernel,
     or the pgpe estimator)."""
     if (settings.reaction_prior != "mixture" or not settings.mobile_kernel
             or settings.estimator != "laplace"):
         return None
     unit = settings.temperature / np.atleast_1d(reaction_unit(settings.mobile_sigma))
-    return ReactionPrior.uniform(settings.reaction_widths, np.repeat(unit, 5))
+    widths = tuple(settings.reaction_widths) + tuple(settings.shared_widths)
+    rho = ((0.0,) * len(settings.reaction_widths)
+           + (settings.shared_correlation,) * len(settings.shared_widths))
+    return ReactionPrior.uniform(widths, np.repeat(unit, 5), rho)
 
 
 def initial_belief(settings: FitSettings, W: int) -> Belief:

@@ -20,6 +20,7 @@ import numpy as np
 
 from proactive.inference.data import Transitions
 from proactive.inference.likelihood import derivatives
+from proactive.inference.prior import Coupling, coupled
 from proactive.inference.result import FitError, FitResult
 
 
@@ -84,26 +85,39 @@ def _descent_from_saddle(fgh, x: np.ndarray, f: float, H: np.ndarray):
     return None
 
 
+def prior_precision(nu0, W: int, coupling: Coupling | None = None
+                    ) -> tuple[np.ndarray, np.ndarray | None]:
+    """(P (W, W), prec (W,) or None): the prior's precision matrix and, for the independent
+    prior, its diagonal."""
+    if coupled(coupling):
+        return coupling.precision(np.broadcast_to(np.asarray(nu0, dtype=float), (W,))), None
+    prec = np.broadcast_to(1.0 / np.asarray(nu0, dtype=float) ** 2, (W,))
+    return np.diag(prec), prec
+
+
 def _map(data: Transitions, start: np.ndarray, kappa: float, kind: str, mu0: np.ndarray,
-         nu0, max_iterations: int, tol: float):
+         nu0, max_iterations: int, tol: float, coupling: Coupling | None = None):
     """MAP from ``start``: minimises the negative log posterior (prior N(mu0, diag(nu0^2)),
-    nu0 a number or one width per weight)."""
-    prec = np.broadcast_to(1.0 / np.asarray(nu0, dtype=float) ** 2, (len(start),))
-    P = np.diag(prec)
+    nu0 a number or one width per weight, its interaction weights correlated by
+    ``coupling``)."""
+    P, prec = prior_precision(nu0, len(start), coupling)
 
     def fgh(th):
         L, g, H = derivatives(data, th, kappa, kind)
         d = th - mu0
-        return -L + 0.5 * (prec * d) @ d, -g + prec * d, -H + P
+        Pd = prec * d if prec is not None else P @ d
+        return -L + 0.5 * Pd @ d, -g + Pd, -H + P
 
     return _newton(fgh, np.array(start, dtype=float), max_iterations, tol)
 
 
 def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, nu0,
                 starts: list[np.ndarray] | None = None, max_iterations: int = 500,
-                tol: float = 1e-6, progress=None, outcome_start: bool = True) -> FitResult:
+                tol: float = 1e-6, progress=None, outcome_start: bool = True,
+                coupling: Coupling | None = None) -> FitResult:
     """MAP + Laplace fit from each of ``starts`` (default: the prior mean mu0); the prior
-    is N(mu0, diag(nu0^2)) with nu0 a number or one width per weight (W,).
+    is N(mu0, diag(nu0^2)) with nu0 a number or one width per weight (W,), its
+    interaction weights correlated by ``coupling`` (inference.prior; None: independent).
 
     For ``exact`` the candidates are the concave ``outcome`` fit (from mu0; not with
     ``outcome_start`` false, for a fit warm-started where it was) and the given starts
@@ -115,22 +129,24 @@ def fit_laplace(data: Transitions, kappa: float, kind: str, *, mu0: np.ndarray, 
     mu0 = np.broadcast_to(np.asarray(mu0, dtype=float), (W,)).copy()
     starts = [np.array(s, dtype=float) for s in (starts or [])]
     if kind == "exact" and (outcome_start or not starts):
-        starts.insert(0, _map(data, mu0, kappa, "outcome", mu0, nu0, max_iterations, tol)[0])
+        starts.insert(0, _map(data, mu0, kappa, "outcome", mu0, nu0, max_iterations, tol,
+                              coupling)[0])
     elif not starts:
         starts = [mu0]
     found = []
     for s in starts:
-        x, f, nit, ok, path = _map(data, s, kappa, kind, mu0, nu0, max_iterations, tol)
+        x, f, nit, ok, path = _map(data, s, kappa, kind, mu0, nu0, max_iterations, tol,
+                                   coupling)
         if progress is not None:
             progress.update(1)
         if np.isfinite(f) and all(f < g[1] - 1e-9 for g in found):
             found.append((x, f, nit, ok, path))
     if not found:
         raise FitError(f"laplace: the {kind} posterior is not finite from any start")
-    prec = np.broadcast_to(1.0 / np.asarray(nu0, dtype=float) ** 2, (W,))
+    P = prior_precision(nu0, W, coupling)[0]
 
     def cov_at(th):
-        H = -derivatives(data, th, kappa, kind)[2] + np.diag(prec)
+        H = -derivatives(data, th, kappa, kind)[2] + P
         try:
             Linv = np.linalg.inv(np.linalg.cholesky(H))
         except np.linalg.LinAlgError:

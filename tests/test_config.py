@@ -88,6 +88,14 @@ def test_two_robot_defaults_plan_by_value_iteration_and_learn_the_reaction(tmp_p
         with pytest.raises(ScenarioError, match="inference.reaction_") as err:
             load_scenario(write(tmp_path, MINIMAL + f"[robot1]\n[inference]\n{bad}\n"))
         assert msg in str(err.value)
+    assert s.inference.shared_widths == (3.0, 10.0, 30.0)
+    assert load_scenario(write(tmp_path, MINIMAL + "[robot1]\n[inference]\nshared_widths = []\n")
+                         ).inference.shared_widths == ()
+    for bad, msg in (("shared_widths = [0]", "> 0"), ("shared_widths = [3, 3]", "once"),
+                     ("shared_correlation = 1", "(0, 1)"), ("shared_correlation = 0", "(0, 1)")):
+        with pytest.raises(ScenarioError, match="inference.shared_") as err:
+            load_scenario(write(tmp_path, MINIMAL + f"[robot1]\n[inference]\n{bad}\n"))
+        assert msg in str(err.value)
 
 
 def test_floor_dependent_defaults(tmp_path):

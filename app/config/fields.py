@@ -243,6 +243,11 @@ ScaleMixture = Annotated[tuple[number(ge=0), ...], BeforeValidator(_array), at.M
                          Expect("a non-empty array of distinct numbers >= 0")]
 """The widths of a scale mixture's components, each >= 0 (0: a spike), each once."""
 
+SharedWidths = Annotated[tuple[number(gt=0), ...], BeforeValidator(_array),
+                         AfterValidator(_distinct_widths),
+                         Expect("an array of distinct numbers > 0 (or [] for none)")]
+"""The widths of the scale mixture's shared-strength components, each > 0, each once."""
+
 
 def maybe(kind: Any) -> Any:
     """``kind`` or None (for defaults the Scenario fills in), with its markers."""

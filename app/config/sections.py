@@ -17,6 +17,7 @@ from proactive.config.fields import (
     Expect,
     OnFloor,
     ScaleMixture,
+    SharedWidths,
     Slope,
     Text,
     Theta,
@@ -281,6 +282,17 @@ class Inference(_Section):
     preference between staying next to robot1 and stepping away from it may shift --
     whatever the temperature and mobile_sigma, each >= 0 (0: the spike); equally likely
     before any data."""
+    shared_widths: SharedWidths = (3.0, 10.0, 30.0)
+    """reaction_prior = "mixture": the widths in logits of further components in which a
+    mobile kernel's five action weights share one strength of reaction -- how much robot2
+    avoids or seeks robot1, with small per-action offsets (correlation
+    ``shared_correlation``) -- beside the independent ones of ``reaction_widths``, equally
+    likely before any data; [] for none (on the development floors they let voi find a
+    robot2 that steps out of robot1's way move after move; docs/results/active.md)."""
+    shared_correlation: number(gt=0, lt=1) = 0.99
+    """reaction_prior = "mixture": the correlation of a mobile kernel's five action weights
+    in the shared-strength components, in (0, 1) (0.99 measured better than 0.95 on the
+    development floors)."""
     prior_width: choice(*PRIOR_WIDTHS) = "fixed"
     """reaction_prior = "gaussian": fixed (the prior is N(mu0, nu0^2), the thesis's) |
     evidence (laplace: the width of the fixed kernels' weights is re-estimated from the
@@ -326,13 +338,13 @@ class Loop(_Section):
     loop.bonus) | thompson (plan against robot2's policy at a draw from the posterior) |
     voi (value of information: a few trajectories probe robot2 only while what they could
     reveal may change robot1's plan and is worth more than it costs; planner/voi.py)."""
-    first_plan: choice("predictive", "bayes") = "predictive"
-    """multi, passive and voi: robot1's plan before any data: predictive (the plan against
-    the prior's predictive policy, the uniform one for mu0 = 0: the thesis's) | bayes (the
-    plan best on average over draws of robot2 from the prior -- its own motion's weights
-    as well as its reaction's -- among that plan and the draws' own optimal plans;
-    planner/bayes.py; voi's first hypotheses are draws of every weight too: the first
-    batch is safer, but it no longer shows voi robot2's reaction by chance)."""
+    first_plan: choice("predictive", "bayes") = "bayes"
+    """multi, passive and voi: robot1's plan before any data: bayes (the default: the plan
+    best on average over draws of robot2 from the prior -- its own motion's weights as well
+    as its reaction's -- among that plan and the draws' own optimal plans; planner/bayes.py;
+    voi's first hypotheses are draws of every weight too) | predictive (the plan against
+    the prior's predictive policy, the uniform one for mu0 = 0: the thesis's; its first
+    batch shows voi robot2's reaction only by chance)."""
     hypotheses: COUNT = 8
     """voi: weighted hypotheses of robot2 drawn from robot1's belief, stratified by the
     scale mixture's components, that the value of information is computed over, >= 1."""
@@ -360,8 +372,9 @@ class Loop(_Section):
     goal_drop: maybe(number(ge=0, le=1)) = None
     """voi: the most an exploring batch's probes may lower its chance of reaching robot1's
     goal below the exploit plan's, under any of the hypotheses, in [0, 1] (0.1: a tenth of
-    the batch's trajectories); None (absent): no limit (the default; measured with
-    loop.first_plan = "bayes" on the development floors, docs/results/active.md)."""
+    the batch's trajectories); None (absent): no limit, the default (at 0.1 fewer floors
+    fall below passive's least goal probability, but voi loses more, and on corridor-bay
+    it never explores; docs/results/active.md)."""
     bonus: choice(*BONUSES) = "variance"
     """Bonus of the active multi-robot arm: thesis (Eq. 4.5, Omega over unknown
     parameters) | info (expected information gain about theta from robot2's next move) |

@@ -149,15 +149,17 @@ def joint_figure(path: Path) -> None:
 
 def belief_figure(path: Path, runs: dict) -> None:
     """The posterior weights of the reaction prior's components, batch by batch."""
-    widths = proactive.Inference().reaction_widths
+    inf = proactive.Inference()
+    labels = [("spike (ignores robot1)" if w == 0 else f"width {w:g} logits")
+              for w in inf.reaction_widths]
+    labels += [f"width {w:g}, shared strength" for w in inf.shared_widths]
     fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.0), dpi=100, sharey=True)
     for ax, (name, summary) in zip(axes, runs.items(), strict=True):
         w = np.array([b["reaction_weights"] for b in summary["batches"]])
         batch = np.arange(1, len(w) + 1)
         bottom = np.zeros(len(w))
-        colours = plt.get_cmap("viridis")(np.linspace(0.05, 0.95, len(widths)))
-        for j, width in enumerate(widths):
-            label = "spike (ignores robot1)" if width == 0 else f"width {width:g} logits"
+        colours = plt.get_cmap("viridis")(np.linspace(0.05, 0.95, len(labels)))
+        for j, label in enumerate(labels):
             ax.bar(batch, w[:, j], bottom=bottom, color=colours[j], label=label, width=0.8)
             bottom += w[:, j]
         ax.set_title(RUNS[name], fontsize=9)

@@ -63,8 +63,11 @@ def test_a_robot2_seen_ignoring_robot1_moves_the_weight_to_the_spike():
     belief = _belief(sc, data)
     assert belief.top.width == 0.0
     assert belief.weights[0] > 0.5
-    # the wider a component, the less a robot2 that ignores robot1 supports it
-    assert np.all(np.diff(belief.weights) < 0)
+    # the wider a component, the less a robot2 that ignores robot1 supports it (the
+    # independent components, then the shared-strength ones)
+    apart = [c.rho == 0.0 for c in belief.components]
+    assert np.all(np.diff(belief.weights[apart]) < 0)
+    assert np.all(np.diff(belief.weights[np.logical_not(apart)]) < 0)
 
 
 def test_without_a_look_the_weights_stay_at_the_prior():
@@ -72,8 +75,9 @@ def test_without_a_look_the_weights_stay_at_the_prior():
     _, data = _data(sc, robot1_cell=FAR, steps=1)  # the kernel 3 moves away is 0.01
     belief = _belief(sc, data)
     prior = initial_belief(sc.inference, belief.components[0].fit.mu.size)
-    assert np.allclose(prior.weights, 0.2)
-    assert np.abs(belief.weights - 0.2).max() < 0.02
+    equal = 1.0 / len(prior.components)
+    assert np.allclose(prior.weights, equal)
+    assert np.abs(belief.weights - equal).max() < 0.02
 
 
 def test_the_laplace_evidence_of_a_gaussian_model_is_exact():

@@ -200,13 +200,14 @@ def test_goal_reach_is_the_exact_share_of_rollouts_that_reach_the_goal(world_and
 
 
 def test_every_batch_records_its_exact_goal_probability():
-    sc = scenario(floor=SLIPPY, loop={"active": False})
+    sc = scenario(floor=SLIPPY, loop={"active": False, "first_plan": "predictive"})
     out = run_scenario(sc, algorithm="multi")
     w = multi_world(sc)
     oracle = task_oracle(w, sc.robot1)
     for b in out.batches:
         assert 0.0 <= b["goal_probability"] <= 1.0
-    # passive robot1 follows its plan against pi2_hat: recompute the first batch's
+    # passive robot1 follows its plan against pi2_hat (the thesis's first plan, against the
+    # prior's predictive policy): recompute the first batch's
     pi1, _, _ = plan(w, np.full_like(w.pi2, 0.2), sc.robot1)
     assert out.batches[0]["goal_probability"] == pytest.approx(
         oracle.goal_reach(pi1, sc.loop.length))

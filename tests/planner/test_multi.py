@@ -57,8 +57,11 @@ def test_multi_records_every_batch_and_is_deterministic(planner, bonus):
 
 
 def test_passive_and_active_share_the_first_batch_and_then_differ():
-    act = run_scenario(scenario(loop={"active": True, "bonus_weight": 5.0}), algorithm="multi")
-    pas = run_scenario(scenario(loop={"active": False}), algorithm="multi")
+    # the thesis's design: its first plan, against the prior's predictive policy, for both
+    thesis = {"first_plan": "predictive"}
+    act = run_scenario(scenario(loop={"active": True, "bonus_weight": 5.0} | thesis),
+                       algorithm="multi")
+    pas = run_scenario(scenario(loop={"active": False} | thesis), algorithm="multi")
     first = [{k: v for k, v in numbers(r)[0].items() if k not in ("bonus_max", "explored")}
              for r in (act, pas)]
     assert first[0] == first[1]

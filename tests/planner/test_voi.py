@@ -127,8 +127,8 @@ def test_goal_drop_bounds_the_probes_cost_to_the_goal_under_every_hypothesis():
         return choice, float((choice.option[1] / D * (G[:, 0] - G[:, 1])).max())
 
     free, cost = decide(None)
-    assert free.explored and cost > 0.05  # the unbounded probes cost some robot2 its goal
-    for drop in (0.05, 0.0):
+    assert free.explored and cost > 0.015  # the unbounded probes cost some robot2 its goal
+    for drop in (0.01, 0.0):
         bounded, c = decide(drop)
         assert c <= drop + 1e-12
         assert bounded.option != free.option
@@ -261,5 +261,6 @@ def test_the_predictive_policy_is_the_exploit_plans_model_and_the_thesis_files_k
     user = proactive.load_scenario("corridor-bay")
     assert user.inference.reaction_prior == "mixture"
     b2 = initial_belief(user.inference, 8 * 5)
-    assert [c.width for c in b2.components] == [0.0, 1.0, 3.0, 10.0, 30.0]
+    assert [c.width for c in b2.components] == [0.0, 1.0, 3.0, 10.0, 30.0, 3.0, 10.0, 30.0]
+    assert [c.rho for c in b2.components] == [0.0] * 5 + [0.99] * 3
     assert np.allclose(softmax_policy(w.F, belief.top.fit.mu, 0.5), belief.policy(w.F))
