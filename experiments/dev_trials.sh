@@ -6,6 +6,9 @@
 # loop.probe = "look", each with the floors' own seeds and with seed = 1 and 2 for both
 # arms, then their spread and paired differences (experiments/trials.py).  About 13
 # minutes a design and trial set on 2 cores.
+# The results page's rows were made with the independent components and the predictive
+# first plan as the defaults (git tag independent-design; on main the overrides
+# inference.shared_widths = [] and loop.first_plan = "predictive").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python

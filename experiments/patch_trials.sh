@@ -16,6 +16,9 @@
 #   experiments/patch_trials.sh experiments/patches/voi-bayes-exploit.patch bayes-first PROACTIVE_BAYES_EXPLOIT=first
 #
 # About 15 minutes a variant on 2 cores (and 13 a trial for the defaults when missing).
+# The results page's rows were made with the independent components and the predictive
+# first plan as the defaults (git tag independent-design; on main the overrides
+# inference.shared_widths = [] and loop.first_plan = "predictive").
 set -euo pipefail
 cd "$(dirname "$0")/.."
 IFS=, read -ra PATCHES <<< "$1"

@@ -1,8 +1,15 @@
 """Robot1's regret against how strongly robot2 reacts to it, on the generated test floors:
 the default design and version 0.2.0's (experiments/old_default.py), one point a floor.
 
-    python experiments/strength.py runs/generated/test.json runs/generated/old.json \\
-        --out docs/img/regret-strength.png
+    python experiments/strength.py NEW OLD [--new-set KEY=VALUE ...] [--old-set ...]
+        [--old-label TEXT] [--out docs/img/regret-strength.png]
+
+    python experiments/strength.py runs/generated/test2.json runs/generated/test2.json \\
+        --old-set 'inference.shared_widths=[]' --old-set 'loop.first_plan="predictive"' \\
+        --old-label "independent components, predictive first plan"
+
+NEW and OLD are experiments/generated.py files; the --*-set options pick the runs of those
+settings (none: the defaults' runs).
 
 y: the active arm's summed regret over the 30 batches as a % of the summed oracle value;
 x: the true reaction strength in logits (floors where robot2 ignores robot1 at the left);
@@ -20,25 +27,28 @@ import json
 import numpy as np
 
 
-def points(doc: dict, arm: str = "voi") -> tuple[np.ndarray, np.ndarray]:
+def points(doc: dict, arm: str = "voi", settings: list[str] = ()
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """(strength (F,), summed regret as a % of the summed oracle value (F,)) of the arm's
+    runs with ``settings``."""
     x, y = [], []
     for k, r in doc.items():
-        seed, a, _ = k.split("|", 2)
-        if a != arm:
+        seed, a, rest = k.split("|", 2)
+        if a != arm or rest != " ".join(settings):
             continue
         x.append(r["strength"])
         y.append(100 * sum(r["regret"]) / (r["oracle"] * len(r["regret"])))
     return np.array(x), np.array(y)
 
 
-def regret_table(doc: dict) -> None:
+def regret_table(doc: dict, settings: list[str] = ()) -> None:
     """Each arm's summed regret as a % of the summed oracle value, the mean over floors
     with its bootstrap band, over all floors and over those reacting with 10 logits or
     more."""
     from floor_stats import bootstrap
 
     for arm in ("voi", "passive"):
-        x, y = points(doc, arm)
+        x, y = points(doc, arm, settings)
         for label, sel in (("all floors", np.ones(len(x), bool)), (">= 10 logits", x >= 10)):
             lo, hi = bootstrap(y[sel], np.mean)
             print(f"  {arm:8s} {label:13s} {sel.sum():4d} floors  {y[sel].mean():.2f}% "
@@ -54,16 +64,19 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("new")
     ap.add_argument("old")
+    ap.add_argument("--new-set", action="append", default=[])
+    ap.add_argument("--old-set", action="append", default=[])
+    ap.add_argument("--old-label", default="0.2.0: one Gaussian, width 1")
     ap.add_argument("--out", default="docs/img/regret-strength.png")
     a = ap.parse_args(argv)
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     edges = np.array([0.0, 0.5, 1.5, 4.0, 10.0, 21.0])
-    for path, label, colour in ((a.old, "0.2.0: one Gaussian, width 1", "tab:red"),
-                                (a.new, "the scale mixture (default)", "tab:blue")):
+    for path, sets, label, colour in ((a.old, a.old_set, a.old_label, "tab:red"),
+                                      (a.new, a.new_set, "the defaults", "tab:blue")):
         doc = json.loads(open(path).read())
-        print(path)
-        regret_table(doc)
-        x, y = points(doc)
+        print(path, *sets)
+        regret_table(doc, sets)
+        x, y = points(doc, "voi", sets)
         xs = np.where(x == 0, 0.25, x)
         ax.scatter(xs, y, s=8, alpha=0.35, color=colour)
         mid, med = [], []
