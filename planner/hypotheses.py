@@ -35,12 +35,13 @@ SOLVE_TOL = 1e-12
 
 
 def solve_system(M, b: np.ndarray, tol: float = SOLVE_TOL, x0: np.ndarray | None = None,
-                 atol: float | None = None) -> np.ndarray:
-    """x (S,) with M x = b, M = I - gamma P_pi (S, S) sparse: LU up to LU_MAX_STATES, else
-    BiCGSTAB from x0 (planner.krylov; GMRES where it fails, the LU where both do) to a
-    residual 2-norm of ``atol``, by default tol * max(1, |b|): |x - x*| <= that /
-    (1 - gamma), M's inverse being at most 1 / (1 - gamma) in the max norm."""
-    if M.shape[0] <= LU_MAX_STATES:
+                 atol: float | None = None, lu_max: int | None = None) -> np.ndarray:
+    """x (S,) with M x = b, M = I - gamma P_pi (S, S) sparse: LU up to ``lu_max`` states
+    (LU_MAX_STATES where None), else BiCGSTAB from x0 (planner.krylov; GMRES where it
+    fails, the LU where both do) to a residual 2-norm of ``atol``, by default tol *
+    max(1, |b|): |x - x*| <= that / (1 - gamma), M's inverse being at most 1 / (1 - gamma)
+    in the max norm."""
+    if M.shape[0] <= (LU_MAX_STATES if lu_max is None else lu_max):
         return splu(M.tocsc(), permc_spec="NATURAL").solve(b)
     if atol is None:
         atol = tol * max(1.0, float(np.linalg.norm(b)))
@@ -98,7 +99,11 @@ def improve(jk: JointKernel, q2: np.ndarray, R: np.ndarray, gamma: float,
 
 
 def _solve(M, b: np.ndarray, atol: float, x0: np.ndarray | None) -> np.ndarray:
-    return solve_system(M, b, x0=x0, atol=atol)
+    """A live policy-iteration step's solve, by BiCGSTAB whatever its size: the states
+    upstream of a change, taken out of the joint order, lose the band that makes the LU
+    fast (on generated floor 100,008 a 980-state correction took 37 ms by LU, a
+    2,450-state solve 3 ms by BiCGSTAB)."""
+    return solve_system(M, b, x0=x0, atol=atol, lu_max=0)
 
 
 def robot2_blocks(jk: JointKernel, q2: np.ndarray):

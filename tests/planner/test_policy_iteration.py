@@ -53,7 +53,8 @@ def whole_steps(jk, q2, R, gamma, pi, V):
             V = plan_value(jk, q2, new, R, gamma, V)
             continue
         idx = np.flatnonzero(up)
-        x[idx] += solve_system(M[idx][:, idx], res[idx], atol=float(np.sqrt(left)))
+        x[idx] += solve_system(M[idx][:, idx], res[idx], atol=float(np.sqrt(left)),
+                               lu_max=0)  # as hypotheses._solve
         V = np.zeros(jk.S)
         V[live] = x
     return pi, V
