@@ -12,8 +12,8 @@
 #
 # A patch's switches are environment variables, or scenario overrides where the name has a
 # dot (as patch_trials.sh). SEEDS=A:B and OUT=FILE choose the floors: 1000:1120
-# (runs/generated/fresh-dev.json) by default; the second and third fresh sets were
-# 1120:1240 and 1240:1360.
+# (runs/generated/fresh-dev.json) by default; the second, third and fourth fresh sets were
+# 1120:1240, 1240:1360 and 1360:1480.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=.venv/bin/python
